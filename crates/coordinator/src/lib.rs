@@ -1,0 +1,1 @@
+//! The coordinator: the REST server and the campaign scheduler.

@@ -1,0 +1,1 @@
+//! SQLite access through sqlx: the only crate that writes SQL.

@@ -1,0 +1,1 @@
+//! The worker daemon: lease a job, simulate it, report the curve.
