@@ -1,1 +1,7 @@
-//! The soft-sphere DEM engine: particles, contact laws, a deforming periodic box, neighbour search, integration and measures.
+//! The soft-sphere DEM engine: particles, contact laws, a deforming periodic
+//! box, neighbour search, integration and measures. SI units throughout.
+
+pub mod contact;
+
+/// The vector type of the engine.
+pub type Vec3 = nalgebra::Vector3<f64>;

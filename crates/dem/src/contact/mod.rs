@@ -1,0 +1,55 @@
+//! Contact laws (thesis §2.2; `mercurydpm-algorithms.md` §0–2).
+//!
+//! A contact is between P (the lower particle index) and I (the higher); the
+//! unit normal points from I towards P and the overlap is `r_P + r_I - d`.
+//! A law turns the pair's kinematics and its history into the force on P; the
+//! engine applies the opposite force to I and the torques from the contact
+//! point `c = x_P - (r_P - δ/2) n`.
+
+use crate::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Kinematics of one contact at the current step.
+#[derive(Clone, Copy, Debug)]
+pub struct PairKinematics {
+    /// Overlap δ = r_P + r_I − d (> 0 for a contact).
+    pub overlap: f64,
+    /// Unit normal from I towards P.
+    pub normal: Vec3,
+    /// Centre distance d.
+    pub distance: f64,
+    /// Relative velocity of P with respect to I at the contact point.
+    pub v_rel: Vec3,
+    /// Relative velocity of the centres, v_P − v_I (rotates the tangential spring).
+    pub v_centres: Vec3,
+    /// Relative angular velocity ω_P − ω_I.
+    pub w_rel: Vec3,
+    /// Effective radius r_P r_I / (r_P + r_I).
+    pub r_eff: f64,
+    /// Effective mass m_P m_I / (m_P + m_I).
+    pub m_eff: f64,
+}
+
+/// History a contact carries from step to step; forgotten when it opens.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Maximum overlap reached (Luding's δ_max), 0 for laws without plasticity.
+    pub max_overlap: f64,
+    /// Tangential (sliding) spring ξ.
+    pub sliding_spring: Vec3,
+    /// Rolling spring ξ_r.
+    pub rolling_spring: Vec3,
+}
+
+/// What a law returns for one contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForce {
+    /// Force on P at the contact point (the force on I is its negative).
+    pub force: Vec3,
+    /// Torque on P besides that of `force` about P's centre (rolling resistance); −torque on I.
+    pub torque: Vec3,
+    /// Signed normal force, positive when repulsive.
+    pub normal_force: f64,
+    /// Elastic energy stored in the contact's springs.
+    pub elastic_energy: f64,
+}
