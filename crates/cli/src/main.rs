@@ -1,13 +1,20 @@
-//! `smectite`: every user-facing command.
+//! `smectite`: every user-facing command. Each subcommand lives in its own
+//! module; this file only parses the command line and dispatches.
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
 
 /// Calibrate DEM models of active clays against compression data.
 #[derive(Parser)]
 #[command(name = "smectite", version, about)]
-struct Cli {}
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {}
 
 fn main() -> anyhow::Result<()> {
-    let _cli = Cli::parse();
-    Ok(())
+    let cli = Cli::parse();
+    match cli.command {}
 }
