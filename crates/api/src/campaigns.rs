@@ -1,0 +1,185 @@
+//! Campaign submission and status.
+
+use crate::ModelSpec;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use utoipa::ToSchema;
+
+/// How a free parameter is sampled between its bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Scale {
+    /// Uniform in the value.
+    #[default]
+    Linear,
+    /// Uniform in the logarithm (bounds must be positive).
+    Log,
+}
+
+/// A free parameter with its bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSpec {
+    /// The parameter name, as the model knows it.
+    pub name: String,
+    /// Lower bound (finite, below `hi`).
+    pub lo: f64,
+    /// Upper bound (finite, above `lo`).
+    pub hi: f64,
+    /// Sampling scale.
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+/// The observed curve the campaign calibrates against.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Abscissae (for the oedometer: vertical stress, Pa).
+    pub x: Vec<f64>,
+    /// Observed ordinates, as many as `x`.
+    pub y: Vec<f64>,
+}
+
+/// Filter settings; each one left out takes the filter's default.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    /// Parameter sets per iteration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples_per_iteration: Option<usize>,
+    /// Iteration limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_iterations: Option<usize>,
+    /// Target effective sample size, as a fraction of the samples.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ess_target: Option<f64>,
+    /// Convergence tolerance of the filter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+}
+
+/// `POST /api/v1/campaigns`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateCampaign {
+    /// A human-readable name (not empty).
+    pub name: String,
+    /// What each job runs.
+    pub model: ModelSpec,
+    /// The free parameters (at least one, distinct names).
+    pub parameters: Vec<ParameterSpec>,
+    /// Fixed parameters by name (disjoint from the free ones).
+    #[serde(default)]
+    pub fixed: BTreeMap<String, f64>,
+    /// The observed curve.
+    pub target: TargetSpec,
+    /// Filter settings.
+    #[serde(default)]
+    pub filter: FilterSpec,
+    /// The campaign seed: job seeds and the filter derive from it.
+    pub seed: u64,
+    /// Simulation failures allowed per job before it is marked failed.
+    #[serde(default = "default_max_attempts")]
+    pub max_attempts: u32,
+    /// Expired leases allowed per job before it is marked failed
+    /// (infrastructure retries, budgeted apart from `max_attempts`).
+    #[serde(default = "default_max_lease_expiries")]
+    pub max_lease_expiries: u32,
+    /// Lease length, seconds.
+    #[serde(default = "default_lease_seconds")]
+    pub lease_seconds: f64,
+}
+
+fn default_max_attempts() -> u32 {
+    3
+}
+
+fn default_max_lease_expiries() -> u32 {
+    10
+}
+
+fn default_lease_seconds() -> f64 {
+    300.0
+}
+
+/// Where a campaign stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CampaignStatus {
+    /// Jobs are being handed out.
+    Running,
+    /// The filter reported convergence.
+    Converged,
+    /// The iteration limit was reached.
+    Finished,
+    /// Stopped by a user; `resume` continues it.
+    Cancelled,
+    /// The filter could not go on (see `stop_reason`).
+    Failed,
+}
+
+impl CampaignStatus {
+    /// The name used in JSON and in the database.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Converged => "converged",
+            Self::Finished => "finished",
+            Self::Cancelled => "cancelled",
+            Self::Failed => "failed",
+        }
+    }
+
+    /// The inverse of [`CampaignStatus::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        [
+            Self::Running,
+            Self::Converged,
+            Self::Finished,
+            Self::Cancelled,
+            Self::Failed,
+        ]
+        .into_iter()
+        .find(|v| v.as_str() == s)
+    }
+}
+
+/// Jobs of one iteration (or campaign) by state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+pub struct JobCounts {
+    /// Waiting for a worker.
+    pub queued: i64,
+    /// Held by a worker.
+    pub leased: i64,
+    /// With an accepted result.
+    pub done: i64,
+    /// Out of attempts.
+    pub failed: i64,
+}
+
+/// `GET /api/v1/campaigns` items and `GET /api/v1/campaigns/{id}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct CampaignView {
+    /// The campaign id.
+    pub id: i64,
+    /// Its name.
+    pub name: String,
+    /// Where it stands.
+    pub status: CampaignStatus,
+    /// The current (or last) iteration, from 0.
+    pub iteration: i64,
+    /// Jobs of the current iteration by state.
+    pub jobs: JobCounts,
+    /// Jobs of all iterations by state.
+    pub jobs_total: JobCounts,
+    /// Why it stopped, once it has.
+    pub stop_reason: Option<String>,
+    /// Estimated seconds to the iteration limit at the recent result rate
+    /// (absent while no rate is known or once stopped).
+    pub eta_s: Option<f64>,
+    /// Created (Unix seconds).
+    pub created_at: f64,
+    /// What was submitted.
+    pub spec: CreateCampaign,
+}

@@ -1,0 +1,70 @@
+//! Read-side views: iterations, samples, posteriors.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use utoipa::ToSchema;
+
+/// One iteration of a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct IterationView {
+    /// The iteration number, from 0.
+    pub iteration: i64,
+    /// Its jobs by state.
+    pub jobs: crate::JobCounts,
+    /// When its jobs were enqueued (Unix seconds).
+    pub started_at: f64,
+    /// When the filter consumed its results.
+    pub finished_at: Option<f64>,
+    /// `finished_at - started_at`.
+    pub duration_s: Option<f64>,
+    /// The posterior after this iteration, once finished.
+    pub posterior: Option<PosteriorView>,
+}
+
+/// One parameter set of an iteration and what became of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SampleView {
+    /// The job that ran it.
+    pub job_id: i64,
+    /// Its position in the iteration.
+    pub index: i64,
+    /// `queued`, `leased`, `done` or `failed`.
+    pub state: String,
+    /// Free and fixed parameters merged.
+    pub parameters: BTreeMap<String, f64>,
+    /// The job seed.
+    pub seed: u64,
+    /// Leases handed out so far.
+    pub attempts: i64,
+    /// Simulation failures so far.
+    pub failures: i64,
+    /// Leases that expired so far.
+    pub lease_expiries: i64,
+    /// The last simulation error.
+    pub last_error: Option<String>,
+    /// The posterior weight after this iteration, once computed.
+    pub weight: Option<f64>,
+}
+
+/// A posterior summary: the filter's, as stored after an iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct PosteriorView {
+    /// The iteration after which it was computed.
+    pub iteration: i64,
+    /// Free parameter names, in order.
+    pub names: Vec<String>,
+    /// Posterior mean per parameter.
+    pub mean: Vec<f64>,
+    /// Posterior standard deviation per parameter.
+    pub std: Vec<f64>,
+    /// Posterior covariance.
+    pub covariance: Vec<Vec<f64>>,
+    /// 95 % credible interval per parameter, `[lo, hi]`.
+    pub credible_intervals: Vec<[f64; 2]>,
+    /// The most probable parameter set.
+    pub most_probable: Vec<f64>,
+    /// Effective sample size.
+    pub ess: f64,
+    /// The likelihood width chosen.
+    pub sigma: f64,
+}

@@ -1,0 +1,173 @@
+//! The worker endpoints: register, lease, heartbeat, result, failure, release.
+
+use crate::{Curve, Diagnostics, ModelSpec};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use utoipa::ToSchema;
+
+/// `POST /api/v1/workers`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RegisterWorker {
+    /// A human-readable name.
+    pub name: String,
+    /// The host the worker runs on.
+    pub host: String,
+    /// How many jobs it runs at once.
+    pub slots: u32,
+    /// Free-form labels, e.g. `slurm_job_id`, `slurm_array_task_id`.
+    #[serde(default)]
+    pub labels: BTreeMap<String, String>,
+}
+
+/// 201 reply to [`RegisterWorker`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct WorkerRegistered {
+    /// The id to quote in every later worker request.
+    pub worker_id: i64,
+}
+
+/// `POST /api/v1/leases`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LeaseRequest {
+    /// The registered worker asking.
+    pub worker_id: i64,
+    /// At most this many jobs (1 to 1000).
+    pub max_jobs: u32,
+}
+
+/// One leased job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct LeasedJob {
+    /// The job.
+    pub job_id: i64,
+    /// The attempt number of this lease (1 for the first); quote it back.
+    pub attempt: i64,
+    /// The campaign the job belongs to.
+    pub campaign_id: i64,
+    /// The iteration of the filter (0 for the first).
+    pub iteration: i64,
+    /// The position of the parameter set in its iteration.
+    pub index: i64,
+    /// What to run.
+    pub model: ModelSpec,
+    /// Free and fixed parameters merged, by name.
+    pub parameters: BTreeMap<String, f64>,
+    /// The job's seed, derived from (campaign seed, iteration, index).
+    pub seed: u64,
+    /// The lease length: heartbeat well within it.
+    pub lease_seconds: f64,
+    /// When the lease runs out unless renewed (Unix seconds).
+    pub lease_expires_at: f64,
+}
+
+/// Reply to [`LeaseRequest`]; `jobs` is empty when there is no work.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct LeaseResponse {
+    /// The jobs now leased to the worker.
+    pub jobs: Vec<LeasedJob>,
+    /// When `jobs` is empty: how long to wait before asking again.
+    pub retry_after_s: f64,
+}
+
+/// `POST /api/v1/jobs/{job_id}/heartbeat` and `/release`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LeaseRef {
+    /// The worker holding the lease.
+    pub worker_id: i64,
+    /// The attempt number it was given.
+    pub attempt: i64,
+}
+
+/// Reply to a heartbeat: the renewed expiry (409 if the lease is gone).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct HeartbeatResponse {
+    /// The new expiry (Unix seconds).
+    pub lease_expires_at: f64,
+}
+
+/// `POST /api/v1/jobs/{job_id}/result`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JobResult {
+    /// The worker that ran the job.
+    pub worker_id: i64,
+    /// The attempt it was given.
+    pub attempt: i64,
+    /// The simulated curve.
+    pub curve: Curve,
+    /// How the run went.
+    pub diagnostics: Diagnostics,
+}
+
+/// How a posted result was taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ResultStatus {
+    /// Stored as the job's result.
+    Accepted,
+    /// This (job, attempt) had already been accepted; nothing changed.
+    Duplicate,
+    /// The attempt no longer holds the job (its lease expired, or another
+    /// attempt finished first); recorded as stale, not as a result.
+    Stale,
+}
+
+/// Reply to [`JobResult`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ResultResponse {
+    /// How the result was taken.
+    pub status: ResultStatus,
+}
+
+/// `POST /api/v1/jobs/{job_id}/failure`: the simulation itself failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JobFailure {
+    /// The worker that ran the job.
+    pub worker_id: i64,
+    /// The attempt it was given.
+    pub attempt: i64,
+    /// What went wrong (kept as the job's last error).
+    pub error: String,
+}
+
+/// What a reported failure did to the job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureStatus {
+    /// Back in the queue for another attempt.
+    Requeued,
+    /// Out of attempts: the job is failed and its iteration goes on without it.
+    Failed,
+    /// The attempt no longer holds the job; nothing changed.
+    Stale,
+}
+
+/// Reply to [`JobFailure`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct FailureResponse {
+    /// What happened to the job.
+    pub status: FailureStatus,
+    /// Whether the job will run again.
+    pub will_retry: bool,
+}
+
+/// What a release did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReleaseStatus {
+    /// Back in the queue; no attempt was counted against the job.
+    Released,
+    /// The attempt no longer holds the job; nothing changed.
+    Stale,
+}
+
+/// Reply to a release.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ReleaseResponse {
+    /// What happened to the job.
+    pub status: ReleaseStatus,
+}

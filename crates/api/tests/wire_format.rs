@@ -1,0 +1,59 @@
+//! The JSON spelling of the contract, as the worker and the server rely on it.
+
+use smectite_api::{CreateCampaign, LeaseResponse, ModelSpec, ResultStatus};
+
+#[test]
+fn model_kinds_are_tagged_by_kind() {
+    let synthetic: ModelSpec = serde_json::from_str(r#"{"kind":"synthetic"}"#).unwrap();
+    assert_eq!(synthetic, ModelSpec::Synthetic {});
+    let command: ModelSpec = serde_json::from_str(
+        r#"{"kind":"command","program":"sim","args":["--k1","{k1}","--out","{out}"],
+            "x_column":"sigma_zz_pa","y_column":"e"}"#,
+    )
+    .unwrap();
+    match command {
+        ModelSpec::Command {
+            program,
+            args,
+            timeout_s,
+            ..
+        } => {
+            assert_eq!(program, "sim");
+            assert_eq!(args.len(), 4);
+            assert_eq!(timeout_s, 600, "timeout_s defaults to 600 s");
+        }
+        other => panic!("expected a command model, got {other:?}"),
+    }
+}
+
+#[test]
+fn unknown_fields_and_kinds_are_rejected() {
+    let err = serde_json::from_str::<ModelSpec>(r#"{"kind":"lammps"}"#).unwrap_err();
+    assert!(err.to_string().contains("lammps"), "{err}");
+    let err = serde_json::from_str::<ModelSpec>(r#"{"kind":"synthetic","extra":1}"#).unwrap_err();
+    assert!(err.to_string().contains("extra"), "{err}");
+}
+
+#[test]
+fn campaign_defaults_fill_in() {
+    let c: CreateCampaign = serde_json::from_str(
+        r#"{"name":"c","model":{"kind":"synthetic"},
+            "parameters":[{"name":"k1","lo":1,"hi":2}],
+            "target":{"x":[1],"y":[2]},"seed":7}"#,
+    )
+    .unwrap();
+    assert_eq!(c.max_attempts, 3);
+    assert_eq!(c.lease_seconds, 300.0);
+    assert!(c.fixed.is_empty());
+    assert_eq!(c.filter.samples_per_iteration, None);
+}
+
+#[test]
+fn statuses_are_snake_case_strings() {
+    assert_eq!(
+        serde_json::to_string(&ResultStatus::Duplicate).unwrap(),
+        r#""duplicate""#
+    );
+    let empty: LeaseResponse = serde_json::from_str(r#"{"jobs":[],"retry_after_s":2.0}"#).unwrap();
+    assert!(empty.jobs.is_empty());
+}
