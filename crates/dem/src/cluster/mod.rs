@@ -1,0 +1,3 @@
+//! Clusters of glued spheres, the clay aggregates of thesis chapter 3.
+
+pub mod relations;

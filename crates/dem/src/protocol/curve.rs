@@ -1,0 +1,169 @@
+//! The recorded history of a protocol run and its CSV and JSON writers.
+//! Other tools read `curve.csv` by column name, so the names are fixed.
+
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// One sample of the run, taken every `sample_every` steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurveRecord {
+    /// Name of the stage this sample belongs to.
+    pub stage: String,
+    /// Step counted from the start of the protocol.
+    pub step: u64,
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// Total void ratio e = V_box/V_solid − 1.
+    pub e: f64,
+    /// Macro void ratio e_M (between clusters), cluster volumes by eq. 3.1.
+    pub e_macro: f64,
+    /// Micro void ratio e_m (inside clusters), cluster volumes by eq. 3.1.
+    pub e_micro: f64,
+    /// Micro void ratio with cluster volumes from their gyration ellipsoids.
+    pub e_micro_gyration: f64,
+    /// Contact plus kinetic stress σ_xx [Pa], compressive positive.
+    pub sigma_xx_pa: f64,
+    /// σ_yy [Pa].
+    pub sigma_yy_pa: f64,
+    /// σ_zz [Pa].
+    pub sigma_zz_pa: f64,
+    /// Mean stress tr σ/3 [Pa].
+    pub sigma_mean_pa: f64,
+    /// Kinetic over elastic energy K/U.
+    pub ke_over_ue: f64,
+    /// Inertia number I = 2 r |ε̇| / sqrt(σ_zz/ρ) (thesis §3.2.2).
+    pub inertia_number: f64,
+    /// Mean number of contacts per particle.
+    pub coordination: f64,
+}
+
+/// A whole recorded run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    /// Samples in step order.
+    pub records: Vec<CurveRecord>,
+}
+
+/// Name of the oedometric stage, the one compared with experiments.
+pub const UNIAXIAL_STAGE: &str = "uniaxial";
+
+impl Curve {
+    /// The samples of one stage.
+    pub fn stage<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a CurveRecord> + 'a {
+        self.records.iter().filter(move |r| r.stage == name)
+    }
+
+    /// Writes one row per record with a header of the field names.
+    pub fn write_csv(&self, out: impl Write) -> csv::Result<()> {
+        let mut writer = csv::Writer::from_writer(out);
+        for record in &self.records {
+            writer.serialize(record)?;
+        }
+        writer.flush()?;
+        Ok(())
+    }
+
+    /// Reads a curve written by [`Curve::write_csv`].
+    pub fn read_csv(input: impl std::io::Read) -> csv::Result<Curve> {
+        let records = csv::Reader::from_reader(input)
+            .deserialize()
+            .collect::<csv::Result<Vec<CurveRecord>>>()?;
+        Ok(Curve { records })
+    }
+
+    /// Writes `curve.csv` and `curve.json` into `dir`.
+    pub fn write_files(&self, dir: &Path) -> std::io::Result<()> {
+        let csv_file = std::fs::File::create(dir.join("curve.csv"))?;
+        self.write_csv(std::io::BufWriter::new(csv_file))
+            .map_err(std::io::Error::other)?;
+        let json_file = std::fs::File::create(dir.join("curve.json"))?;
+        serde_json::to_writer(std::io::BufWriter::new(json_file), self)
+            .map_err(std::io::Error::other)
+    }
+
+    /// Void ratio of the given stage at σ_zz = `sigma_pa`, linearly
+    /// interpolated between the first pair of samples that brackets it.
+    pub fn void_ratio_at_sigma_zz(&self, stage: &str, sigma_pa: f64) -> Option<f64> {
+        let records: Vec<&CurveRecord> = self.stage(stage).collect();
+        records.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (lo, hi) = (
+                a.sigma_zz_pa.min(b.sigma_zz_pa),
+                a.sigma_zz_pa.max(b.sigma_zz_pa),
+            );
+            (lo <= sigma_pa && sigma_pa <= hi && hi > lo).then(|| {
+                a.e + (b.e - a.e) * (sigma_pa - a.sigma_zz_pa) / (b.sigma_zz_pa - a.sigma_zz_pa)
+            })
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(stage: &str, step: u64, e: f64, sigma_zz: f64) -> CurveRecord {
+        CurveRecord {
+            stage: stage.into(),
+            step,
+            time_s: step as f64 * 1e-9,
+            e,
+            e_macro: e / 2.0,
+            e_micro: 0.3,
+            e_micro_gyration: 0.31,
+            sigma_xx_pa: 1.0,
+            sigma_yy_pa: 2.0,
+            sigma_zz_pa: sigma_zz,
+            sigma_mean_pa: (3.0 + sigma_zz) / 3.0,
+            ke_over_ue: 1e-6,
+            inertia_number: 1e-4,
+            coordination: 5.5,
+        }
+    }
+
+    #[test]
+    fn csv_has_the_columns_other_tools_read_and_round_trips() {
+        let curve = Curve {
+            records: vec![
+                record("isotropic", 10, 1.0, 100.0),
+                record(UNIAXIAL_STAGE, 20, 0.9, 200.0),
+            ],
+        };
+        let mut bytes = Vec::new();
+        curve.write_csv(&mut bytes).unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        for column in [
+            "stage",
+            "step",
+            "e",
+            "e_macro",
+            "e_micro",
+            "sigma_xx_pa",
+            "sigma_yy_pa",
+            "sigma_zz_pa",
+            "ke_over_ue",
+            "inertia_number",
+            "coordination",
+        ] {
+            assert!(header.contains(&column), "missing column {column}");
+        }
+        assert_eq!(text.lines().count(), 3);
+        assert_eq!(Curve::read_csv(bytes.as_slice()).unwrap(), curve);
+    }
+
+    #[test]
+    fn void_ratio_is_interpolated_inside_the_stage_only() {
+        let curve = Curve {
+            records: vec![
+                record("compaction", 1, 0.5, 150.0),
+                record(UNIAXIAL_STAGE, 2, 1.0, 100.0),
+                record(UNIAXIAL_STAGE, 3, 0.8, 300.0),
+            ],
+        };
+        let e = curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 150.0).unwrap();
+        assert!((e - 0.95).abs() < 1e-12);
+        assert_eq!(curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 400.0), None);
+    }
+}

@@ -1,0 +1,166 @@
+//! Model parameters of the two samples of thesis chapter 4 and the contact
+//! stiffnesses they imply (`calibrated_dual_porosity.json`, relations).
+
+use serde::{Deserialize, Serialize};
+
+/// Calibration parameters of the dual-porosity model (thesis §4.3, table 4.5).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DualPorosityParameters {
+    /// Intra-cluster loading stiffness k1 [N/m].
+    pub k1_n_per_m: f64,
+    /// Relative cohesive stiffness kc/k2 inside clusters.
+    pub rk_c: f64,
+    /// Relative tangential stiffness kt/k1 inside clusters.
+    pub rk_t: f64,
+    /// Sliding friction coefficient inside clusters.
+    pub mu: f64,
+    /// Size dispersity D_s = r_max/r_min of the particles (≥ 1).
+    pub size_dispersity: f64,
+    /// Penetration depth max δ0 of the intra-cluster law (relative to 2 R_eff).
+    pub penetration_depth_max: f64,
+    /// Mean particle radius r [m].
+    pub particle_radius_m: f64,
+    /// Particle density [kg/m³].
+    pub density_kg_per_m3: f64,
+    /// Normal restitution coefficient used to set the contact damping.
+    pub restitution: f64,
+}
+
+/// Calibration parameters of the single-porosity model (thesis §4.2): plain spheres, one per aggregate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SinglePorosityParameters {
+    /// Loading stiffness k1 = k2 [N/m]; no cohesion and no plasticity.
+    pub k1_n_per_m: f64,
+    /// Relative tangential stiffness kt/k1.
+    pub rk_t: f64,
+    /// Sliding friction coefficient.
+    pub mu: f64,
+    /// Size dispersity D_s = r_max/r_min (≥ 1).
+    pub size_dispersity: f64,
+    /// Mean particle (aggregate) radius [m].
+    pub particle_radius_m: f64,
+    /// Particle density [kg/m³].
+    pub density_kg_per_m3: f64,
+    /// Normal restitution coefficient used to set the contact damping.
+    pub restitution: f64,
+}
+
+/// The model a protocol job simulates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case")]
+pub enum ModelParameters {
+    /// Clusters of glued spheres (thesis §4.3).
+    DualPorosity(DualPorosityParameters),
+    /// One sphere per aggregate (thesis §4.2).
+    SinglePorosity(SinglePorosityParameters),
+}
+
+/// Stiffnesses of the dual-porosity model derived from its parameters [N/m].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DualPorosityStiffness {
+    /// Intra-cluster loading stiffness k1.
+    pub k1_intra: f64,
+    /// Intra-cluster maximum unloading stiffness k2 = 5 k1.
+    pub k2_intra: f64,
+    /// Intra-cluster cohesive stiffness kc = rk_c k2.
+    pub kc_intra: f64,
+    /// Intra-cluster tangential stiffness kt = rk_t k1.
+    pub kt_intra: f64,
+    /// Inter-cluster stiffness k1 = k2 = 5 k2_intra (no cohesion, friction or plasticity).
+    pub k_inter: f64,
+}
+
+/// Ratio k2/k1 inside clusters (thesis §4.3).
+pub const K2_OVER_K1: f64 = 5.0;
+/// Ratio of the inter-cluster stiffness to the intra-cluster k2 (thesis §4.3).
+pub const K_INTER_OVER_K2_INTRA: f64 = 5.0;
+
+impl DualPorosityParameters {
+    /// The stiffness relations of thesis §4.3.
+    pub fn stiffness(&self) -> DualPorosityStiffness {
+        let k1 = self.k1_n_per_m;
+        let k2 = K2_OVER_K1 * k1;
+        DualPorosityStiffness {
+            k1_intra: k1,
+            k2_intra: k2,
+            kc_intra: self.rk_c * k2,
+            kt_intra: self.rk_t * k1,
+            k_inter: K_INTER_OVER_K2_INTRA * k2,
+        }
+    }
+
+    /// Table 4.5 (distilled water): k1 = 327 N/m, rk_c = 0.019, rk_t = 0.48, μ = 0.12,
+    /// D_s = 1.2, δ0 = 0.123 as the thesis states it, r = 13.4 µm.
+    pub fn thesis_water() -> Self {
+        Self {
+            k1_n_per_m: 327.0,
+            rk_c: 0.019,
+            rk_t: 0.480,
+            mu: 0.120,
+            size_dispersity: 1.2,
+            penetration_depth_max: 0.123,
+            particle_radius_m: 13.4e-6,
+            density_kg_per_m3: CLAY_DENSITY,
+            restitution: DEFAULT_RESTITUTION,
+        }
+    }
+
+    /// §4.4 (5.5 M NaCl): table 4.5 with δ0 = 0.251 and nothing else changed.
+    pub fn thesis_nacl() -> Self {
+        Self {
+            penetration_depth_max: 0.251,
+            ..Self::thesis_water()
+        }
+    }
+}
+
+impl SinglePorosityParameters {
+    /// §4.2: k1 in the thesis's final range (1–2 kN/m), rk_t = 0.5, μ = 0.1, D_s = 1.2, r = 55 µm.
+    pub fn thesis() -> Self {
+        Self {
+            k1_n_per_m: 1500.0,
+            rk_t: 0.5,
+            mu: 0.1,
+            size_dispersity: 1.2,
+            particle_radius_m: 55e-6,
+            density_kg_per_m3: CLAY_DENSITY,
+            restitution: DEFAULT_RESTITUTION,
+        }
+    }
+}
+
+/// Density of the clay solids [kg/m³]; the thesis gives none, this is the usual smectite grain density.
+pub const CLAY_DENSITY: f64 = 2700.0;
+/// Restitution used when none is given; the thesis gives none, quasi-static results must not depend on it.
+pub const DEFAULT_RESTITUTION: f64 = 0.5;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stiffness_relations_reproduce_table_4_5() {
+        // Table 4.5 lists k1 = 327, k2 = 1637, kc = 30, kt = 157, k1_inter = 8185 N/m.
+        // Its entries were rounded independently (5 × 327 = 1635), so k2 and
+        // k_inter are compared to 0.2 %, and kc (0.019 × 1637 = 31.1 printed as 30) to 4 %.
+        let s = DualPorosityParameters::thesis_water().stiffness();
+        assert!((s.k2_intra / 1637.0 - 1.0).abs() < 0.002);
+        assert!((s.kc_intra / 30.0 - 1.0).abs() < 0.04);
+        assert!((s.kt_intra / 157.0 - 1.0).abs() < 0.002);
+        assert!((s.k_inter / 8185.0 - 1.0).abs() < 0.002);
+    }
+
+    #[test]
+    fn nacl_differs_from_water_only_in_penetration_depth() {
+        let water = DualPorosityParameters::thesis_water();
+        let nacl = DualPorosityParameters::thesis_nacl();
+        assert_eq!(nacl.penetration_depth_max, 0.251);
+        assert_eq!(
+            DualPorosityParameters {
+                penetration_depth_max: water.penetration_depth_max,
+                ..nacl
+            },
+            water
+        );
+    }
+}
