@@ -6,6 +6,32 @@
 //! engine applies the opposite force to I and the torques from the contact
 //! point `c = x_P - (r_P - δ/2) n`.
 
+mod collision;
+mod coulomb;
+mod damping;
+mod error;
+mod hysteretic;
+mod law;
+mod linear;
+mod rolling;
+mod sliding;
+mod spring;
+mod table;
+
+pub use collision::{
+    STEPS_PER_COLLISION, collision_time, damping_for_restitution, recommended_time_step,
+    restitution, stiffness_and_damping,
+};
+pub use damping::Damping;
+pub use error::LawError;
+pub use hysteretic::{HystereticNormal, HystereticParams};
+pub use law::{ContactLaw, NormalLaw};
+pub use linear::{LinearNormal, LinearParams};
+pub use rolling::{RollingParams, RollingResistance};
+pub use sliding::{SlidingFriction, SlidingParams};
+pub use spring::SpringRotation;
+pub use table::{ContactLaws, PairLaw};
+
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 

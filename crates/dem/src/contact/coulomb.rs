@@ -1,0 +1,26 @@
+//! The Coulomb cone shared by the sliding and rolling springs.
+
+use crate::Vec3;
+
+/// Spring-dashpot force `-k ξ - c v` limited by a Coulomb cone: above the
+/// static limit it is scaled to the dynamic limit and the spring is reset to
+/// match it, ξ = −(F + c v)/k (MercuryDPM §2.3/2.4, LAMMPS for c = 0).
+/// `stiffness` must be > 0.
+#[inline]
+pub(crate) fn limited_spring_force(
+    spring: &mut Vec3,
+    rate: Vec3,
+    stiffness: f64,
+    damping: f64,
+    static_limit: f64,
+    dynamic_limit: f64,
+) -> Vec3 {
+    let mut force = *spring * (-stiffness) - rate * damping;
+    let magnitude_sq = force.norm_squared();
+    if magnitude_sq > static_limit * static_limit {
+        // magnitude_sq > 0 here, so the division is safe.
+        force *= dynamic_limit / magnitude_sq.sqrt();
+        *spring = -(force + rate * damping) / stiffness;
+    }
+    force
+}

@@ -1,0 +1,184 @@
+//! A complete contact law: a normal force plus optional sliding friction and
+//! rolling resistance, evaluated per contact in the engine's force loop.
+
+use super::collision;
+use super::error::LawError;
+use super::hysteretic::HystereticNormal;
+use super::linear::LinearNormal;
+use super::rolling::RollingResistance;
+use super::sliding::SlidingFriction;
+use super::spring::SpringRotation;
+use super::{ContactForce, ContactHistory, PairKinematics};
+use crate::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// The normal force of a contact law.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum NormalLaw {
+    /// Linear spring-dashpot (eq. 2.3).
+    Linear(LinearNormal),
+    /// Luding's adhesive elasto-plastic hysteretic force (eq. 2.7).
+    Hysteretic(HystereticNormal),
+}
+
+impl From<LinearNormal> for NormalLaw {
+    fn from(law: LinearNormal) -> Self {
+        Self::Linear(law)
+    }
+}
+
+impl From<HystereticNormal> for NormalLaw {
+    fn from(law: HystereticNormal) -> Self {
+        Self::Hysteretic(law)
+    }
+}
+
+/// Normal force plus optional sliding friction and rolling resistance. Every
+/// part is validated when built, so any combination is a valid law.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLaw {
+    /// The normal force.
+    pub normal: NormalLaw,
+    /// Sliding friction (frictionless if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sliding: Option<SlidingFriction>,
+    /// Rolling resistance (none if absent, the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling: Option<RollingResistance>,
+    /// How the sliding and rolling springs follow the turning normal.
+    #[serde(default)]
+    pub spring_rotation: SpringRotation,
+}
+
+impl ContactLaw {
+    /// A frictionless law with the given normal force.
+    pub fn new(normal: impl Into<NormalLaw>) -> Self {
+        Self {
+            normal: normal.into(),
+            sliding: None,
+            rolling: None,
+            spring_rotation: SpringRotation::default(),
+        }
+    }
+
+    /// The law with sliding friction added.
+    pub fn with_sliding(self, sliding: SlidingFriction) -> Self {
+        Self {
+            sliding: Some(sliding),
+            ..self
+        }
+    }
+
+    /// The law with rolling resistance added.
+    pub fn with_rolling(self, rolling: RollingResistance) -> Self {
+        Self {
+            rolling: Some(rolling),
+            ..self
+        }
+    }
+
+    /// The law with the given spring rotation scheme.
+    pub fn with_spring_rotation(self, spring_rotation: SpringRotation) -> Self {
+        Self {
+            spring_rotation,
+            ..self
+        }
+    }
+
+    /// Force on P (and extra torque) for one contact at this step; advances
+    /// the contact's history. Zero, with the history untouched, unless the
+    /// overlap is > 0 (laws act only in contact, as in MercuryDPM).
+    #[inline]
+    pub fn force(&self, kin: &PairKinematics, hist: &mut ContactHistory, dt: f64) -> ContactForce {
+        let overlap = kin.overlap;
+        if overlap <= 0.0 {
+            return ContactForce::default();
+        }
+        let n = kin.normal;
+        let v_n = kin.v_rel.dot(&n);
+        let (normal_force, mut elastic_energy) = match &self.normal {
+            NormalLaw::Linear(law) => (
+                law.force(overlap, v_n, kin.m_eff),
+                law.elastic_energy(overlap),
+            ),
+            NormalLaw::Hysteretic(law) => (
+                law.force(overlap, v_n, kin.r_eff, kin.m_eff, &mut hist.max_overlap),
+                law.elastic_energy(overlap),
+            ),
+        };
+        let mut force = n * normal_force;
+        let mut torque = Vec3::zeros();
+        // Friction uses |f_n|, so adhesive contacts have a friction cone too;
+        // without a normal force there is no friction and the springs stay as
+        // they are (MercuryDPM §2.3).
+        let limit = normal_force.abs();
+        if limit > 0.0 {
+            if let Some(sliding) = &self.sliding {
+                let v_t = kin.v_rel - n * v_n;
+                let (f_t, energy) = sliding.force(
+                    kin,
+                    v_t,
+                    limit,
+                    &mut hist.sliding_spring,
+                    self.spring_rotation,
+                    dt,
+                );
+                force += f_t;
+                elastic_energy += energy;
+            }
+            if let Some(rolling) = &self.rolling {
+                let (t_r, energy) = rolling.torque(
+                    kin,
+                    limit,
+                    &mut hist.rolling_spring,
+                    self.spring_rotation,
+                    dt,
+                );
+                torque = t_r;
+                elastic_energy += energy;
+            }
+        }
+        ContactForce {
+            force,
+            torque,
+            normal_force,
+            elastic_energy,
+        }
+    }
+
+    /// The hysteretic law's penetration depth max φ, changed at run time.
+    pub fn set_penetration_depth_max(&mut self, phi: f64) -> Result<(), LawError> {
+        match &mut self.normal {
+            NormalLaw::Hysteretic(law) => law.set_penetration_depth_max(phi),
+            NormalLaw::Linear(_) => Err(LawError::NotHysteretic),
+        }
+    }
+
+    /// The stiffest normal spring the law can show (k, or k2* for the
+    /// hysteretic law): it sets the shortest collision time.
+    pub fn max_normal_stiffness(&self) -> f64 {
+        match &self.normal {
+            NormalLaw::Linear(law) => law.params().stiffness,
+            NormalLaw::Hysteretic(law) => law.max_stiffness(),
+        }
+    }
+
+    /// The shortest collision time of a contact of effective mass `m_eff`:
+    /// eq. 2.4 with the stiffest normal spring and the normal damping.
+    pub fn min_collision_time(&self, m_eff: f64) -> Result<f64, LawError> {
+        let damping = match &self.normal {
+            NormalLaw::Linear(law) => law.params().damping,
+            NormalLaw::Hysteretic(law) => law.params().damping,
+        };
+        collision::collision_time(self.max_normal_stiffness(), damping, m_eff)
+    }
+
+    /// The recommended time step for contacts of effective mass `m_eff`:
+    /// the shortest collision time over 50 (MercuryDPM's `computeTimeStep`).
+    pub fn recommended_time_step(&self, m_eff: f64) -> Result<f64, LawError> {
+        self.min_collision_time(m_eff)
+            .map(collision::recommended_time_step)
+    }
+}

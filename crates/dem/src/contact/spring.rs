@@ -1,0 +1,36 @@
+//! How the tangential springs (sliding, rolling) follow the turning contact.
+
+use super::PairKinematics;
+use crate::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// How a tangential spring ξ is advanced by its rate ξ̇ over one step, while
+/// the contact normal turns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpringRotation {
+    /// MercuryDPM (§2.3): ξ += [ξ̇ − (ξ·(v_P − v_I)/d) n] dt, a first-order
+    /// rotation with the normal and no explicit projection.
+    #[default]
+    FirstOrder,
+    /// LAMMPS `gran/hooke/history` and LIGGGHTS: ξ += ξ̇ dt, then ξ is
+    /// projected onto the tangent plane, ξ −= (ξ·n) n.
+    Projection,
+}
+
+impl SpringRotation {
+    /// Advances `spring` by `rate` over `dt` for the contact `kin`.
+    #[inline]
+    pub(crate) fn advance(self, spring: &mut Vec3, rate: Vec3, kin: &PairKinematics, dt: f64) {
+        let n = kin.normal;
+        match self {
+            Self::FirstOrder => {
+                *spring += (rate - n * (spring.dot(&kin.v_centres) / kin.distance)) * dt;
+            }
+            Self::Projection => {
+                *spring += rate * dt;
+                *spring -= n * spring.dot(&n);
+            }
+        }
+    }
+}
