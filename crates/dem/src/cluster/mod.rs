@@ -1,3 +1,4 @@
 //! Clusters of glued spheres, the clay aggregates of thesis chapter 3.
 
+pub mod geometry;
 pub mod relations;
