@@ -1,1 +1,25 @@
-//! The iterative Bayesian filter: quasi-random designs, likelihoods, posterior weights, Gaussian-mixture resampling. Pure maths, no I/O.
+//! The iterative Bayesian filter of smectite: quasi-random designs, likelihoods along a
+//! curve, posterior weights pooled over every iteration, Gaussian-mixture resampling.
+//! Pure maths, no I/O, no async: a campaign is a serialisable [`FilterState`] advanced by
+//! [`start`] and [`next_iteration`], each a pure function of its inputs and the seed.
+
+mod curve;
+mod error;
+mod filter;
+pub mod mixture;
+mod params;
+mod posterior;
+mod qmc;
+mod settings;
+pub mod synthetic;
+mod weights;
+
+pub use curve::{SimCurve, Target, misfit, relative_residuals};
+pub use error::CalibError;
+pub use filter::{
+    FilterState, IterationOutcome, Next, Pending, Proposal, ProposalInfo, ProposalKind, Sample,
+    StopReason, extend, next_iteration, posterior_of, start,
+};
+pub use params::{Parameter, Scale};
+pub use posterior::PosteriorSummary;
+pub use settings::{FilterSettings, SigmaRule, StopRule, Weighting};

@@ -1,0 +1,252 @@
+//! Observed and simulated curves, and the misfit of one against the other.
+//!
+//! Curves are compared at the observed abscissae, interpolating the simulated curve linearly
+//! in ln x. An observed point outside the simulated range (a run that stopped short, or
+//! started late) is *missing*; it is scored, never dropped: its residual is the larger of
+//! (a) the residual of the nearest simulated value held flat and (b) the largest residual
+//! among the covered points. A run that stops short therefore never scores better than its
+//! worst covered point.
+
+use serde::{Deserialize, Serialize};
+
+use crate::CalibError;
+
+/// The observed curve, e.g. vertical stress (Pa) → void ratio.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Target {
+    /// Abscissae: positive, strictly increasing.
+    pub x: Vec<f64>,
+    /// Observations: finite, non-zero (residuals are relative to them).
+    pub y: Vec<f64>,
+}
+
+/// A simulated curve at any abscissae (unsorted and non-positive x are tolerated).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimCurve {
+    /// Abscissae, same units as the target's.
+    pub x: Vec<f64>,
+    /// Simulated values.
+    pub y: Vec<f64>,
+}
+
+impl Target {
+    /// Checks lengths, positivity and ordering.
+    pub fn validate(&self) -> Result<(), CalibError> {
+        let fail = |field: &str, problem: String| {
+            Err(CalibError::Curve {
+                field: field.into(),
+                problem,
+            })
+        };
+        if self.x.is_empty() {
+            return fail(
+                "target.x",
+                "empty; expected at least one observed point".into(),
+            );
+        }
+        if self.x.len() != self.y.len() {
+            return fail(
+                "target.y",
+                format!("{} values for {} abscissae", self.y.len(), self.x.len()),
+            );
+        }
+        if let Some(i) = self.x.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return fail(
+                "target.x",
+                format!(
+                    "x[{i}] = {}; expected positive finite (log x interpolation)",
+                    self.x[i]
+                ),
+            );
+        }
+        if let Some(i) = self.x.windows(2).position(|w| w[1] <= w[0]) {
+            return fail(
+                "target.x",
+                format!(
+                    "x[{}] = {} does not increase; expected strictly increasing",
+                    i + 1,
+                    self.x[i + 1]
+                ),
+            );
+        }
+        if let Some(i) = self.y.iter().position(|v| !(v.is_finite() && *v != 0.0)) {
+            return fail(
+                "target.y",
+                format!(
+                    "y[{i}] = {}; expected finite and non-zero (relative residuals)",
+                    self.y[i]
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The relative residuals `(y_sim − y_obs) / |y_obs|` at every observed point, with missing
+/// points scored as the module documentation states. `None` when the curve has no usable
+/// point (every x ≤ 0) or a non-finite value: such a curve is treated as a failed run.
+pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
+    if sim.x.len() != sim.y.len() || sim.x.iter().chain(&sim.y).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut pts: Vec<(f64, f64)> = sim
+        .x
+        .iter()
+        .zip(&sim.y)
+        .filter(|(x, _)| **x > 0.0)
+        .map(|(x, y)| (x.ln(), *y))
+        .collect();
+    if pts.is_empty() {
+        return None;
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (first, last) = (pts[0], pts[pts.len() - 1]);
+    let rel = |y: f64, obs: f64| (y - obs) / obs.abs();
+    let mut covered = Vec::with_capacity(target.x.len());
+    let mut missing = Vec::new();
+    for (j, (&x, &obs)) in target.x.iter().zip(&target.y).enumerate() {
+        let lx = x.ln();
+        if lx < first.0 {
+            missing.push((j, rel(first.1, obs)));
+        } else if lx > last.0 {
+            missing.push((j, rel(last.1, obs)));
+        } else {
+            covered.push((j, rel(interpolate(&pts, lx), obs)));
+        }
+    }
+    let worst = covered.iter().map(|(_, r)| r.abs()).fold(0.0, f64::max);
+    let mut out = vec![0.0; target.x.len()];
+    for (j, r) in covered {
+        out[j] = r;
+    }
+    for (j, r) in missing {
+        out[j] = if r.abs() >= worst {
+            r
+        } else {
+            worst.copysign(r)
+        };
+    }
+    Some(out)
+}
+
+/// Sum of squared relative residuals (the misfit S of the likelihood), or `None` as in
+/// [`relative_residuals`].
+pub fn misfit(target: &Target, sim: &SimCurve) -> Option<f64> {
+    relative_residuals(target, sim).map(|r| r.iter().map(|v| v * v).sum())
+}
+
+/// Linear interpolation in the first coordinate of points sorted by it; `t` lies in range.
+fn interpolate(pts: &[(f64, f64)], t: f64) -> f64 {
+    let k = pts.partition_point(|p| p.0 < t);
+    if k == 0 {
+        return pts[0].1;
+    }
+    let (a, b) = (pts[k - 1], pts[k.min(pts.len() - 1)]);
+    if b.0 == a.0 {
+        b.1
+    } else {
+        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn target() -> Target {
+        Target {
+            x: vec![1.0, 10.0, 100.0],
+            y: vec![1.0, 2.0, 4.0],
+        }
+    }
+
+    #[test]
+    fn interpolates_linearly_in_log_x() {
+        // y = ln x sampled at 1 and 1000 is exact under log-x interpolation: at 10 it gives ln 10.
+        let t = Target {
+            x: vec![10.0, 100.0],
+            y: vec![10f64.ln(), 100f64.ln()],
+        };
+        let sim = SimCurve {
+            x: vec![1000.0, 1.0],
+            y: vec![1000f64.ln(), 0.0],
+        };
+        let r = relative_residuals(&t, &sim).unwrap();
+        assert!(r.iter().all(|v| v.abs() < 1e-12), "{r:?}");
+    }
+
+    #[test]
+    fn relative_residuals_by_hand() {
+        let sim = SimCurve {
+            x: vec![1.0, 10.0, 100.0],
+            y: vec![1.1, 2.0, 3.0],
+        };
+        let r = relative_residuals(&target(), &sim).unwrap();
+        assert!((r[0] - 0.1).abs() < 1e-12 && r[1].abs() < 1e-12 && (r[2] + 0.25).abs() < 1e-12);
+        assert!((misfit(&target(), &sim).unwrap() - (0.01 + 0.0625)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stopped_short_is_penalised_not_dropped() {
+        // Stops at x = 10: the point at 100 is missing. Held flat it would be (2 - 4)/4 = -0.5,
+        // worse than the covered worst 0.1, so it keeps -0.5.
+        let sim = SimCurve {
+            x: vec![1.0, 10.0],
+            y: vec![1.1, 2.0],
+        };
+        let r = relative_residuals(&target(), &sim).unwrap();
+        assert!((r[2] + 0.5).abs() < 1e-12);
+        // If the held value happens to match, the missing point still gets the worst covered one.
+        let sim = SimCurve {
+            x: vec![1.0, 10.0],
+            y: vec![1.1, 4.0],
+        };
+        let r = relative_residuals(&target(), &sim).unwrap();
+        assert!((r[1] - 1.0).abs() < 1e-12 && (r[2] - 1.0).abs() < 1e-12);
+        // A short curve never scores better than the same curve run to the end.
+        let full = SimCurve {
+            x: vec![1.0, 10.0, 100.0],
+            y: vec![1.1, 2.0, 4.0],
+        };
+        let short = SimCurve {
+            x: vec![1.0, 10.0],
+            y: vec![1.1, 2.0],
+        };
+        assert!(misfit(&target(), &short).unwrap() > misfit(&target(), &full).unwrap());
+    }
+
+    #[test]
+    fn unusable_curves_and_targets() {
+        assert!(
+            misfit(
+                &target(),
+                &SimCurve {
+                    x: vec![0.0],
+                    y: vec![1.0]
+                }
+            )
+            .is_none()
+        );
+        assert!(
+            misfit(
+                &target(),
+                &SimCurve {
+                    x: vec![1.0],
+                    y: vec![f64::NAN]
+                }
+            )
+            .is_none()
+        );
+        let bad = Target {
+            x: vec![1.0, 1.0],
+            y: vec![1.0, 1.0],
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("target.x"));
+        let bad = Target {
+            x: vec![1.0],
+            y: vec![0.0],
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("target.y"));
+        target().validate().unwrap();
+    }
+}

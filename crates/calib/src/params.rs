@@ -1,0 +1,190 @@
+//! Free parameters: bounds, scale, and the maps between physical units, the scaled space
+//! (log10 for log-scale parameters) and the unit cube in which the filter works.
+
+use serde::{Deserialize, Serialize};
+
+use crate::CalibError;
+
+/// How a parameter is searched: uniformly in its own units or in log10 of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// Uniform prior and mixture fit in the physical units.
+    Linear,
+    /// Uniform prior and mixture fit in log10 of the physical units (needs `lo > 0`).
+    Log,
+}
+
+/// One free parameter. The prior is uniform on `[lo, hi]` in the parameter's scaled space.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Parameter {
+    /// The name the model knows the parameter by.
+    pub name: String,
+    /// Lower bound, physical units.
+    pub lo: f64,
+    /// Upper bound, physical units.
+    pub hi: f64,
+    /// Search scale.
+    pub scale: Scale,
+}
+
+impl Parameter {
+    /// A linear-scale parameter.
+    pub fn linear(name: &str, lo: f64, hi: f64) -> Self {
+        Self {
+            name: name.to_owned(),
+            lo,
+            hi,
+            scale: Scale::Linear,
+        }
+    }
+
+    /// A log-scale parameter.
+    pub fn log(name: &str, lo: f64, hi: f64) -> Self {
+        Self {
+            name: name.to_owned(),
+            lo,
+            hi,
+            scale: Scale::Log,
+        }
+    }
+
+    /// Checks the bounds: finite, `lo < hi`, and `lo > 0` on a log scale.
+    pub fn validate(&self) -> Result<(), CalibError> {
+        let fail = |problem: String| {
+            Err(CalibError::Parameter {
+                name: self.name.clone(),
+                problem,
+            })
+        };
+        if self.name.trim().is_empty() {
+            return fail("name is empty; expected a non-empty name".into());
+        }
+        if !self.lo.is_finite() || !self.hi.is_finite() {
+            return fail(format!("bounds [{}, {}] must be finite", self.lo, self.hi));
+        }
+        if self.lo >= self.hi {
+            return fail(format!("lo = {} must be below hi = {}", self.lo, self.hi));
+        }
+        if self.scale == Scale::Log && self.lo <= 0.0 {
+            return fail(format!("lo = {} must be positive on a log scale", self.lo));
+        }
+        Ok(())
+    }
+
+    /// Physical value to scaled space (identity, or log10).
+    pub fn to_scaled(&self, value: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => value,
+            Scale::Log => value.log10(),
+        }
+    }
+
+    /// Scaled space back to physical units.
+    pub fn from_scaled(&self, scaled: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => scaled,
+            Scale::Log => 10f64.powf(scaled),
+        }
+    }
+
+    /// The bounds in scaled space.
+    pub fn scaled_bounds(&self) -> (f64, f64) {
+        (self.to_scaled(self.lo), self.to_scaled(self.hi))
+    }
+
+    /// Physical value to the unit interval (0 at `lo`, 1 at `hi`, uniform prior there).
+    pub fn to_unit(&self, value: f64) -> f64 {
+        let (a, b) = self.scaled_bounds();
+        (self.to_scaled(value) - a) / (b - a)
+    }
+
+    /// Unit interval back to physical units; clamped to the bounds so rounding never leaves them.
+    pub fn from_unit(&self, unit: f64) -> f64 {
+        let (a, b) = self.scaled_bounds();
+        self.from_scaled(a + unit * (b - a)).clamp(self.lo, self.hi)
+    }
+}
+
+/// Validates a parameter list: each parameter, at least one, and unique names.
+pub fn validate_all(params: &[Parameter]) -> Result<(), CalibError> {
+    if params.is_empty() {
+        return Err(CalibError::Parameter {
+            name: "(none)".into(),
+            problem: "no free parameters given; expected at least one".into(),
+        });
+    }
+    for (i, p) in params.iter().enumerate() {
+        p.validate()?;
+        if params[..i].iter().any(|q| q.name == p.name) {
+            return Err(CalibError::Parameter {
+                name: p.name.clone(),
+                problem: "name appears twice; expected unique names".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Maps a point of the unit cube to physical units, parameter by parameter.
+pub fn unit_to_physical(params: &[Parameter], unit: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(unit)
+        .map(|(p, &u)| p.from_unit(u))
+        .collect()
+}
+
+/// Maps a point of the unit cube to scaled space, parameter by parameter.
+pub fn unit_to_scaled(params: &[Parameter], unit: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(unit)
+        .map(|(p, &u)| {
+            let (a, b) = p.scaled_bounds();
+            a + u * (b - a)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_scale_maps_decades_evenly() {
+        // 1e-3..1 spans three decades, so 1e-2 sits at one third and 1e-1 at two thirds.
+        let p = Parameter::log("rk_c", 1e-3, 1.0);
+        assert!((p.to_unit(1e-2) - 1.0 / 3.0).abs() < 1e-12);
+        assert!((p.from_unit(2.0 / 3.0) - 0.1).abs() < 1e-12);
+        assert_eq!(p.from_unit(1.0), 1.0);
+    }
+
+    #[test]
+    fn round_trip_and_clamping() {
+        let p = Parameter::linear("k1", 100.0, 5000.0);
+        for v in [100.0, 1234.5, 5000.0] {
+            assert!((p.from_unit(p.to_unit(v)) - v).abs() < 1e-9);
+        }
+        assert_eq!(p.from_unit(1.0 + 1e-15), 5000.0);
+        assert_eq!(p.from_unit(-1e-15), 100.0);
+    }
+
+    #[test]
+    fn validation_names_the_problem() {
+        let err = Parameter::log("rk_c", 0.0, 1.0).validate().unwrap_err();
+        assert!(err.to_string().contains("rk_c") && err.to_string().contains("positive"));
+        assert!(Parameter::linear("mu", 1.0, 1.0).validate().is_err());
+        let dup = [
+            Parameter::linear("mu", 0.0, 1.0),
+            Parameter::linear("mu", 0.0, 2.0),
+        ];
+        assert!(
+            validate_all(&dup)
+                .unwrap_err()
+                .to_string()
+                .contains("twice")
+        );
+        assert!(validate_all(&[]).is_err());
+    }
+}

@@ -1,0 +1,206 @@
+//! Filter settings. The four GrainLearning knobs plus the choices this filter adds, each
+//! switchable so that their effect can be measured (see the crate's README).
+
+use serde::{Deserialize, Serialize};
+
+use crate::CalibError;
+
+/// How the likelihood scale σ (a relative variance: the noise std at an observed point is
+/// `sqrt(σ)·|y_obs|`) is chosen at each iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "rule")]
+pub enum SigmaRule {
+    /// GrainLearning's rule: the σ whose weights reach `ess_target` (solved exactly on log σ).
+    EssTarget,
+    /// Infer the noise level: the residual variance of the best fit so far, `min_i S_i / (m − d)`
+    /// (S = sum of squared relative residuals, m observed points, d free parameters).
+    ResidualVariance,
+    /// A known relative variance.
+    Fixed {
+        /// The relative variance.
+        sigma: f64,
+    },
+}
+
+/// Which samples enter the posterior and with which importance weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Weighting {
+    /// GrainLearning: only the last batch, weights = likelihood (no proposal correction).
+    LastBatch,
+    /// Every sample, each divided by the density of the proposal it was drawn from.
+    PerBatchImportance,
+    /// Every sample, divided by the mixture of all proposals so far weighted by their sample
+    /// counts (deterministic-mixture multiple importance sampling).
+    DeterministicMixture,
+}
+
+/// When the filter stops before `max_iterations`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// Stop when the normalised covariance (geometric-mean variance in the unit cube,
+    /// `det(C)^(1/d)`) falls below `tolerance`.
+    NormalisedCovariance,
+    /// Never stop early.
+    MaxIterationsOnly,
+}
+
+/// All the knobs of a calibration. Every field has a serde default, so `{}` is valid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FilterSettings {
+    /// Simulations per iteration (constant, as in GrainLearning).
+    pub samples_per_iteration: usize,
+    /// Iterations at most, the first (quasi-random) one included.
+    pub max_iterations: usize,
+    /// Effective-sample fraction, `1 / (n Σ w²)`, that the proposal's tempered weights reach.
+    pub ess_target: f64,
+    /// Threshold of the stopping rule.
+    pub tolerance: f64,
+    /// Campaign seed: the scrambling of the first design and every mixture draw derive from it.
+    pub seed: u64,
+    /// How σ is chosen for the reported posterior.
+    pub sigma_rule: SigmaRule,
+    /// Which samples are weighed and how.
+    pub weighting: Weighting,
+    /// Temper the proposal: fit the mixture to weights at `max(σ, σ_ess)` where `σ_ess`
+    /// reaches `ess_target`, so that it stays broad while few samples are good.
+    pub temper_proposal: bool,
+    /// Largest number of mixture components tried.
+    pub max_components: usize,
+    /// Choose the component count by BIC (else always `max_components`).
+    pub select_components_by_bic: bool,
+    /// Factor applied to every component covariance of the proposal (≥ 1 widens it).
+    pub proposal_inflation: f64,
+    /// Fraction of each new batch drawn uniformly on the box (a defensive component).
+    pub defensive_fraction: f64,
+    /// Stopping rule.
+    pub stop_rule: StopRule,
+}
+
+impl Default for FilterSettings {
+    fn default() -> Self {
+        Self {
+            samples_per_iteration: 28,
+            max_iterations: 5,
+            ess_target: 0.3,
+            tolerance: 1e-3,
+            seed: 0,
+            sigma_rule: SigmaRule::ResidualVariance,
+            weighting: Weighting::DeterministicMixture,
+            temper_proposal: true,
+            max_components: 3,
+            select_components_by_bic: true,
+            proposal_inflation: 1.5,
+            defensive_fraction: 0.0,
+            stop_rule: StopRule::NormalisedCovariance,
+        }
+    }
+}
+
+impl FilterSettings {
+    /// GrainLearning 2.0.5's behaviour (with its σ search fixed): last batch only,
+    /// likelihood-only weights, σ from the ESS target, one Gaussian.
+    pub fn grainlearning_like() -> Self {
+        Self {
+            sigma_rule: SigmaRule::EssTarget,
+            weighting: Weighting::LastBatch,
+            temper_proposal: false,
+            max_components: 1,
+            select_components_by_bic: false,
+            proposal_inflation: 1.0,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<(), CalibError> {
+        let fail = |field, problem: String| Err(CalibError::Settings { field, problem });
+        if self.samples_per_iteration < 2 {
+            return fail(
+                "samples_per_iteration",
+                format!("{} < 2", self.samples_per_iteration),
+            );
+        }
+        if self.max_iterations == 0 {
+            return fail("max_iterations", "0; expected at least 1".into());
+        }
+        if !(self.ess_target > 0.0 && self.ess_target <= 1.0) {
+            return fail(
+                "ess_target",
+                format!("{}; expected a fraction in (0, 1]", self.ess_target),
+            );
+        }
+        if !(self.tolerance >= 0.0 && self.tolerance.is_finite()) {
+            return fail(
+                "tolerance",
+                format!("{}; expected a finite value ≥ 0", self.tolerance),
+            );
+        }
+        if let SigmaRule::Fixed { sigma } = self.sigma_rule
+            && !(sigma > 0.0 && sigma.is_finite())
+        {
+            return fail(
+                "sigma_rule.sigma",
+                format!("{sigma}; expected a positive finite value"),
+            );
+        }
+        if self.max_components == 0 {
+            return fail("max_components", "0; expected at least 1".into());
+        }
+        if !(self.proposal_inflation > 0.0 && self.proposal_inflation.is_finite()) {
+            return fail(
+                "proposal_inflation",
+                format!("{}; expected > 0", self.proposal_inflation),
+            );
+        }
+        if !(0.0..1.0).contains(&self.defensive_fraction) {
+            return fail(
+                "defensive_fraction",
+                format!("{}; expected [0, 1)", self.defensive_fraction),
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_empty_json_gives_them() {
+        FilterSettings::default().validate().unwrap();
+        FilterSettings::grainlearning_like().validate().unwrap();
+        let s: FilterSettings = serde_json::from_str("{}").unwrap();
+        assert_eq!(s, FilterSettings::default());
+        let s: FilterSettings =
+            serde_json::from_str(r#"{"sigma_rule": {"rule": "fixed", "sigma": 1e-4}}"#).unwrap();
+        assert_eq!(s.sigma_rule, SigmaRule::Fixed { sigma: 1e-4 });
+    }
+
+    #[test]
+    fn invalid_fields_are_named() {
+        let s = FilterSettings {
+            ess_target: 1.5,
+            ..Default::default()
+        };
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("settings.ess_target")
+        );
+        let s = FilterSettings {
+            samples_per_iteration: 1,
+            ..Default::default()
+        };
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("samples_per_iteration")
+        );
+    }
+}

@@ -1,0 +1,140 @@
+//! Posterior weights in log space, their effective sample size, and the σ that makes the
+//! effective sample size reach a target.
+
+/// One weighed sample: its misfit `S` (sum of squared relative residuals; `None` = failed
+/// run) and the log of its importance correction (`ln prior − ln proposal`, 0 for none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weighed {
+    /// Misfit S, or `None` for a failed run (weight 0).
+    pub misfit: Option<f64>,
+    /// Log importance correction.
+    pub log_correction: f64,
+}
+
+/// Normalised weights `w_i ∝ exp(−S_i / (2σ) + c_i)` for the Gaussian likelihood with
+/// covariance `σ·diag(y_obs²)` (its normalising constant is common to all samples). Failed
+/// samples get 0. All zeros if no sample succeeded.
+pub fn weights(samples: &[Weighed], sigma: f64) -> Vec<f64> {
+    let logw: Vec<f64> = samples
+        .iter()
+        .map(|s| {
+            s.misfit
+                .map_or(f64::NEG_INFINITY, |m| -0.5 * m / sigma + s.log_correction)
+        })
+        .collect();
+    // Shift by the largest log-weight (exact) rather than the log-sum (rounded at its magnitude).
+    let top = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return vec![0.0; samples.len()];
+    }
+    let rel: Vec<f64> = logw.iter().map(|l| (l - top).exp()).collect();
+    let total: f64 = rel.iter().sum();
+    rel.iter().map(|r| r / total).collect()
+}
+
+/// Kish's effective sample size `1 / Σ w²` of normalised weights (0 if all are 0).
+pub fn effective_sample_size(w: &[f64]) -> f64 {
+    let s: f64 = w.iter().map(|v| v * v).sum();
+    if s > 0.0 { 1.0 / s } else { 0.0 }
+}
+
+/// The σ at which the effective sample fraction `ESS / n_ok` (n_ok = successful samples)
+/// reaches `target`, by bisection on ln σ (ESS grows with σ). When even σ → ∞ cannot reach
+/// the target (the corrections alone are too uneven) the largest σ searched is returned.
+pub fn sigma_for_ess(samples: &[Weighed], target: f64) -> Option<f64> {
+    let misfits: Vec<f64> = samples.iter().filter_map(|s| s.misfit).collect();
+    let n_ok = misfits.len() as f64;
+    let lo_m = misfits.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi_m = misfits.iter().copied().fold(0.0, f64::max);
+    if n_ok == 0.0 {
+        return None;
+    }
+    // The bracket spans from where only the best sample counts to where all misfits are
+    // negligible against σ; a misfit of 0 (a perfect fit) needs an absolute floor.
+    let mut a = (lo_m.max(1e-300) * 1e-6).ln();
+    let mut b = (hi_m.max(1e-300) * 1e6).ln();
+    let frac = |ln_sigma: f64| effective_sample_size(&weights(samples, ln_sigma.exp())) / n_ok;
+    if frac(b) <= target {
+        return Some(b.exp());
+    }
+    if frac(a) >= target {
+        return Some(a.exp());
+    }
+    // 200 halvings of a bracket < 1000 wide reach machine precision on ln σ.
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if frac(m) < target { a = m } else { b = m }
+    }
+    Some((0.5 * (a + b)).exp())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plain(misfits: &[f64]) -> Vec<Weighed> {
+        misfits
+            .iter()
+            .map(|&m| Weighed {
+                misfit: Some(m),
+                log_correction: 0.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn weights_by_hand_in_log_space() {
+        // S = 0 and S = 2 at σ = 1: w ∝ 1 and e^-1, i.e. 1/(1+e^-1) and e^-1/(1+e^-1).
+        let w = weights(&plain(&[0.0, 2.0]), 1.0);
+        let e = (-1f64).exp();
+        assert!((w[0] - 1.0 / (1.0 + e)).abs() < 1e-15 && (w[1] - e / (1.0 + e)).abs() < 1e-15);
+        // Misfits of 1e5 at σ = 1 underflow in linear space (e^-50000) but not here.
+        let w = weights(&plain(&[1e5, 1e5 + 2.0]), 1.0);
+        assert!((w[0] - 1.0 / (1.0 + e)).abs() < 1e-15);
+        // A correction of ln 2 doubles a sample's weight; a failure gets 0.
+        let s = [
+            Weighed {
+                misfit: Some(1.0),
+                log_correction: 2f64.ln(),
+            },
+            Weighed {
+                misfit: Some(1.0),
+                log_correction: 0.0,
+            },
+            Weighed {
+                misfit: None,
+                log_correction: 0.0,
+            },
+        ];
+        let w = weights(&s, 1.0);
+        assert!((w[0] - 2.0 / 3.0).abs() < 1e-15 && w[2] == 0.0);
+    }
+
+    #[test]
+    fn ess_by_hand() {
+        assert!((effective_sample_size(&[0.25; 4]) - 4.0).abs() < 1e-12);
+        // (0.5, 0.5, 0): 1 / 0.5 = 2.
+        assert!((effective_sample_size(&[0.5, 0.5, 0.0]) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sigma_search_hits_a_hand_computed_root() {
+        // Two samples, S = 0 and S = 2: w1/w0 = r = e^(-1/σ), ESS fraction = (1+r)² / (2(1+r²)).
+        // Target 0.9 ⇒ r = 0.5195 (the root of 0.8 r² − 2r + 0.8 = 0 below 1), σ = −1/ln r.
+        let r = (2.0 - (4.0f64 - 4.0 * 0.8 * 0.8).sqrt()) / 1.6;
+        let sigma = sigma_for_ess(&plain(&[0.0, 2.0]), 0.9).unwrap();
+        assert!((sigma - (-1.0 / r.ln())).abs() < 1e-9 * sigma, "{sigma}");
+        let w = weights(&plain(&[0.0, 2.0]), sigma);
+        assert!((effective_sample_size(&w) / 2.0 - 0.9).abs() < 1e-9);
+        assert!(
+            sigma_for_ess(
+                &[Weighed {
+                    misfit: None,
+                    log_correction: 0.0
+                }],
+                0.3
+            )
+            .is_none()
+        );
+    }
+}
