@@ -1,0 +1,169 @@
+//! Contact forces: each listed pair's force computed into its own slot, then
+//! summed per particle over its pairs in a fixed order. Neither step depends
+//! on how the work is split, so any thread count gives the same bits.
+
+use crate::Vec3;
+use crate::contact::{ContactHistory, PairKinematics};
+use crate::law::{ContactModel, PairClass};
+use crate::neighbour::Pair;
+use crate::particles::NO_CLUSTER;
+use serde::{Deserialize, Serialize};
+
+/// What one pair contributed at the last force evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub(crate) struct PairOutput {
+    /// Force on P (−force on I) [N].
+    pub force: Vec3,
+    /// Torque on P [N m].
+    pub torque_p: Vec3,
+    /// Torque on I [N m].
+    pub torque_i: Vec3,
+    /// Elastic energy stored in the contact [J].
+    pub elastic_energy: f64,
+    /// The pair overlapped (δ > 0).
+    pub in_contact: bool,
+}
+
+/// Read-only particle data the pair kernel needs.
+pub(crate) struct PairInputs<'a> {
+    pub position: &'a [Vec3],
+    pub velocity: &'a [Vec3],
+    pub angular_velocity: &'a [Vec3],
+    pub radius: &'a [f64],
+    pub inv_mass: &'a [f64],
+    pub species: &'a [u16],
+    pub cluster: &'a [u32],
+    /// Box sides (zero in open space), to turn pair images into separations.
+    pub lengths: Vec3,
+    pub dt: f64,
+}
+
+impl PairInputs<'_> {
+    /// Separation x_P − x_I of a listed pair (through its periodic image).
+    #[inline]
+    pub(crate) fn branch(&self, pair: &Pair) -> Vec3 {
+        let image = Vec3::new(
+            pair.image[0] as f64,
+            pair.image[1] as f64,
+            pair.image[2] as f64,
+        );
+        self.position[pair.p as usize] - self.position[pair.i as usize]
+            + image.component_mul(&self.lengths)
+    }
+}
+
+/// Evaluates one pair: the law if it overlaps (MercuryDPM contact point
+/// c = x_P − (r_P − δ/2) n), else clears its history (a contact that opens
+/// is forgotten).
+#[inline]
+pub(crate) fn pair_force<L: ContactModel>(
+    laws: &L,
+    input: &PairInputs<'_>,
+    pair: &Pair,
+    history: &mut ContactHistory,
+) -> PairOutput {
+    let (p, i) = (pair.p as usize, pair.i as usize);
+    let d = input.branch(pair);
+    let (rp, ri) = (input.radius[p], input.radius[i]);
+    let sum = rp + ri;
+    let dist_sq = d.norm_squared();
+    if dist_sq >= sum * sum {
+        *history = ContactHistory::default();
+        return PairOutput::default();
+    }
+    let inv_mass = input.inv_mass[p] + input.inv_mass[i];
+    if inv_mass == 0.0 {
+        // Two fixed particles: nothing can move, no force is exerted.
+        return PairOutput {
+            in_contact: true,
+            ..PairOutput::default()
+        };
+    }
+    let distance = dist_sq.sqrt();
+    let normal = d / distance;
+    let overlap = sum - distance;
+    let arm_p = rp - 0.5 * overlap;
+    let arm_i = ri - 0.5 * overlap;
+    let (wp, wi) = (input.angular_velocity[p], input.angular_velocity[i]);
+    let v_centres = input.velocity[p] - input.velocity[i];
+    // c − x_P = −arm_p n and c − x_I = arm_i n.
+    let v_rel = v_centres - wp.cross(&normal) * arm_p - wi.cross(&normal) * arm_i;
+    let kin = PairKinematics {
+        overlap,
+        normal,
+        distance,
+        v_rel,
+        v_centres,
+        w_rel: wp - wi,
+        r_eff: rp * ri / sum,
+        m_eff: 1.0 / inv_mass,
+    };
+    let (cp, ci) = (input.cluster[p], input.cluster[i]);
+    let class = PairClass {
+        species_p: input.species[p],
+        species_i: input.species[i],
+        same_cluster: cp == ci && cp != NO_CLUSTER,
+    };
+    let out = laws.contact_force(class, &kin, history, input.dt);
+    let moment = normal.cross(&out.force);
+    PairOutput {
+        force: out.force,
+        torque_p: out.torque - moment * arm_p,
+        torque_i: -out.torque - moment * arm_i,
+        elastic_energy: out.elastic_energy,
+        in_contact: true,
+    }
+}
+
+/// For each particle, the pairs it belongs to, in increasing pair order:
+/// entry `pair << 1 | role` with role 0 for P and 1 for I.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Incidence {
+    start: Vec<u32>,
+    entries: Vec<u32>,
+}
+
+impl Incidence {
+    /// The incidence of `pairs` over `n` particles.
+    pub(crate) fn new(pairs: &[Pair], n: usize) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for pair in pairs {
+            start[pair.p as usize + 1] += 1;
+            start[pair.i as usize + 1] += 1;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut entries = vec![0u32; start[n] as usize];
+        for (k, pair) in pairs.iter().enumerate() {
+            for (particle, role) in [(pair.p as usize, 0u32), (pair.i as usize, 1u32)] {
+                entries[fill[particle] as usize] = (k as u32) << 1 | role;
+                fill[particle] += 1;
+            }
+        }
+        Self { start, entries }
+    }
+
+    /// Sum of the contact forces and torques on `particle`.
+    #[inline]
+    pub(crate) fn gather(&self, particle: usize, outputs: &[PairOutput]) -> (Vec3, Vec3) {
+        let mut force = Vec3::zeros();
+        let mut torque = Vec3::zeros();
+        let range = self.start[particle] as usize..self.start[particle + 1] as usize;
+        for &entry in &self.entries[range] {
+            let out = &outputs[(entry >> 1) as usize];
+            if !out.in_contact {
+                continue;
+            }
+            if entry & 1 == 0 {
+                force += out.force;
+                torque += out.torque_p;
+            } else {
+                force -= out.force;
+                torque += out.torque_i;
+            }
+        }
+        (force, torque)
+    }
+}

@@ -1,0 +1,44 @@
+//! What the engine asks of a contact-law table: the force of one contact.
+
+use crate::contact::{ContactForce, ContactHistory, ContactLaws, PairKinematics};
+
+/// Which law applies to a contact: the two species and whether both
+/// particles belong to the same cluster (intra- and inter-cluster contacts
+/// may use different laws, thesis §4.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PairClass {
+    /// Species of P.
+    pub species_p: u16,
+    /// Species of I.
+    pub species_i: u16,
+    /// Both particles carry the same cluster id (other than `NO_CLUSTER`).
+    pub same_cluster: bool,
+}
+
+/// A table of contact laws the engine can evaluate. Laws act only while the
+/// overlap is positive: the engine calls them only then and forgets the
+/// history when the contact opens.
+pub trait ContactModel: Sync {
+    /// The force on P of one contact, updating its history; `dt` is the time step.
+    fn contact_force(
+        &self,
+        class: PairClass,
+        kin: &PairKinematics,
+        history: &mut ContactHistory,
+        dt: f64,
+    ) -> ContactForce;
+}
+
+impl ContactModel for ContactLaws {
+    #[inline]
+    fn contact_force(
+        &self,
+        class: PairClass,
+        kin: &PairKinematics,
+        history: &mut ContactHistory,
+        dt: f64,
+    ) -> ContactForce {
+        self.law(class.species_p, class.species_i, class.same_cluster)
+            .force(kin, history, dt)
+    }
+}

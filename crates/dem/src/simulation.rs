@@ -1,0 +1,547 @@
+//! The simulation: state, one velocity-Verlet step in MercuryDPM's order
+//! (mercurydpm-algorithms §0.7), box control and neighbour-list upkeep.
+
+use crate::Vec3;
+use crate::contact::ContactLaws;
+use crate::domain::{AxisControl, Domain};
+use crate::error::{DemError, require};
+use crate::forces::{Incidence, PairInputs, PairOutput, pair_force};
+use crate::law::ContactModel;
+use crate::neighbour::NeighbourList;
+use crate::parallel::{PAIR_CHUNK, PARTICLE_CHUNK, map_chunks};
+use crate::particles::Particles;
+use crate::settings::Settings;
+use nalgebra::Matrix3;
+use serde::{Deserialize, Serialize};
+
+/// Everything a run needs to continue bit for bit, except the contact laws.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub(crate) particles: Particles,
+    pub(crate) domain: Domain,
+    pub(crate) controls: [AxisControl; 3],
+    pub(crate) settings: Settings,
+    pub(crate) step: u64,
+    pub(crate) time: f64,
+    pub(crate) neighbours: NeighbourList,
+    /// Pair results of the last force evaluation, aligned with the list.
+    pub(crate) outputs: Vec<PairOutput>,
+    /// Strain applied to each box side in the last step.
+    pub(crate) last_strain: [f64; 3],
+    /// Contact stress of the last force evaluation, kept while a servo runs.
+    pub(crate) contact_stress: Matrix3<f64>,
+}
+
+/// A DEM simulation of spheres with contact laws `L`.
+pub struct Simulation<L = ContactLaws> {
+    pub(crate) laws: L,
+    pub(crate) state: State,
+    pool: Option<rayon::ThreadPool>,
+    incidence: Incidence,
+    inv_mass: Vec<f64>,
+    inv_inertia: Vec<f64>,
+    /// Particles were edited: refresh derived data and rebuild the list.
+    stale: bool,
+}
+
+/// An affine remap x_a ← c_a + (x_a − c_a) f_a of the axes with `f_a ≠ 1`.
+#[derive(Clone, Copy)]
+struct Remap {
+    centre: Vec3,
+    factor: Vec3,
+}
+
+/// How to measure displacements since the list was built.
+#[derive(Clone, Copy)]
+enum Frame {
+    /// In box fractions: displacement = (s − s⁰) ∘ L.
+    Box {
+        lower: Vec3,
+        lengths: Vec3,
+        inv: Vec3,
+    },
+    /// In metres.
+    Open,
+}
+
+impl<L: ContactModel> Simulation<L> {
+    /// A simulation of `particles` under `laws` in `domain`; evaluates the
+    /// forces once so that the first step starts from them (MercuryDPM, §0.7).
+    pub fn new(
+        particles: Particles,
+        laws: L,
+        domain: Domain,
+        settings: Settings,
+    ) -> Result<Self, DemError> {
+        let state = State {
+            particles,
+            domain,
+            controls: [AxisControl::Fixed; 3],
+            settings,
+            step: 0,
+            time: 0.0,
+            neighbours: NeighbourList::default(),
+            outputs: Vec::new(),
+            last_strain: [0.0; 3],
+            contact_stress: Matrix3::zeros(),
+        };
+        let mut sim = Self::from_state(state, laws)?;
+        sim.rebuild()?;
+        sim.evaluate_forces(false);
+        Ok(sim)
+    }
+
+    /// Continues from a saved state, exactly where it stopped.
+    pub fn from_state(state: State, laws: L) -> Result<Self, DemError> {
+        state.particles.validate()?;
+        state.settings.validate()?;
+        for (a, c) in state.controls.iter().enumerate() {
+            c.validate(a)?;
+        }
+        require(
+            || "state.outputs.len()".into(),
+            state.outputs.len(),
+            "one per listed pair",
+            |&l| l == state.neighbours.pairs().len(),
+        )?;
+        let mut sim = Self {
+            laws,
+            pool: build_pool(state.settings.threads)?,
+            incidence: Incidence::default(),
+            inv_mass: Vec::new(),
+            inv_inertia: Vec::new(),
+            stale: false,
+            state,
+        };
+        sim.refresh_derived();
+        Ok(sim)
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> Result<(), DemError> {
+        if self.stale {
+            self.state.particles.validate()?;
+            self.refresh_derived();
+        }
+        let servo = self.state.controls.iter().any(AxisControl::needs_stress);
+        let max_disp_sq = if servo {
+            self.advance(true, None);
+            let remap = self.deform_box();
+            self.advance(false, remap)
+        } else {
+            let remap = self.deform_box();
+            self.advance(true, remap)
+        };
+        if max_disp_sq.is_nan() {
+            return Err(self.divergence());
+        }
+        let lengths = self.lengths().unwrap_or(Vec3::repeat(1.0));
+        if self.stale || !self.state.neighbours.is_valid(max_disp_sq.sqrt(), lengths) {
+            self.rebuild()?;
+        }
+        self.evaluate_forces(true);
+        self.state.time += self.state.settings.dt;
+        self.state.step += 1;
+        Ok(())
+    }
+
+    /// Advances `steps` time steps.
+    pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.state.particles
+    }
+
+    /// The particles, for editing between steps (any field, also adding
+    /// particles at the end); the neighbour list is rebuilt at the next step.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.stale = true;
+        &mut self.state.particles
+    }
+
+    /// The external forces, for setting between steps without a list rebuild.
+    pub fn external_force_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.particles.external_force
+    }
+
+    /// The velocities, for setting between steps without a list rebuild.
+    pub fn velocity_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.particles.velocity
+    }
+
+    /// The contact laws.
+    pub fn laws(&self) -> &L {
+        &self.laws
+    }
+
+    /// The contact laws, for changing them between steps (e.g. a δ* ramp).
+    pub fn laws_mut(&mut self) -> &mut L {
+        &mut self.laws
+    }
+
+    /// The domain.
+    pub fn domain(&self) -> &Domain {
+        &self.state.domain
+    }
+
+    /// The controls of the box sides x, y, z.
+    pub fn controls(&self) -> &[AxisControl; 3] {
+        &self.state.controls
+    }
+
+    /// Sets the control of box side `axis` (0, 1, 2 for x, y, z) from the next step on.
+    pub fn set_control(&mut self, axis: usize, control: AxisControl) -> Result<(), DemError> {
+        require(|| "axis".into(), axis, "0, 1 or 2", |&a| a < 3)?;
+        control.validate(axis)?;
+        if control != AxisControl::Fixed && self.state.domain.periodic_box().is_none() {
+            return Err(DemError::Invalid {
+                field: format!("controls[{axis}]"),
+                expected: "Fixed in open space (there is no box to deform)",
+                got: format!("{control:?}"),
+            });
+        }
+        self.state.controls[axis] = control;
+        if control.needs_stress() {
+            self.state.contact_stress = self.contact_stress_sum();
+        }
+        Ok(())
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.state.settings
+    }
+
+    /// Replaces the settings from the next step on.
+    pub fn set_settings(&mut self, settings: Settings) -> Result<(), DemError> {
+        settings.validate()?;
+        if settings.threads != self.state.settings.threads {
+            self.pool = build_pool(settings.threads)?;
+        }
+        if settings.skin != self.state.settings.skin {
+            self.stale = true;
+        }
+        self.state.settings = settings;
+        Ok(())
+    }
+
+    /// Steps done.
+    pub fn step_count(&self) -> u64 {
+        self.state.step
+    }
+
+    /// Simulated time [s], accumulated as Σ dt.
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+
+    /// The neighbour list with its contact histories.
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.state.neighbours
+    }
+
+    /// The complete state (write it with `io::restart`).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Box sides, if periodic.
+    pub(crate) fn lengths(&self) -> Option<Vec3> {
+        self.state.domain.periodic_box().map(|b| b.lengths)
+    }
+
+    /// The pair kernel's view of the particles.
+    pub(crate) fn pair_inputs(&self) -> PairInputs<'_> {
+        pair_inputs(
+            &self.state.particles,
+            &self.inv_mass,
+            &self.state.domain,
+            self.state.settings.dt,
+        )
+    }
+
+    /// Σ_c f ⊗ l over the contacts of the last evaluation, unnormalised.
+    pub(crate) fn contact_stress_sum(&self) -> Matrix3<f64> {
+        let input = self.pair_inputs();
+        let pairs = self.state.neighbours.pairs();
+        let chunks: Vec<_> = pairs
+            .chunks(PAIR_CHUNK)
+            .zip(self.state.outputs.chunks(PAIR_CHUNK))
+            .collect();
+        let partial = map_chunks(self.pool.as_ref(), chunks, |(pairs, outputs)| {
+            let mut s = Matrix3::zeros();
+            for (pair, out) in pairs.iter().zip(outputs) {
+                if out.in_contact {
+                    s += out.force * input.branch(pair).transpose();
+                }
+            }
+            s
+        });
+        partial.into_iter().fold(Matrix3::zeros(), |a, b| a + b)
+    }
+
+    /// Σ m v⊗v − (Σ m v)⊗(Σ m v)/Σ m, unnormalised (mean flow removed).
+    pub(crate) fn kinetic_stress_sum(&self) -> Matrix3<f64> {
+        let p = &self.state.particles;
+        let mut s = Matrix3::zeros();
+        let mut momentum = Vec3::zeros();
+        let mut mass = 0.0;
+        for k in 0..p.len() {
+            s += p.velocity[k] * p.velocity[k].transpose() * p.mass[k];
+            momentum += p.velocity[k] * p.mass[k];
+            mass += p.mass[k];
+        }
+        if mass > 0.0 {
+            s -= momentum * momentum.transpose() / mass;
+        }
+        s
+    }
+
+    /// Applies the axis controls to the box and returns the matching remap.
+    fn deform_box(&mut self) -> Option<Remap> {
+        let b = *self.state.domain.periodic_box()?;
+        let dt = self.state.settings.dt;
+        let stress = if self.state.controls.iter().any(AxisControl::needs_stress) {
+            (self.state.contact_stress + self.kinetic_stress_sum()) / b.volume()
+        } else {
+            Matrix3::zeros()
+        };
+        let mut strain = [0.0; 3];
+        for a in 0..3 {
+            strain[a] = self.state.controls[a].strain(b.lengths[a], stress[(a, a)], dt);
+        }
+        self.state.last_strain = strain;
+        let Domain::Periodic(bx) = &mut self.state.domain else {
+            unreachable!("checked above")
+        };
+        bx.deform(strain);
+        Some(Remap {
+            centre: b.centre(),
+            factor: Vec3::new(1.0 + strain[0], 1.0 + strain[1], 1.0 + strain[2]),
+        })
+    }
+
+    /// First half-kick and drift (if `kick_drift`), the box remap (if any),
+    /// and the largest squared non-affine displacement since the list build
+    /// (measured only in the pass that leaves positions final).
+    fn advance(&mut self, kick_drift: bool, remap: Option<Remap>) -> f64 {
+        let frame = match self.state.domain {
+            Domain::Periodic(b) => Frame::Box {
+                lower: b.lower,
+                lengths: b.lengths,
+                inv: b.lengths.map(|l| 1.0 / l),
+            },
+            Domain::Open => Frame::Open,
+        };
+        let measure = remap.is_some() || matches!(frame, Frame::Open);
+        let dt = self.state.settings.dt;
+        let half = 0.5 * dt;
+        let p = &mut self.state.particles;
+        let (inv_mass, inv_inertia) = (&self.inv_mass, &self.inv_inertia);
+        let reference = self.state.neighbours.reference();
+        let (force, torque) = (&p.force, &p.torque);
+        let chunks: Vec<_> = p
+            .position
+            .chunks_mut(PARTICLE_CHUNK)
+            .zip(p.velocity.chunks_mut(PARTICLE_CHUNK))
+            .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
+            .enumerate()
+            .collect();
+        let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((x, v), w))| {
+            let start = c * PARTICLE_CHUNK;
+            let mut max_sq = 0.0f64;
+            for k in 0..x.len() {
+                let g = start + k;
+                if kick_drift && inv_mass[g] != 0.0 {
+                    v[k] += force[g] * (inv_mass[g] * half);
+                    x[k] += v[k] * dt;
+                    w[k] += torque[g] * (inv_inertia[g] * half);
+                }
+                if let Some(r) = remap {
+                    for a in 0..3 {
+                        if r.factor[a] != 1.0 {
+                            x[k][a] = r.centre[a] + (x[k][a] - r.centre[a]) * r.factor[a];
+                        }
+                    }
+                }
+                if measure {
+                    // A particle added since the build has no reference: rebuild.
+                    let d = reference.get(g).map_or(f64::INFINITY, |r| {
+                        let disp = match frame {
+                            Frame::Box {
+                                lower,
+                                lengths,
+                                inv,
+                            } => ((x[k] - lower).component_mul(&inv) - r).component_mul(&lengths),
+                            Frame::Open => x[k] - r,
+                        };
+                        disp.norm_squared()
+                    });
+                    max_sq = max_or_nan(max_sq, d);
+                }
+            }
+            max_sq
+        });
+        partial.into_iter().fold(0.0, max_or_nan)
+    }
+
+    /// Pair forces, then per particle: contact + external + gravity force and
+    /// torque; with `kick`, the velocity damping and the second half-kick.
+    fn evaluate_forces(&mut self, kick: bool) {
+        let pool = self.pool.as_ref();
+        let settings = &self.state.settings;
+        let p = &mut self.state.particles;
+        let input = pair_inputs(p, &self.inv_mass, &self.state.domain, settings.dt);
+        let (pairs, history) = self.state.neighbours.pairs_and_history_mut();
+        let laws = &self.laws;
+        let chunks: Vec<_> = pairs
+            .chunks(PAIR_CHUNK)
+            .zip(history.chunks_mut(PAIR_CHUNK))
+            .zip(self.state.outputs.chunks_mut(PAIR_CHUNK))
+            .collect();
+        map_chunks(pool, chunks, |((pairs, history), outputs)| {
+            for k in 0..pairs.len() {
+                outputs[k] = pair_force(laws, &input, &pairs[k], &mut history[k]);
+            }
+        });
+
+        let outputs = &self.state.outputs;
+        let incidence = &self.incidence;
+        let (inv_mass, inv_inertia) = (&self.inv_mass, &self.inv_inertia);
+        let (external, mass) = (&p.external_force, &p.mass);
+        let (gravity, damping, half) = (
+            settings.gravity,
+            settings.velocity_damping,
+            0.5 * settings.dt,
+        );
+        let chunks: Vec<_> = p
+            .force
+            .chunks_mut(PARTICLE_CHUNK)
+            .zip(p.torque.chunks_mut(PARTICLE_CHUNK))
+            .zip(p.velocity.chunks_mut(PARTICLE_CHUNK))
+            .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
+            .enumerate()
+            .collect();
+        map_chunks(pool, chunks, |(c, (((f, t), v), w))| {
+            let start = c * PARTICLE_CHUNK;
+            for k in 0..f.len() {
+                let g = start + k;
+                let (fc, tc) = incidence.gather(g, outputs);
+                let free = inv_mass[g] != 0.0;
+                f[k] = if free {
+                    fc + external[g] + gravity * mass[g]
+                } else {
+                    fc + external[g]
+                };
+                t[k] = tc;
+                if kick && free {
+                    if damping != 1.0 {
+                        v[k] *= damping;
+                    }
+                    v[k] += f[k] * (inv_mass[g] * half);
+                    w[k] += t[k] * (inv_inertia[g] * half);
+                }
+            }
+        });
+        if self.state.controls.iter().any(AxisControl::needs_stress) {
+            self.state.contact_stress = self.contact_stress_sum();
+        }
+    }
+
+    /// Rebuilds the neighbour list (keeping histories) and its incidence.
+    fn rebuild(&mut self) -> Result<(), DemError> {
+        let p = &mut self.state.particles;
+        self.state.neighbours.rebuild(
+            &mut p.position,
+            &p.radius,
+            &self.state.domain,
+            self.state.settings.skin,
+            self.pool.as_ref(),
+        )?;
+        let n_pairs = self.state.neighbours.pairs().len();
+        self.state.outputs = vec![PairOutput::default(); n_pairs];
+        self.incidence = Incidence::new(self.state.neighbours.pairs(), p.len());
+        self.stale = false;
+        Ok(())
+    }
+
+    /// Inverse masses and inertias (0 for fixed particles) and the incidence.
+    fn refresh_derived(&mut self) {
+        let p = &self.state.particles;
+        self.inv_mass = (0..p.len())
+            .map(|k| if p.fixed[k] { 0.0 } else { 1.0 / p.mass[k] })
+            .collect();
+        self.inv_inertia = (0..p.len())
+            .map(|k| if p.fixed[k] { 0.0 } else { 1.0 / p.inertia[k] })
+            .collect();
+        self.incidence = Incidence::new(self.state.neighbours.pairs(), p.len());
+    }
+
+    /// The error for a run whose positions became non-finite.
+    fn divergence(&self) -> DemError {
+        let particle = self
+            .state
+            .particles
+            .position
+            .iter()
+            .position(|x| !x.iter().all(|c| c.is_finite()))
+            .unwrap_or(0);
+        DemError::Diverged {
+            particle,
+            step: self.state.step,
+        }
+    }
+}
+
+/// The pair kernel's view of `p`.
+fn pair_inputs<'a>(
+    p: &'a Particles,
+    inv_mass: &'a [f64],
+    domain: &Domain,
+    dt: f64,
+) -> PairInputs<'a> {
+    PairInputs {
+        position: &p.position,
+        velocity: &p.velocity,
+        angular_velocity: &p.angular_velocity,
+        radius: &p.radius,
+        inv_mass,
+        species: &p.species,
+        cluster: &p.cluster,
+        lengths: domain
+            .periodic_box()
+            .map_or_else(Vec3::zeros, |b| b.lengths),
+        dt,
+    }
+}
+
+/// The larger of two squared displacements; NaN if either is NaN (a diverged run).
+fn max_or_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// A pool of `threads` workers, or none for one thread.
+fn build_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, DemError> {
+    if threads <= 1 {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map(Some)
+        .map_err(|e| DemError::Invalid {
+            field: "settings.threads".into(),
+            expected: "a thread count the system can start",
+            got: format!("{threads} ({e})"),
+        })
+}
