@@ -281,7 +281,10 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
 fn posterior_sigma(st: &FilterState, weighed: &[Weighed], best_misfit: f64) -> f64 {
     match st.settings.sigma_rule {
         SigmaRule::Fixed { sigma } => sigma,
-        SigmaRule::EssTarget => sigma_for_ess(weighed, st.settings.ess_target).unwrap_or(1.0),
+        SigmaRule::EssTarget => {
+            let n_ok = weighed.iter().filter(|w| w.misfit.is_some()).count() as f64;
+            sigma_for_ess(weighed, st.settings.ess_target * n_ok).unwrap_or(1.0)
+        }
         SigmaRule::ResidualVariance => {
             let dof = st.target.x.len().saturating_sub(st.params.len()).max(1);
             (best_misfit / dof as f64).max(f64::MIN_POSITIVE)
@@ -350,7 +353,8 @@ fn propose(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
     let s = &st.settings;
     let weighed = weighed_samples(st);
     let sigma_p = if s.temper_proposal {
-        sigma.max(sigma_for_ess(&weighed, s.ess_target).unwrap_or(sigma))
+        let floor = s.ess_target * s.samples_per_iteration as f64;
+        sigma.max(sigma_for_ess(&weighed, floor).unwrap_or(sigma))
     } else {
         sigma
     };

@@ -54,7 +54,9 @@ pub struct FilterSettings {
     pub samples_per_iteration: usize,
     /// Iterations at most, the first (quasi-random) one included.
     pub max_iterations: usize,
-    /// Effective-sample fraction, `1 / (n Σ w²)`, that the proposal's tempered weights reach.
+    /// Effective-sample fraction `1 / (n Σ w²)`. With [`SigmaRule::EssTarget`] the posterior's
+    /// weights reach it over the `n` weighed samples (GrainLearning); a tempered proposal keeps
+    /// an effective sample size of at least `ess_target × samples_per_iteration`.
     pub ess_target: f64,
     /// Threshold of the stopping rule.
     pub tolerance: f64,
@@ -64,8 +66,9 @@ pub struct FilterSettings {
     pub sigma_rule: SigmaRule,
     /// Which samples are weighed and how.
     pub weighting: Weighting,
-    /// Temper the proposal: fit the mixture to weights at `max(σ, σ_ess)` where `σ_ess`
-    /// reaches `ess_target`, so that it stays broad while few samples are good.
+    /// Temper the proposal: fit the mixture to weights at `max(σ, σ_ess)`, `σ_ess` giving an
+    /// ESS of `ess_target × samples_per_iteration`, so that it stays broad while few samples
+    /// are good.
     pub temper_proposal: bool,
     /// Largest number of mixture components tried.
     pub max_components: usize,

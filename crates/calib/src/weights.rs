@@ -38,32 +38,31 @@ pub fn effective_sample_size(w: &[f64]) -> f64 {
     if s > 0.0 { 1.0 / s } else { 0.0 }
 }
 
-/// The σ at which the effective sample fraction `ESS / n_ok` (n_ok = successful samples)
-/// reaches `target`, by bisection on ln σ (ESS grows with σ). When even σ → ∞ cannot reach
-/// the target (the corrections alone are too uneven) the largest σ searched is returned.
+/// The σ at which the effective sample size reaches `target` (a count), by bisection on
+/// ln σ (ESS grows with σ). When even σ → ∞ cannot reach the target (the corrections alone
+/// are too uneven) the largest σ searched is returned.
 pub fn sigma_for_ess(samples: &[Weighed], target: f64) -> Option<f64> {
     let misfits: Vec<f64> = samples.iter().filter_map(|s| s.misfit).collect();
-    let n_ok = misfits.len() as f64;
     let lo_m = misfits.iter().copied().fold(f64::INFINITY, f64::min);
     let hi_m = misfits.iter().copied().fold(0.0, f64::max);
-    if n_ok == 0.0 {
+    if misfits.is_empty() {
         return None;
     }
     // The bracket spans from where only the best sample counts to where all misfits are
     // negligible against σ; a misfit of 0 (a perfect fit) needs an absolute floor.
     let mut a = (lo_m.max(1e-300) * 1e-6).ln();
     let mut b = (hi_m.max(1e-300) * 1e6).ln();
-    let frac = |ln_sigma: f64| effective_sample_size(&weights(samples, ln_sigma.exp())) / n_ok;
-    if frac(b) <= target {
+    let ess = |ln_sigma: f64| effective_sample_size(&weights(samples, ln_sigma.exp()));
+    if ess(b) <= target {
         return Some(b.exp());
     }
-    if frac(a) >= target {
+    if ess(a) >= target {
         return Some(a.exp());
     }
     // 200 halvings of a bracket < 1000 wide reach machine precision on ln σ.
     for _ in 0..200 {
         let m = 0.5 * (a + b);
-        if frac(m) < target { a = m } else { b = m }
+        if ess(m) < target { a = m } else { b = m }
     }
     Some((0.5 * (a + b)).exp())
 }
@@ -120,9 +119,10 @@ mod tests {
     #[test]
     fn sigma_search_hits_a_hand_computed_root() {
         // Two samples, S = 0 and S = 2: w1/w0 = r = e^(-1/σ), ESS fraction = (1+r)² / (2(1+r²)).
-        // Target 0.9 ⇒ r = 0.5195 (the root of 0.8 r² − 2r + 0.8 = 0 below 1), σ = −1/ln r.
+        // Target fraction 0.9 (ESS 1.8) ⇒ r = 0.5 (the root of 0.8 r² − 2r + 0.8 = 0 below 1), σ = −1/ln r.
         let r = (2.0 - (4.0f64 - 4.0 * 0.8 * 0.8).sqrt()) / 1.6;
-        let sigma = sigma_for_ess(&plain(&[0.0, 2.0]), 0.9).unwrap();
+        assert!((r - 0.5).abs() < 1e-15);
+        let sigma = sigma_for_ess(&plain(&[0.0, 2.0]), 1.8).unwrap();
         assert!((sigma - (-1.0 / r.ln())).abs() < 1e-9 * sigma, "{sigma}");
         let w = weights(&plain(&[0.0, 2.0]), sigma);
         assert!((effective_sample_size(&w) / 2.0 - 0.9).abs() < 1e-9);

@@ -1,0 +1,233 @@
+//! Runs the filter on the synthetic problem of `shared/data/synthetic` over several seeds and
+//! compares each posterior with the exact one (`reference.json`), as
+//! `shared/bench/grainlearning/RESULTS.md` does for GrainLearning.
+//!
+//! `cargo run --release -p smectite-calib --example synthetic_benchmark -- --seeds 10 --budget 140`
+//!
+//! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
+//! into K equal batches), `--sigma residual|ess|fixed:<σ>`, `--weighting dm|batch|last`,
+//! `--components K`, `--ess F`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
+//! (GrainLearning-like preset), `--shared DIR` (default `../shared` beside the repository).
+
+use std::path::PathBuf;
+
+use smectite_calib::{FilterSettings, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration, start, synthetic};
+
+struct Reference {
+    mean: Vec<f64>,
+    std: Vec<f64>,
+}
+
+struct RunResult {
+    abs_z: Vec<f64>,
+    std_ratio: Vec<f64>,
+    best_rmse: f64,
+    calls: usize,
+    ess: f64,
+    sigma: f64,
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let opt = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let flag = |name: &str| args.iter().any(|a| a == name);
+    let seeds: u64 = opt("--seeds").map_or(Ok(10), |v| v.parse())?;
+    let budget: usize = opt("--budget").map_or(Ok(140), |v| v.parse())?;
+    let mut settings = if flag("--gl") { FilterSettings::grainlearning_like() } else { FilterSettings::default() };
+    if let Some(v) = opt("--iterations") {
+        settings.max_iterations = v.parse()?;
+    }
+    settings.samples_per_iteration = budget / settings.max_iterations;
+    if let Some(v) = opt("--sigma") {
+        settings.sigma_rule = match v.as_str() {
+            "residual" => SigmaRule::ResidualVariance,
+            "ess" => SigmaRule::EssTarget,
+            s => SigmaRule::Fixed { sigma: s.trim_start_matches("fixed:").parse()? },
+        };
+    }
+    if let Some(v) = opt("--weighting") {
+        settings.weighting = match v.as_str() {
+            "last" => Weighting::LastBatch,
+            "batch" => Weighting::PerBatchImportance,
+            _ => Weighting::DeterministicMixture,
+        };
+    }
+    if let Some(v) = opt("--components") {
+        settings.max_components = v.parse()?;
+    }
+    if let Some(v) = opt("--inflation") {
+        settings.proposal_inflation = v.parse()?;
+    }
+    if let Some(v) = opt("--ess") {
+        settings.ess_target = v.parse()?;
+    }
+    if let Some(v) = opt("--defensive") {
+        settings.defensive_fraction = v.parse()?;
+    }
+    settings.select_components_by_bic &= !flag("--no-bic");
+    settings.temper_proposal &= !flag("--no-temper");
+
+    let shared = opt("--shared").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+    });
+    let dir = shared.join("data/synthetic");
+    let target = read_target(&dir.join("synthetic_target.csv"))?;
+    let reference = read_reference(&dir.join("reference.json"))?;
+
+    println!(
+        "settings: {} x {} samples, sigma {:?}, weighting {:?}, components <= {} (bic {}), inflation {}, temper {}, defensive {}",
+        settings.max_iterations,
+        settings.samples_per_iteration,
+        settings.sigma_rule,
+        settings.weighting,
+        settings.max_components,
+        settings.select_components_by_bic,
+        settings.proposal_inflation,
+        settings.temper_proposal,
+        settings.defensive_fraction
+    );
+    let runs: Vec<RunResult> = (0..seeds)
+        .map(|seed| run(&FilterSettings { seed, ..settings.clone() }, &target, &reference, flag("--verbose")))
+        .collect::<Result<_, _>>()?;
+
+    let names = ["k1", "log10_rk_c", "rk_t", "mu", "D_s"];
+    println!("| param | exact mean | exact std | median abs(z) | median std ratio | abs(z) range | std ratio range |");
+    println!("|---|---|---|---|---|---|---|");
+    let mut med_z = vec![];
+    let mut med_r = vec![];
+    for (j, name) in names.iter().enumerate() {
+        let z: Vec<f64> = runs.iter().map(|r| r.abs_z[j]).collect();
+        let r: Vec<f64> = runs.iter().map(|r| r.std_ratio[j]).collect();
+        med_z.push(median(&z));
+        med_r.push(median(&r));
+        println!(
+            "| {name} | {:.4} | {:.4} | {:.2} | {:.2} | [{:.2}, {:.2}] | [{:.2}, {:.2}] |",
+            reference.mean[j],
+            reference.std[j],
+            med_z[j],
+            med_r[j],
+            min(&z),
+            max(&z),
+            min(&r),
+            max(&r)
+        );
+    }
+    let ess: Vec<f64> = runs.iter().map(|r| r.ess).collect();
+    let sig: Vec<f64> = runs.iter().map(|r| r.sigma).collect();
+    let rmse: Vec<f64> = runs.iter().map(|r| r.best_rmse).collect();
+    println!(
+        "median final ESS {:.1}, median sigma {:.3e} (1 % noise is 1e-4), best RMSE median {:.5} [{:.5}, {:.5}]",
+        median(&ess),
+        median(&sig),
+        median(&rmse),
+        min(&rmse),
+        max(&rmse)
+    );
+    let calls = runs.iter().map(|r| r.calls).max().unwrap_or(0);
+    println!(
+        "calls={calls} max_median_abs_z={:.3} std_ratio_min={:.3} std_ratio_max={:.3} best_rmse={:.5}",
+        max(&med_z),
+        min(&med_r),
+        max(&med_r),
+        median(&rmse)
+    );
+    Ok(())
+}
+
+/// One calibration on the synthetic model; the result is compared in the search space
+/// (log10 rk_c), where the reference posterior is given.
+fn run(
+    settings: &FilterSettings,
+    target: &Target,
+    reference: &Reference,
+    verbose: bool,
+) -> Result<RunResult, Box<dyn std::error::Error>> {
+    let params = synthetic::search_parameters();
+    let (mut state, mut batch) = start(&params, settings, target)?;
+    let mut calls = 0;
+    let mut best_rmse = f64::INFINITY;
+    loop {
+        let results: Vec<Option<SimCurve>> = batch
+            .iter()
+            .map(|p| {
+                let y = synthetic::void_ratio_ordered(&target.x, &[p[0], p[1], p[2], p[3], p[4]]);
+                let mse = y.iter().zip(&target.y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / y.len() as f64;
+                best_rmse = best_rmse.min(mse.sqrt());
+                Some(SimCurve { x: target.x.clone(), y })
+            })
+            .collect();
+        calls += results.len();
+        let out = next_iteration(&state, &results)?;
+        state = out.state;
+        if verbose {
+            let z: Vec<String> = (0..5)
+                .map(|j| format!("{:+.2}", (out.posterior.scaled_mean[j] - reference.mean[j]) / reference.std[j]))
+                .collect();
+            let r: Vec<String> = (0..5).map(|j| format!("{:.2}", out.posterior.scaled_std[j] / reference.std[j])).collect();
+            println!(
+                "  seed {} iter {}: sigma {:.3e} ess {:.1} best rel rmse {:.5} z [{}] ratio [{}] next {:?}",
+                settings.seed,
+                state.iteration,
+                out.posterior.sigma,
+                out.posterior.ess,
+                out.posterior.most_probable_rel_rmse,
+                z.join(" "),
+                r.join(" "),
+                out.proposal.as_ref().map(|p| (p.sigma, p.ess, p.components))
+            );
+        }
+        match out.next {
+            Next::Proposals(p) => batch = p,
+            Next::Stop(_) => {
+                let post = out.posterior;
+                return Ok(RunResult {
+                    abs_z: (0..5).map(|j| ((post.scaled_mean[j] - reference.mean[j]) / reference.std[j]).abs()).collect(),
+                    std_ratio: (0..5).map(|j| post.scaled_std[j] / reference.std[j]).collect(),
+                    best_rmse,
+                    calls,
+                    ess: post.ess,
+                    sigma: post.sigma,
+                });
+            }
+        }
+    }
+}
+
+fn read_target(path: &std::path::Path) -> Result<Target, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (mut x, mut y) = (vec![], vec![]);
+    for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+        let mut it = line.split(',');
+        x.push(it.next().ok_or("missing sigma_kPa")?.trim().parse::<f64>()?);
+        y.push(it.next().ok_or("missing e")?.trim().parse::<f64>()?);
+    }
+    Ok(Target { x, y })
+}
+
+fn read_reference(path: &std::path::Path) -> Result<Reference, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text)?;
+    let is = &v["importance_sampling"];
+    let keys = ["k1", "log10_rk_c", "rk_t", "mu", "Ds"];
+    let get = |field: &str| -> Result<Vec<f64>, String> {
+        keys.iter()
+            .map(|k| is[field][k].as_f64().ok_or(format!("reference.json: {field}.{k} missing")))
+            .collect()
+    };
+    Ok(Reference { mean: get("posterior_mean_search")?, std: get("posterior_std_search")? })
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+}
+
+fn min(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+fn max(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
