@@ -6,12 +6,14 @@
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|ess|fixed:<σ>`, `--weighting dm|batch|last`,
-//! `--components K`, `--ess F`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
+//! `--components K`, `--ess F`, `--linearised F`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
 //! (GrainLearning-like preset), `--shared DIR` (default `../shared` beside the repository).
 
 use std::path::PathBuf;
 
-use smectite_calib::{FilterSettings, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration, start, synthetic};
+use smectite_calib::{
+    FilterSettings, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration, start, synthetic,
+};
 
 struct Reference {
     mean: Vec<f64>,
@@ -29,11 +31,20 @@ struct RunResult {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let opt = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let opt = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
     let flag = |name: &str| args.iter().any(|a| a == name);
     let seeds: u64 = opt("--seeds").map_or(Ok(10), |v| v.parse())?;
     let budget: usize = opt("--budget").map_or(Ok(140), |v| v.parse())?;
-    let mut settings = if flag("--gl") { FilterSettings::grainlearning_like() } else { FilterSettings::default() };
+    let mut settings = if flag("--gl") {
+        FilterSettings::grainlearning_like()
+    } else {
+        FilterSettings::default()
+    };
     if let Some(v) = opt("--iterations") {
         settings.max_iterations = v.parse()?;
     }
@@ -42,7 +53,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.sigma_rule = match v.as_str() {
             "residual" => SigmaRule::ResidualVariance,
             "ess" => SigmaRule::EssTarget,
-            s => SigmaRule::Fixed { sigma: s.trim_start_matches("fixed:").parse()? },
+            s => SigmaRule::Fixed {
+                sigma: s.trim_start_matches("fixed:").parse()?,
+            },
         };
     }
     if let Some(v) = opt("--weighting") {
@@ -58,6 +71,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = opt("--inflation") {
         settings.proposal_inflation = v.parse()?;
     }
+    if let Some(v) = opt("--linearised") {
+        settings.linearised_weight = v.parse()?;
+    }
     if let Some(v) = opt("--ess") {
         settings.ess_target = v.parse()?;
     }
@@ -67,9 +83,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     settings.select_components_by_bic &= !flag("--no-bic");
     settings.temper_proposal &= !flag("--no-temper");
 
-    let shared = opt("--shared").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-    });
+    let shared = opt("--shared")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
     let dir = shared.join("data/synthetic");
     let target = read_target(&dir.join("synthetic_target.csv"))?;
     let reference = read_reference(&dir.join("reference.json"))?;
@@ -87,11 +103,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.defensive_fraction
     );
     let runs: Vec<RunResult> = (0..seeds)
-        .map(|seed| run(&FilterSettings { seed, ..settings.clone() }, &target, &reference, flag("--verbose")))
+        .map(|seed| {
+            run(
+                &FilterSettings {
+                    seed,
+                    ..settings.clone()
+                },
+                &target,
+                &reference,
+                flag("--verbose"),
+            )
+        })
         .collect::<Result<_, _>>()?;
 
     let names = ["k1", "log10_rk_c", "rk_t", "mu", "D_s"];
-    println!("| param | exact mean | exact std | median abs(z) | median std ratio | abs(z) range | std ratio range |");
+    println!(
+        "| param | exact mean | exact std | median abs(z) | median std ratio | abs(z) range | std ratio range |"
+    );
     println!("|---|---|---|---|---|---|---|");
     let mut med_z = vec![];
     let mut med_r = vec![];
@@ -151,9 +179,17 @@ fn run(
             .iter()
             .map(|p| {
                 let y = synthetic::void_ratio_ordered(&target.x, &[p[0], p[1], p[2], p[3], p[4]]);
-                let mse = y.iter().zip(&target.y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / y.len() as f64;
+                let mse = y
+                    .iter()
+                    .zip(&target.y)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    / y.len() as f64;
                 best_rmse = best_rmse.min(mse.sqrt());
-                Some(SimCurve { x: target.x.clone(), y })
+                Some(SimCurve {
+                    x: target.x.clone(),
+                    y,
+                })
             })
             .collect();
         calls += results.len();
@@ -161,9 +197,16 @@ fn run(
         state = out.state;
         if verbose {
             let z: Vec<String> = (0..5)
-                .map(|j| format!("{:+.2}", (out.posterior.scaled_mean[j] - reference.mean[j]) / reference.std[j]))
+                .map(|j| {
+                    format!(
+                        "{:+.2}",
+                        (out.posterior.scaled_mean[j] - reference.mean[j]) / reference.std[j]
+                    )
+                })
                 .collect();
-            let r: Vec<String> = (0..5).map(|j| format!("{:.2}", out.posterior.scaled_std[j] / reference.std[j])).collect();
+            let r: Vec<String> = (0..5)
+                .map(|j| format!("{:.2}", out.posterior.scaled_std[j] / reference.std[j]))
+                .collect();
             println!(
                 "  seed {} iter {}: sigma {:.3e} ess {:.1} best rel rmse {:.5} z [{}] ratio [{}] next {:?}",
                 settings.seed,
@@ -173,7 +216,9 @@ fn run(
                 out.posterior.most_probable_rel_rmse,
                 z.join(" "),
                 r.join(" "),
-                out.proposal.as_ref().map(|p| (p.sigma, p.ess, p.components))
+                out.proposal
+                    .as_ref()
+                    .map(|p| (p.sigma, p.ess, p.components))
             );
         }
         match out.next {
@@ -181,8 +226,14 @@ fn run(
             Next::Stop(_) => {
                 let post = out.posterior;
                 return Ok(RunResult {
-                    abs_z: (0..5).map(|j| ((post.scaled_mean[j] - reference.mean[j]) / reference.std[j]).abs()).collect(),
-                    std_ratio: (0..5).map(|j| post.scaled_std[j] / reference.std[j]).collect(),
+                    abs_z: (0..5)
+                        .map(|j| {
+                            ((post.scaled_mean[j] - reference.mean[j]) / reference.std[j]).abs()
+                        })
+                        .collect(),
+                    std_ratio: (0..5)
+                        .map(|j| post.scaled_std[j] / reference.std[j])
+                        .collect(),
                     best_rmse,
                     calls,
                     ess: post.ess,
@@ -198,7 +249,12 @@ fn read_target(path: &std::path::Path) -> Result<Target, Box<dyn std::error::Err
     let (mut x, mut y) = (vec![], vec![]);
     for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
         let mut it = line.split(',');
-        x.push(it.next().ok_or("missing sigma_kPa")?.trim().parse::<f64>()?);
+        x.push(
+            it.next()
+                .ok_or("missing sigma_kPa")?
+                .trim()
+                .parse::<f64>()?,
+        );
         y.push(it.next().ok_or("missing e")?.trim().parse::<f64>()?);
     }
     Ok(Target { x, y })
@@ -211,17 +267,28 @@ fn read_reference(path: &std::path::Path) -> Result<Reference, Box<dyn std::erro
     let keys = ["k1", "log10_rk_c", "rk_t", "mu", "Ds"];
     let get = |field: &str| -> Result<Vec<f64>, String> {
         keys.iter()
-            .map(|k| is[field][k].as_f64().ok_or(format!("reference.json: {field}.{k} missing")))
+            .map(|k| {
+                is[field][k]
+                    .as_f64()
+                    .ok_or(format!("reference.json: {field}.{k} missing"))
+            })
             .collect()
     };
-    Ok(Reference { mean: get("posterior_mean_search")?, std: get("posterior_std_search")? })
+    Ok(Reference {
+        mean: get("posterior_mean_search")?,
+        std: get("posterior_std_search")?,
+    })
 }
 
 fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
-    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
 }
 
 fn min(v: &[f64]) -> f64 {

@@ -11,7 +11,8 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
-use crate::curve::{SimCurve, Target, misfit};
+use crate::curve::{SimCurve, Target, relative_residuals};
+use crate::linearise::linearised_posterior;
 use crate::mixture::{GaussianMixture, fit_selected, log_sum_exp};
 use crate::params::{Parameter, unit_to_physical, validate_all};
 use crate::posterior::{PosteriorSummary, summarise};
@@ -56,6 +57,9 @@ pub struct Sample {
     pub physical: Vec<f64>,
     /// Sum of squared relative residuals; `None` for a failed run.
     pub misfit: Option<f64>,
+    /// Relative residuals at the observed points; `None` for a failed run.
+    #[serde(default)]
+    pub residuals: Option<Vec<f64>>,
 }
 
 /// A proposed but not yet evaluated point.
@@ -192,12 +196,14 @@ pub fn next_iteration(
     }
     let mut st = state.clone();
     for (p, r) in state.pending.iter().zip(results) {
+        let residuals = r.as_ref().and_then(|c| relative_residuals(&st.target, c));
         st.samples.push(Sample {
             iteration: st.iteration,
             proposal: p.proposal,
             unit: p.unit.clone(),
             physical: unit_to_physical(&st.params, &p.unit),
-            misfit: r.as_ref().and_then(|c| misfit(&st.target, c)),
+            misfit: residuals.as_ref().map(|r| r.iter().map(|v| v * v).sum()),
+            residuals,
         });
     }
     st.pending.clear();
@@ -378,6 +384,7 @@ fn propose(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
         ess,
         &mut rng,
     )
+    .map(|m| with_linearised(m, st, &w, sigma))
     .map(|m| m.inflated(s.proposal_inflation))
     .and_then(|m| {
         let p = m.prepare()?;
@@ -432,6 +439,35 @@ fn propose(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
             components,
         },
     )
+}
+
+/// Adds the Gauss–Newton (Laplace) component at the posterior σ, weighted
+/// `settings.linearised_weight`, fitted on the samples carrying tempered weight `w`.
+fn with_linearised(
+    mut m: GaussianMixture,
+    st: &FilterState,
+    w: &[f64],
+    sigma: f64,
+) -> GaussianMixture {
+    let lambda = st.settings.linearised_weight;
+    if lambda <= 0.0 {
+        return m;
+    }
+    let (mut pts, mut res, mut ww) = (vec![], vec![], vec![]);
+    for (s, &wi) in st.samples.iter().zip(w) {
+        if let (true, Some(r)) = (wi > 0.0, &s.residuals) {
+            pts.push(s.unit.clone());
+            res.push(r.clone());
+            ww.push(wi);
+        }
+    }
+    if let Some((mean, cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
+        m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
+        m.weights.push(lambda);
+        m.means.push(mean);
+        m.covariances.push(cov);
+    }
+    m
 }
 
 /// The generator of one iteration: the campaign seed selects the state, the iteration the

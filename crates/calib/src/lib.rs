@@ -6,6 +6,7 @@
 mod curve;
 mod error;
 mod filter;
+mod linearise;
 pub mod mixture;
 mod params;
 mod posterior;

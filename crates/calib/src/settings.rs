@@ -76,6 +76,9 @@ pub struct FilterSettings {
     pub select_components_by_bic: bool,
     /// Factor applied to every component covariance of the proposal (≥ 1 widens it).
     pub proposal_inflation: f64,
+    /// Weight of the Gauss–Newton (Laplace) component added to the proposal mixture (0 = none):
+    /// a Gaussian from the Jacobian of the residuals, regressed on the samples run so far.
+    pub linearised_weight: f64,
     /// Fraction of each new batch drawn uniformly on the box (a defensive component).
     pub defensive_fraction: f64,
     /// Stopping rule.
@@ -96,6 +99,7 @@ impl Default for FilterSettings {
             max_components: 3,
             select_components_by_bic: true,
             proposal_inflation: 1.5,
+            linearised_weight: 0.5,
             defensive_fraction: 0.0,
             stop_rule: StopRule::NormalisedCovariance,
         }
@@ -113,6 +117,7 @@ impl FilterSettings {
             max_components: 1,
             select_components_by_bic: false,
             proposal_inflation: 1.0,
+            linearised_weight: 0.0,
             ..Self::default()
         }
     }
@@ -156,6 +161,12 @@ impl FilterSettings {
             return fail(
                 "proposal_inflation",
                 format!("{}; expected > 0", self.proposal_inflation),
+            );
+        }
+        if !(0.0..1.0).contains(&self.linearised_weight) {
+            return fail(
+                "linearised_weight",
+                format!("{}; expected [0, 1)", self.linearised_weight),
             );
         }
         if !(0.0..1.0).contains(&self.defensive_fraction) {
