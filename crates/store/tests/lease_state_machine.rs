@@ -1,0 +1,326 @@
+//! The job queue against a temporary SQLite file: claims, heartbeats,
+//! expiry, failures, results, restart. Times are passed explicitly, so no
+//! test sleeps.
+
+use smectite_api::*;
+use smectite_store::{Decision, NewJob, Store};
+use std::collections::BTreeMap;
+
+fn spec(max_attempts: u32, max_lease_expiries: u32) -> CreateCampaign {
+    CreateCampaign {
+        name: "t".into(),
+        model: ModelSpec::Synthetic {},
+        parameters: vec![ParameterSpec {
+            name: "k1".into(),
+            lo: 1.0,
+            hi: 2.0,
+            scale: Scale::Linear,
+        }],
+        fixed: BTreeMap::new(),
+        target: TargetSpec {
+            x: vec![1.0],
+            y: vec![1.0],
+        },
+        filter: FilterSpec::default(),
+        seed: 1,
+        max_attempts,
+        max_lease_expiries,
+        lease_seconds: 10.0,
+    }
+}
+
+fn jobs(n: usize) -> Vec<NewJob> {
+    (0..n)
+        .map(|i| NewJob {
+            parameters: BTreeMap::from([("k1".to_string(), i as f64)]),
+            seed: u64::MAX - i as u64,
+        })
+        .collect()
+}
+
+fn curve() -> Curve {
+    Curve {
+        x: vec![1.0, 2.0],
+        y: vec![0.5, 0.4],
+        series: BTreeMap::new(),
+    }
+}
+
+fn diag() -> Diagnostics {
+    Diagnostics {
+        wall_time_s: 1.0,
+        particle_steps_per_second: None,
+        warnings: vec![],
+    }
+}
+
+async fn setup(n: usize, max_attempts: u32, max_exp: u32) -> (tempfile::TempDir, Store, i64, i64) {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("q.sqlite")).await.unwrap();
+    let c = store
+        .create_campaign(&spec(max_attempts, max_exp), "{}", &jobs(n), 0.0)
+        .await
+        .unwrap();
+    let w = store
+        .register_worker(
+            &RegisterWorker {
+                name: "w".into(),
+                host: "h".into(),
+                slots: 1,
+                labels: BTreeMap::new(),
+            },
+            0.0,
+        )
+        .await
+        .unwrap();
+    (dir, store, c, w)
+}
+
+#[tokio::test]
+async fn a_claim_leases_each_job_once_and_records_the_seed() {
+    let (_d, store, _c, w) = setup(5, 3, 3).await;
+    let first = store.claim(w, 3, 1.0).await.unwrap();
+    let second = store.claim(w, 3, 1.0).await.unwrap();
+    assert_eq!(first.len(), 3);
+    assert_eq!(second.len(), 2, "only 5 jobs exist");
+    assert!(store.claim(w, 3, 1.0).await.unwrap().is_empty());
+    let mut ids: Vec<i64> = first.iter().chain(&second).map(|j| j.job_id).collect();
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), 5, "no job leased twice");
+    assert!(
+        first
+            .iter()
+            .all(|j| j.attempt == 1 && j.lease_expires_at == 11.0)
+    );
+    assert_eq!(
+        first[0].seed,
+        u64::MAX,
+        "a u64 seed survives the i64 column"
+    );
+}
+
+#[tokio::test]
+async fn an_unregistered_worker_is_refused() {
+    let (_d, store, _c, _w) = setup(1, 3, 3).await;
+    let err = store.claim(999, 1, 1.0).await.unwrap_err();
+    assert!(err.to_string().contains("worker_id 999"), "{err}");
+}
+
+#[tokio::test]
+async fn heartbeats_renew_and_expiry_requeues_with_an_infrastructure_retry() {
+    let (_d, store, _c, w) = setup(1, 3, 2).await;
+    let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
+    assert_eq!(
+        store.heartbeat(j.job_id, w, 1, 5.0).await.unwrap(),
+        Some(15.0)
+    );
+    assert!(
+        store.expire_leases(14.0).await.unwrap().is_empty(),
+        "renewed to 15"
+    );
+    let expired = store.expire_leases(16.0).await.unwrap();
+    assert_eq!(expired.len(), 1);
+    assert!(!expired[0].failed);
+    assert_eq!(
+        store.heartbeat(j.job_id, w, 1, 16.5).await.unwrap(),
+        None,
+        "lease gone"
+    );
+    let again = store.claim(w, 1, 17.0).await.unwrap().remove(0);
+    assert_eq!((again.job_id, again.attempt), (j.job_id, 2));
+    let s = &store.samples(j.campaign_id, 0).await.unwrap()[0];
+    assert_eq!(
+        (s.lease_expiries, s.failures),
+        (1, 0),
+        "an expiry is not a simulation failure"
+    );
+    // The second expiry exhausts max_lease_expiries = 2.
+    assert!(store.expire_leases(100.0).await.unwrap()[0].failed);
+    let s = &store.samples(j.campaign_id, 0).await.unwrap()[0];
+    assert_eq!(s.state, "failed");
+    assert!(s.last_error.as_deref().unwrap().contains("expired 2 times"));
+}
+
+#[tokio::test]
+async fn simulation_failures_requeue_until_max_attempts() {
+    let (_d, store, c, w) = setup(1, 2, 5).await;
+    let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
+    assert_eq!(
+        store
+            .post_failure(j.job_id, w, 1, "diverged", 1.0)
+            .await
+            .unwrap(),
+        FailureStatus::Requeued
+    );
+    assert_eq!(
+        store
+            .post_failure(j.job_id, w, 1, "again", 1.0)
+            .await
+            .unwrap(),
+        FailureStatus::Stale
+    );
+    let j2 = store.claim(w, 1, 2.0).await.unwrap().remove(0);
+    assert_eq!(
+        store
+            .post_failure(j2.job_id, w, 2, "nan", 3.0)
+            .await
+            .unwrap(),
+        FailureStatus::Failed
+    );
+    let s = &store.samples(c, 0).await.unwrap()[0];
+    assert_eq!(
+        (s.state.as_str(), s.failures, s.last_error.as_deref()),
+        ("failed", 2, Some("nan"))
+    );
+}
+
+#[tokio::test]
+async fn results_are_accepted_once_and_stale_attempts_never_replace_them() {
+    let (_d, store, c, w) = setup(1, 3, 3).await;
+    let w2 = store
+        .register_worker(
+            &RegisterWorker {
+                name: "b".into(),
+                host: "h".into(),
+                slots: 1,
+                labels: BTreeMap::new(),
+            },
+            0.0,
+        )
+        .await
+        .unwrap();
+    let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
+    store.expire_leases(20.0).await.unwrap();
+    let j2 = store.claim(w2, 1, 21.0).await.unwrap().remove(0);
+    let mut other = curve();
+    other.y[0] = 9.0;
+    assert_eq!(
+        store
+            .post_result(j.job_id, w, 1, &other, &diag(), 22.0)
+            .await
+            .unwrap(),
+        ResultStatus::Stale
+    );
+    assert_eq!(
+        store
+            .post_result(j.job_id, w2, 2, &curve(), &diag(), 23.0)
+            .await
+            .unwrap(),
+        ResultStatus::Accepted
+    );
+    assert_eq!(
+        store
+            .post_result(j.job_id, w2, 2, &curve(), &diag(), 24.0)
+            .await
+            .unwrap(),
+        ResultStatus::Duplicate
+    );
+    assert_eq!(
+        store
+            .post_result(j.job_id, w, 1, &other, &diag(), 25.0)
+            .await
+            .unwrap(),
+        ResultStatus::Stale
+    );
+    assert_eq!(j2.attempt, 2);
+    assert_eq!(
+        store.curve(j.job_id).await.unwrap(),
+        Some(curve()),
+        "the accepted curve is untouched"
+    );
+    let m = store.metrics(30.0).await.unwrap();
+    assert_eq!(
+        (
+            m.results_total,
+            m.stale_results_total,
+            m.leases_expired_total
+        ),
+        (1, 1, 1)
+    );
+    assert_eq!(store.job_counts(c, None).await.unwrap().done, 1);
+}
+
+#[tokio::test]
+async fn release_requeues_without_counting() {
+    let (_d, store, c, w) = setup(1, 3, 3).await;
+    let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
+    assert_eq!(
+        store.release(j.job_id, w, 1).await.unwrap(),
+        ReleaseStatus::Released
+    );
+    assert_eq!(
+        store.release(j.job_id, w, 1).await.unwrap(),
+        ReleaseStatus::Stale
+    );
+    let s = &store.samples(c, 0).await.unwrap()[0];
+    assert_eq!(
+        (s.state.as_str(), s.failures, s.lease_expiries),
+        ("queued", 0, 0)
+    );
+}
+
+#[tokio::test]
+async fn advance_waits_for_all_jobs_then_moves_on_atomically_and_survives_reopen() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("q.sqlite");
+    let (c, w) = {
+        let store = Store::open(&path).await.unwrap();
+        let c = store
+            .create_campaign(&spec(1, 3), "state0", &jobs(2), 0.0)
+            .await
+            .unwrap();
+        let w = store
+            .register_worker(
+                &RegisterWorker {
+                    name: "w".into(),
+                    host: "h".into(),
+                    slots: 1,
+                    labels: BTreeMap::new(),
+                },
+                0.0,
+            )
+            .await
+            .unwrap();
+        let js = store.claim(w, 2, 0.0).await.unwrap();
+        store
+            .post_result(js[0].job_id, w, 1, &curve(), &diag(), 1.0)
+            .await
+            .unwrap();
+        let advanced = store
+            .advance(c, 1.0, |_| panic!("not complete yet"))
+            .await
+            .unwrap();
+        assert!(!advanced);
+        store
+            .post_failure(js[1].job_id, w, 1, "boom", 2.0)
+            .await
+            .unwrap();
+        store.close().await;
+        (c, w)
+    };
+    let store = Store::open(&path).await.unwrap();
+    let advanced = store
+        .advance(c, 3.0, |inputs| {
+            assert_eq!(inputs.state_json, "state0");
+            assert_eq!(
+                inputs.results,
+                vec![Some(curve()), None],
+                "failed job is None, in index order"
+            );
+            Decision::Next {
+                posterior_json: "{}".into(),
+                state_json: "state1".into(),
+                jobs: jobs(3),
+            }
+        })
+        .await
+        .unwrap();
+    assert!(advanced);
+    let row = store.campaign(c).await.unwrap().unwrap();
+    assert_eq!(row.iteration, 1);
+    assert_eq!(store.job_counts(c, Some(1)).await.unwrap().queued, 3);
+    let its = store.iterations(c).await.unwrap();
+    assert_eq!((its.len(), its[0].finished_at), (2, Some(3.0)));
+    assert_eq!(store.claim(w, 10, 4.0).await.unwrap().len(), 3);
+}
