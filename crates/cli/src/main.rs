@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod slurm;
+
 /// Calibrate DEM models of active clays against compression data.
 #[derive(Parser)]
 #[command(name = "smectite", version, about)]
@@ -12,9 +14,14 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Start workers through Slurm job arrays.
+    Slurm(slurm::SlurmArgs),
+}
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Slurm(args) => slurm::run(args),
+    }
 }
