@@ -316,11 +316,12 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
         Some((m, ln_mass)) => m.log_density(x) - ln_mass,
     };
     let total: usize = st.proposals.iter().map(|p| p.count).sum();
+    let last = st.samples.last().map_or(0, |s| s.iteration);
     st.samples
         .iter()
         .map(|s| {
             let (misfit, log_correction) = match st.settings.weighting {
-                Weighting::LastBatch => (s.misfit.filter(|_| s.iteration == st.iteration), 0.0),
+                Weighting::LastBatch => (s.misfit.filter(|_| s.iteration == last), 0.0),
                 Weighting::PerBatchImportance => (s.misfit, -log_q(s.proposal, &s.unit)),
                 Weighting::DeterministicMixture => {
                     let terms: Vec<f64> = st

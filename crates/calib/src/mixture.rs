@@ -173,7 +173,7 @@ pub fn fit_selected(
     n_eff: f64,
     rng: &mut Pcg64,
 ) -> Option<GaussianMixture> {
-    let d = points[0].len() as f64;
+    let d = points.first()?.len() as f64;
     let ks: Vec<usize> = if use_bic {
         (1..=max_k).collect()
     } else {
