@@ -1,0 +1,180 @@
+//! The coordinator's worker endpoints over HTTP. One method per endpoint; no
+//! retries here (callers decide, see [`ClientError::is_retryable`]).
+
+use std::time::Duration;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use smectite_api::{
+    API_PREFIX, ErrorBody, FailureResponse, HeartbeatResponse, JobFailure, JobResult, LeaseRef,
+    LeaseRequest, LeaseResponse, RegisterWorker, ReleaseResponse, ResultResponse, WorkerRegistered,
+};
+use thiserror::Error;
+
+/// A failed request to the coordinator.
+#[derive(Debug, Error)]
+pub enum ClientError {
+    /// No HTTP answer: connection refused, reset, timed out.
+    #[error("coordinator unreachable ({path}): {source}")]
+    Transport {
+        /// The endpoint path.
+        path: String,
+        /// The transport error.
+        source: reqwest::Error,
+    },
+    /// The coordinator answered with an error status.
+    #[error("{path}: HTTP {status}: {message}")]
+    Status {
+        /// The endpoint path.
+        path: String,
+        /// The HTTP status code.
+        status: u16,
+        /// The `error` field of the reply, or its text.
+        message: String,
+    },
+    /// A success status whose body is not the expected JSON.
+    #[error("{path}: unexpected reply body: {source}")]
+    Decode {
+        /// The endpoint path.
+        path: String,
+        /// The decoding error.
+        source: reqwest::Error,
+    },
+}
+
+impl ClientError {
+    /// Worth retrying: the coordinator is away, overloaded or restarting.
+    pub fn is_retryable(&self) -> bool {
+        match self {
+            Self::Transport { .. } => true,
+            Self::Status { status, .. } => *status >= 500 || *status == 429 || *status == 408,
+            Self::Decode { .. } => false,
+        }
+    }
+
+    /// The HTTP status, if the coordinator answered.
+    pub fn status(&self) -> Option<u16> {
+        match self {
+            Self::Status { status, .. } => Some(*status),
+            _ => None,
+        }
+    }
+}
+
+/// Longest error text kept from a non-JSON error reply.
+const MAX_ERROR_TEXT: usize = 500;
+
+/// A client of one coordinator, authenticated with a worker-scope token.
+#[derive(Debug, Clone)]
+pub struct Client {
+    http: reqwest::Client,
+    base: String,
+    token: String,
+}
+
+impl Client {
+    /// A client of the coordinator at `base_url` (e.g. `http://10.0.0.5:8080`).
+    pub fn new(
+        base_url: &str,
+        token: &str,
+        request_timeout: Duration,
+    ) -> Result<Self, reqwest::Error> {
+        let http = reqwest::Client::builder()
+            .timeout(request_timeout)
+            .connect_timeout(request_timeout)
+            .build()?;
+        Ok(Self {
+            http,
+            base: base_url.trim_end_matches('/').to_string(),
+            token: token.to_string(),
+        })
+    }
+
+    async fn post<B: Serialize, R: DeserializeOwned>(
+        &self,
+        path: &str,
+        body: &B,
+    ) -> Result<R, ClientError> {
+        let url = format!("{}{API_PREFIX}{path}", self.base);
+        let transport = |source| ClientError::Transport {
+            path: path.to_string(),
+            source,
+        };
+        let reply = self
+            .http
+            .post(&url)
+            .bearer_auth(&self.token)
+            .json(body)
+            .send()
+            .await
+            .map_err(transport)?;
+        let status = reply.status();
+        if !status.is_success() {
+            let text = reply.text().await.map_err(transport)?;
+            let message = serde_json::from_str::<ErrorBody>(&text)
+                .map(|b| b.error)
+                .unwrap_or_else(|_| text.chars().take(MAX_ERROR_TEXT).collect());
+            return Err(ClientError::Status {
+                path: path.to_string(),
+                status: status.as_u16(),
+                message,
+            });
+        }
+        reply.json::<R>().await.map_err(|source| {
+            if source.is_decode() {
+                ClientError::Decode {
+                    path: path.to_string(),
+                    source,
+                }
+            } else {
+                transport(source)
+            }
+        })
+    }
+
+    /// `POST /workers`.
+    pub async fn register(&self, body: &RegisterWorker) -> Result<WorkerRegistered, ClientError> {
+        self.post("/workers", body).await
+    }
+
+    /// `POST /leases`.
+    pub async fn lease(&self, body: &LeaseRequest) -> Result<LeaseResponse, ClientError> {
+        self.post("/leases", body).await
+    }
+
+    /// `POST /jobs/{id}/heartbeat`; 409 when the lease is no longer ours.
+    pub async fn heartbeat(
+        &self,
+        job_id: i64,
+        body: &LeaseRef,
+    ) -> Result<HeartbeatResponse, ClientError> {
+        self.post(&format!("/jobs/{job_id}/heartbeat"), body).await
+    }
+
+    /// `POST /jobs/{id}/result`.
+    pub async fn result(
+        &self,
+        job_id: i64,
+        body: &JobResult,
+    ) -> Result<ResultResponse, ClientError> {
+        self.post(&format!("/jobs/{job_id}/result"), body).await
+    }
+
+    /// `POST /jobs/{id}/failure`.
+    pub async fn failure(
+        &self,
+        job_id: i64,
+        body: &JobFailure,
+    ) -> Result<FailureResponse, ClientError> {
+        self.post(&format!("/jobs/{job_id}/failure"), body).await
+    }
+
+    /// `POST /jobs/{id}/release`.
+    pub async fn release(
+        &self,
+        job_id: i64,
+        body: &LeaseRef,
+    ) -> Result<ReleaseResponse, ClientError> {
+        self.post(&format!("/jobs/{job_id}/release"), body).await
+    }
+}

@@ -1,0 +1,256 @@
+//! The worker's main loop: register, lease while slots are free, run jobs
+//! concurrently, and stop on shutdown, at the maximum run time, or when idle.
+
+use std::future::Future;
+use std::sync::Arc;
+use std::time::Duration;
+
+use smectite_api::{LeaseRequest, RegisterWorker};
+use thiserror::Error;
+use tokio::task::JoinSet;
+use tokio::time::Instant;
+use tokio_util::sync::CancellationToken;
+
+use crate::backoff::Backoff;
+use crate::client::{Client, ClientError};
+use crate::config::{ConfigError, ShutdownPolicy, WorkerConfig};
+use crate::job::{self, JobEnv, JobOutcome};
+use crate::retry::with_patience;
+
+/// Why the worker could not run.
+#[derive(Debug, Error)]
+pub enum WorkerError {
+    /// A setting is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The HTTP client could not be built.
+    #[error("could not build the HTTP client: {0}")]
+    Http(#[from] reqwest::Error),
+    /// Registration failed (coordinator unreachable for the whole idle
+    /// timeout, or the token was refused).
+    #[error("could not register with the coordinator: {0}")]
+    Register(ClientError),
+    /// The coordinator refused to lease for a reason retrying cannot fix.
+    #[error("the coordinator refused to lease jobs: {0}")]
+    Lease(ClientError),
+}
+
+/// Why the worker stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// The shutdown signal arrived.
+    Shutdown,
+    /// No work for the whole idle timeout.
+    Idle,
+    /// The maximum run time was reached.
+    MaxRunTime,
+}
+
+/// What a worker did before it stopped.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RunSummary {
+    /// Why it stopped (`None` only in a default value).
+    pub stop: Option<StopReason>,
+    /// The id it registered under.
+    pub worker_id: i64,
+    /// Jobs leased.
+    pub leased: usize,
+    /// Results posted and accepted.
+    pub completed: usize,
+    /// Results posted after the job had been given to another worker.
+    pub stale: usize,
+    /// Simulation failures posted.
+    pub failed: usize,
+    /// Leases handed back at shutdown.
+    pub released: usize,
+    /// Runs abandoned because the lease was lost.
+    pub lease_lost: usize,
+    /// Outcomes the coordinator could not be told.
+    pub unreported: usize,
+}
+
+impl RunSummary {
+    fn count(&mut self, outcome: JobOutcome) {
+        let counter = match outcome {
+            JobOutcome::Completed => &mut self.completed,
+            JobOutcome::Stale => &mut self.stale,
+            JobOutcome::Failed => &mut self.failed,
+            JobOutcome::Released => &mut self.released,
+            JobOutcome::LeaseLost => &mut self.lease_lost,
+            JobOutcome::Unreported => &mut self.unreported,
+        };
+        *counter += 1;
+    }
+}
+
+async fn register(
+    config: &WorkerConfig,
+    client: &Client,
+    backoff: &mut Backoff,
+) -> Result<i64, WorkerError> {
+    let body = RegisterWorker {
+        name: config.name.clone(),
+        host: config.host.clone(),
+        slots: u32::try_from(config.slots).unwrap_or(u32::MAX),
+        labels: config.labels.clone(),
+    };
+    let reply = with_patience(backoff.clone(), config.idle_timeout, "registering", || {
+        client.register(&body)
+    })
+    .await
+    .map_err(WorkerError::Register)?;
+    backoff.reset();
+    tracing::info!(
+        "registered as worker {} with {} slots",
+        reply.worker_id,
+        config.slots
+    );
+    Ok(reply.worker_id)
+}
+
+/// Run the worker until `shutdown` resolves, the maximum run time passes, or
+/// it has been idle for the idle timeout. Always drains its jobs (per
+/// [`WorkerConfig::on_shutdown`]) before returning.
+pub async fn run(
+    config: WorkerConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> Result<RunSummary, WorkerError> {
+    config.validate()?;
+    let client = Client::new(&config.coordinator, &config.token, config.request_timeout)?;
+    let mut backoff = Backoff::new(config.backoff_base, config.backoff_cap, config.seed);
+    let mut worker_id = register(&config, &client, &mut backoff).await?;
+    let release_all = CancellationToken::new();
+    let mut env = Arc::new(JobEnv {
+        client: client.clone(),
+        worker_id,
+        threads: config.threads_per_job,
+        heartbeat_fraction: config.heartbeat_fraction,
+        report_patience: config.report_patience,
+        shutdown_grace: config.shutdown_grace,
+        backoff: (config.backoff_base, config.backoff_cap),
+    });
+
+    let started = Instant::now();
+    let deadline = config.max_run_time.map(|d| started + d);
+    let mut summary = RunSummary {
+        worker_id,
+        ..RunSummary::default()
+    };
+    let mut running: JoinSet<JobOutcome> = JoinSet::new();
+    let mut last_activity = started;
+    let mut next_lease = started;
+    let mut stop: Option<StopReason> = None;
+    tokio::pin!(shutdown);
+
+    loop {
+        let free = config.slots.saturating_sub(running.len());
+        if stop.is_none() && free > 0 && Instant::now() >= next_lease {
+            let request = LeaseRequest {
+                worker_id,
+                max_jobs: u32::try_from(free).unwrap_or(u32::MAX),
+            };
+            match client.lease(&request).await {
+                Ok(reply) => {
+                    backoff.reset();
+                    if reply.jobs.is_empty() {
+                        let wait = Duration::from_secs_f64(reply.retry_after_s.max(0.0));
+                        next_lease = Instant::now() + wait.min(config.poll_interval);
+                    } else {
+                        last_activity = Instant::now();
+                        summary.leased += reply.jobs.len();
+                        for leased in reply.jobs {
+                            tracing::info!(
+                                "job {} (campaign {}, iteration {}, sample {}, attempt {}) leased",
+                                leased.job_id,
+                                leased.campaign_id,
+                                leased.iteration,
+                                leased.index,
+                                leased.attempt
+                            );
+                            running.spawn(job::run(env.clone(), leased, release_all.clone()));
+                        }
+                    }
+                }
+                // The coordinator forgot us (e.g. a fresh database): register again.
+                Err(e) if e.status() == Some(404) => {
+                    tracing::warn!("{e}; registering again");
+                    worker_id = register(&config, &client, &mut backoff).await?;
+                    env = Arc::new(JobEnv {
+                        worker_id,
+                        ..clone_env(&env)
+                    });
+                }
+                Err(e) if e.is_retryable() => {
+                    let delay = backoff.next_delay();
+                    tracing::warn!("leasing: {e}; retrying in {delay:.1?}");
+                    next_lease = Instant::now() + delay;
+                }
+                Err(e) => {
+                    release_all.cancel();
+                    while running.join_next().await.is_some() {}
+                    return Err(WorkerError::Lease(e));
+                }
+            }
+        }
+
+        if stop.is_none() && running.is_empty() && last_activity.elapsed() >= config.idle_timeout {
+            tracing::info!("idle for {:?}; exiting", config.idle_timeout);
+            stop = Some(StopReason::Idle);
+        }
+        if stop.is_none() && deadline.is_some_and(|d| Instant::now() >= d) {
+            tracing::info!("maximum run time reached; draining");
+            stop = Some(StopReason::MaxRunTime);
+            if config.on_shutdown == ShutdownPolicy::Release {
+                release_all.cancel();
+            }
+        }
+        if stop.is_some() && running.is_empty() {
+            break;
+        }
+
+        // Sleep until the next thing to do: a lease, the idle or run-time limit.
+        let mut wake = last_activity + config.idle_timeout;
+        if running.len() < config.slots {
+            wake = wake.min(next_lease);
+        }
+        if let Some(d) = deadline {
+            wake = wake.min(d);
+        }
+        tokio::select! {
+            _ = &mut shutdown, if stop.is_none() => {
+                tracing::info!("shutdown requested; {} running job(s), policy {:?}", running.len(), config.on_shutdown);
+                stop = Some(StopReason::Shutdown);
+                if config.on_shutdown == ShutdownPolicy::Release {
+                    release_all.cancel();
+                }
+            }
+            Some(done) = running.join_next(), if !running.is_empty() => {
+                last_activity = Instant::now();
+                match done {
+                    Ok(outcome) => summary.count(outcome),
+                    Err(e) => {
+                        tracing::error!("a job task failed: {e}");
+                        summary.unreported += 1;
+                    }
+                }
+            }
+            _ = tokio::time::sleep_until(wake), if stop.is_none() => {}
+        }
+    }
+    summary.stop = stop;
+    summary.worker_id = worker_id;
+    tracing::info!("worker stopped: {summary:?}");
+    Ok(summary)
+}
+
+fn clone_env(env: &JobEnv) -> JobEnv {
+    JobEnv {
+        client: env.client.clone(),
+        worker_id: env.worker_id,
+        threads: env.threads,
+        heartbeat_fraction: env.heartbeat_fraction,
+        report_patience: env.report_patience,
+        shutdown_grace: env.shutdown_grace,
+        backoff: env.backoff,
+    }
+}
