@@ -3,4 +3,10 @@
 
 pub mod curve;
 pub mod presets;
+pub mod record;
+pub mod run;
 pub mod spec;
+
+pub use run::{
+    Diagnostics, Flow, Progress, ProtocolError, ProtocolJob, RunOptions, RunOutput, run,
+};

@@ -1,0 +1,399 @@
+//! Running a protocol job: assemble the sample, drive the box stage by
+//! stage, record the curve, check the quasi-static limits, write snapshots.
+//! This is the library entry point of the `dem_oedometer` model kind.
+
+use super::curve::{Curve, CurveRecord};
+use super::record::record;
+use super::spec::{AxisDrive, Protocol, SpecError, Stage, StopCondition, StressMeasure};
+use crate::contact::{ContactLaws, LawError};
+use crate::sample::SampleSpec;
+use crate::sample::assemble::{SampleError, assemble};
+use crate::sample::laws::{contact_laws, time_step};
+use crate::sample::parameters::ModelParameters;
+use crate::{AxisControl, DemError, Domain, PeriodicBox, Settings, Simulation, Vec3};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Verlet skin as a fraction of the mean particle radius: box strains of
+/// 1e-6 per step move particles little, so a thin skin rarely forces a rebuild.
+const SKIN_OVER_RADIUS: f64 = 0.2;
+
+/// Everything that defines a run; the same job gives the same curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProtocolJob {
+    /// The model and its parameters.
+    pub parameters: ModelParameters,
+    /// The loading path.
+    pub protocol: Protocol,
+    /// The sample size.
+    pub sample: SampleSpec,
+    /// Seed of the cluster templates, the radii and the placement.
+    pub seed: u64,
+}
+
+/// How to run (none of it changes the numbers, except `threads` which
+/// changes the summation order of the forces and so the last bits).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Engine threads.
+    pub threads: usize,
+    /// Where to write VTK snapshots at stage ends and restart files; none if absent.
+    pub output_dir: Option<PathBuf>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            threads: 1,
+            output_dir: None,
+        }
+    }
+}
+
+/// What a progress callback sees at every sampling point.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress<'a> {
+    /// Index of the stage.
+    pub stage_index: usize,
+    /// Number of stages.
+    pub stage_count: usize,
+    /// The record just taken.
+    pub record: &'a CurveRecord,
+    /// Estimated fraction of the stage done, from its nearest stop condition.
+    pub stage_fraction: f64,
+    /// Wall time since the stage started [s].
+    pub stage_wall_s: f64,
+}
+
+/// How one stage went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageSummary {
+    /// Its name.
+    pub name: String,
+    /// Steps it ran.
+    pub steps: u64,
+    /// The condition that ended it.
+    pub stopped_by: StopCondition,
+    /// Wall time [s].
+    pub wall_time_s: f64,
+    /// Largest K/U seen while the quasi-static limits applied (0 if they did not).
+    pub max_ke_over_ue: f64,
+    /// Largest inertia number seen while they applied.
+    pub max_inertia_number: f64,
+}
+
+/// Diagnostics of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Diagnostics {
+    /// Wall time of the whole run, sample assembly included [s].
+    pub wall_time_s: f64,
+    /// Wall time of assembling the sample (cluster generation and placement) [s].
+    pub assembly_wall_time_s: f64,
+    /// Particles in the sample.
+    pub particles: usize,
+    /// Particle-steps of the protocol (particles × steps).
+    pub particle_steps: u64,
+    /// Quasi-static limits exceeded, one line per stage and limit.
+    pub warnings: Vec<String>,
+    /// Per stage.
+    pub stages: Vec<StageSummary>,
+}
+
+/// The result of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunOutput {
+    /// The whole history, one record per sampling interval.
+    pub curve: Curve,
+    /// How the run went.
+    pub diagnostics: Diagnostics,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ProtocolError {
+    /// The protocol is invalid.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// The parameters give no valid contact law.
+    #[error("model parameters: {0}")]
+    Law(#[from] LawError),
+    /// The sample could not be built.
+    #[error(transparent)]
+    Sample(#[from] SampleError),
+    /// The engine failed.
+    #[error(transparent)]
+    Engine(#[from] DemError),
+    /// A stage reached its step limit with no stop condition met.
+    #[error(
+        "stage `{stage}` ran its max_steps = {max_steps} without meeting a stop condition (last e = {e:.4}, mean stress = {sigma_mean_pa:.4e} Pa)"
+    )]
+    StageLimit {
+        /// The stage.
+        stage: String,
+        /// Its limit.
+        max_steps: u64,
+        /// Void ratio at the limit.
+        e: f64,
+        /// Mean stress at the limit.
+        sigma_mean_pa: f64,
+    },
+    /// The progress callback asked to stop.
+    #[error("run cancelled at stage `{0}`")]
+    Cancelled(String),
+    /// Writing an output file failed.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// What the progress callback returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// Go on.
+    Continue,
+    /// Stop the run with [`ProtocolError::Cancelled`].
+    Cancel,
+}
+
+fn stress_of(record: &CurveRecord, measure: StressMeasure) -> f64 {
+    match measure {
+        StressMeasure::Mean => record.sigma_mean_pa,
+        StressMeasure::Xx => record.sigma_xx_pa,
+        StressMeasure::Yy => record.sigma_yy_pa,
+        StressMeasure::Zz => record.sigma_zz_pa,
+    }
+}
+
+/// Whether `cond` holds for `now`, given the stage's first record `start` and its step count.
+fn holds(cond: &StopCondition, start: &CurveRecord, now: &CurveRecord, steps: u64) -> bool {
+    match *cond {
+        StopCondition::VoidRatioAtMost(e) => now.e <= e,
+        StopCondition::VoidRatioAtLeast(e) => now.e >= e,
+        StopCondition::StressAtLeast { measure, pa } => stress_of(now, measure) >= pa,
+        StopCondition::StressFactorAtLeast { measure, factor } => {
+            stress_of(now, measure) >= factor * stress_of(start, measure).max(0.0)
+        }
+        StopCondition::Steps(n) => steps >= n,
+        StopCondition::KineticOverElasticAtMost(r) => now.ke_over_ue <= r,
+    }
+}
+
+/// Fraction of the way from `start` to the condition, in [0, 1] (stresses on a log scale).
+fn fraction(
+    cond: &StopCondition,
+    start: &CurveRecord,
+    now: &CurveRecord,
+    steps: u64,
+    max_steps: u64,
+) -> f64 {
+    let linear = |from: f64, to: f64, at: f64| {
+        if to != from {
+            (at - from) / (to - from)
+        } else {
+            1.0
+        }
+    };
+    let log = |from: f64, to: f64, at: f64| {
+        if from > 0.0 && to > 0.0 && at > 0.0 {
+            linear(from.ln(), to.ln(), at.ln())
+        } else {
+            0.0
+        }
+    };
+    let f = match *cond {
+        StopCondition::VoidRatioAtMost(e) | StopCondition::VoidRatioAtLeast(e) => {
+            linear(start.e, e, now.e)
+        }
+        StopCondition::StressAtLeast { measure, pa } => {
+            log(stress_of(start, measure), pa, stress_of(now, measure))
+        }
+        StopCondition::StressFactorAtLeast { measure, factor } => {
+            let s0 = stress_of(start, measure);
+            log(s0, factor * s0, stress_of(now, measure))
+        }
+        StopCondition::Steps(n) => steps as f64 / n as f64,
+        StopCondition::KineticOverElasticAtMost(_) => steps as f64 / max_steps as f64,
+    };
+    f.clamp(0.0, 1.0)
+}
+
+fn control(drive: AxisDrive) -> AxisControl {
+    match drive {
+        AxisDrive::Fixed => AxisControl::Fixed,
+        AxisDrive::StrainPerStep(e) => AxisControl::StrainPerStep(e),
+        AxisDrive::StressServo { target_pa, gain } => AxisControl::StressServo { target_pa, gain },
+    }
+}
+
+fn io_error(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> ProtocolError + '_ {
+    move |source| ProtocolError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Runs `job`; `progress` is called at every sampling point and may cancel.
+pub fn run(
+    job: &ProtocolJob,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress) -> Flow,
+) -> Result<RunOutput, ProtocolError> {
+    let started = Instant::now();
+    job.protocol.validate()?;
+    let laws = contact_laws(&job.parameters)?;
+    let dt = time_step(&job.parameters)?;
+    let sample = assemble(&job.parameters, &job.sample, job.seed, options.threads)?;
+    let assembly_wall_time_s = started.elapsed().as_secs_f64();
+    let n = sample.particles.len();
+    let mean_radius = sample.particles.radius.iter().sum::<f64>() / n as f64;
+    let mut settings = Settings::new(dt, SKIN_OVER_RADIUS * mean_radius);
+    settings.threads = options.threads;
+    let domain = Domain::Periodic(PeriodicBox::new(
+        Vec3::zeros(),
+        Vec3::repeat(sample.box_length),
+    )?);
+    let mut sim = Simulation::new(sample.particles.clone(), laws, domain, settings)?;
+    if let Some(dir) = &options.output_dir {
+        std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    }
+
+    let mut curve = Curve::default();
+    let mut diagnostics = Diagnostics {
+        wall_time_s: 0.0,
+        assembly_wall_time_s,
+        particles: n,
+        particle_steps: 0,
+        warnings: Vec::new(),
+        stages: Vec::new(),
+    };
+    let stage_count = job.protocol.stages.len();
+    for (index, stage) in job.protocol.stages.iter().enumerate() {
+        let summary = run_stage(
+            &mut sim,
+            &sample,
+            &job.protocol,
+            stage,
+            index,
+            stage_count,
+            &mut curve,
+            progress,
+        )?;
+        quasi_static_warnings(&job.protocol, &summary, &mut diagnostics.warnings);
+        diagnostics.particle_steps += summary.steps * n as u64;
+        diagnostics.stages.push(summary);
+        if let Some(dir) = &options.output_dir {
+            write_stage_files(&sim, dir, index, &stage.name)?;
+        }
+    }
+    diagnostics.wall_time_s = started.elapsed().as_secs_f64();
+    Ok(RunOutput { curve, diagnostics })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_stage(
+    sim: &mut Simulation<ContactLaws>,
+    sample: &crate::sample::assemble::Sample,
+    protocol: &Protocol,
+    stage: &Stage,
+    index: usize,
+    stage_count: usize,
+    curve: &mut Curve,
+    progress: &mut dyn FnMut(&Progress) -> Flow,
+) -> Result<StageSummary, ProtocolError> {
+    let stage_started = Instant::now();
+    for (axis, drive) in stage.axes.iter().enumerate() {
+        sim.set_control(axis, control(*drive))?;
+    }
+    let start = record(sim, sample, &stage.name);
+    let (mut max_ke_over_ue, mut max_inertia_number) = (0.0f64, 0.0f64);
+    let mut steps = 0;
+    loop {
+        let chunk = protocol.sample_every.min(stage.max_steps - steps);
+        sim.run(chunk)?;
+        steps += chunk;
+        let now = record(sim, sample, &stage.name);
+        // The limits concern a loaded packing: a gas or a box opened past
+        // the last contact has no elastic energy to compare with.
+        if stage.quasi_static && now.sigma_mean_pa > 0.0 {
+            max_ke_over_ue = max_ke_over_ue.max(now.ke_over_ue);
+            max_inertia_number = max_inertia_number.max(now.inertia_number);
+        }
+        let stopped_by = stage
+            .until
+            .iter()
+            .find(|c| holds(c, &start, &now, steps))
+            .copied();
+        let stage_fraction = stage
+            .until
+            .iter()
+            .map(|c| fraction(c, &start, &now, steps, stage.max_steps))
+            .fold(0.0, f64::max);
+        let flow = progress(&Progress {
+            stage_index: index,
+            stage_count,
+            record: &now,
+            stage_fraction,
+            stage_wall_s: stage_started.elapsed().as_secs_f64(),
+        });
+        let (e, sigma_mean_pa) = (now.e, now.sigma_mean_pa);
+        curve.records.push(now);
+        if flow == Flow::Cancel {
+            return Err(ProtocolError::Cancelled(stage.name.clone()));
+        }
+        if let Some(stopped_by) = stopped_by {
+            return Ok(StageSummary {
+                name: stage.name.clone(),
+                steps,
+                stopped_by,
+                wall_time_s: stage_started.elapsed().as_secs_f64(),
+                max_ke_over_ue,
+                max_inertia_number,
+            });
+        }
+        if steps >= stage.max_steps {
+            return Err(ProtocolError::StageLimit {
+                stage: stage.name.clone(),
+                max_steps: stage.max_steps,
+                e,
+                sigma_mean_pa,
+            });
+        }
+    }
+}
+
+fn quasi_static_warnings(protocol: &Protocol, s: &StageSummary, warnings: &mut Vec<String>) {
+    let limits = protocol.limits;
+    if s.max_ke_over_ue > limits.kinetic_over_elastic_max {
+        warnings.push(format!(
+            "stage `{}`: K/U reached {:.3e}, above the quasi-static limit {:.0e}",
+            s.name, s.max_ke_over_ue, limits.kinetic_over_elastic_max
+        ));
+    }
+    if s.max_inertia_number > limits.inertia_number_max {
+        warnings.push(format!(
+            "stage `{}`: inertia number reached {:.3e}, above the quasi-static limit {:.0e}",
+            s.name, s.max_inertia_number, limits.inertia_number_max
+        ));
+    }
+}
+
+/// VTK particles and box, and a restart state, named `<index>_<stage>`.
+fn write_stage_files(
+    sim: &Simulation<ContactLaws>,
+    dir: &std::path::Path,
+    index: usize,
+    name: &str,
+) -> Result<(), ProtocolError> {
+    let stem = format!("{index}_{name}");
+    crate::io::vtk::write_particles(sim.particles(), &dir.join(format!("particles_{stem}.vtp")))?;
+    if let Some(b) = sim.domain().periodic_box() {
+        crate::io::vtk::write_box(b, &dir.join(format!("box_{stem}.vtp")))?;
+    }
+    crate::io::restart::write_state(sim.state(), &dir.join(format!("restart_{stem}.json")))?;
+    Ok(())
+}
