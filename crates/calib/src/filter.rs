@@ -341,12 +341,15 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
         .collect()
 }
 
-/// The convergence check of the stop rule (trusted only with more effective samples than
-/// parameters, else a collapsed weight set would look converged).
+/// The convergence check of the stop rule, trusted only once the weights carry at least
+/// `max(d + 1, ess_target × samples_per_iteration)` effective samples: a collapsed weight set
+/// has a tiny covariance and would otherwise look converged.
 fn converged(st: &FilterState, post: &PosteriorSummary) -> Option<StopReason> {
-    let tol = st.settings.tolerance;
-    (st.settings.stop_rule == StopRule::NormalisedCovariance
-        && post.ess > st.params.len() as f64
+    let s = &st.settings;
+    let tol = s.tolerance;
+    let min_ess = ((st.params.len() + 1) as f64).max(s.ess_target * s.samples_per_iteration as f64);
+    (s.stop_rule == StopRule::NormalisedCovariance
+        && post.ess >= min_ess
         && post.normalised_covariance < tol)
         .then_some(StopReason::Converged {
             normalised_covariance: post.normalised_covariance,

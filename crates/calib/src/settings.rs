@@ -40,7 +40,8 @@ pub enum Weighting {
 #[serde(rename_all = "snake_case")]
 pub enum StopRule {
     /// Stop when the normalised covariance (geometric-mean variance in the unit cube,
-    /// `det(C)^(1/d)`) falls below `tolerance`.
+    /// `det(C)^(1/d)`) falls below `tolerance`, once the posterior's ESS is at least
+    /// `max(d + 1, ess_target × samples_per_iteration)`.
     NormalisedCovariance,
     /// Never stop early.
     MaxIterationsOnly,

@@ -237,3 +237,85 @@ fn stop_rules_and_extension() {
     assert_eq!(old, 0.0, "only the last batch carries weight");
     assert_eq!(gl.samples.len(), 84);
 }
+
+#[test]
+fn a_two_parameter_subset_matches_a_brute_force_grid_posterior() {
+    // Only k1 and mu free (the others fixed at the truth), noise known (σ = 1e-4). The exact
+    // posterior comes from a 400 × 400 midpoint grid on the box: with posterior stds ≈ 5 % and
+    // 3 % of the ranges, each spans ≥ 10 cells, so grid moments are exact to well below 1 %.
+    let t = target();
+    let params = vec![
+        smectite_calib::Parameter::linear("k1", 100.0, 5000.0),
+        smectite_calib::Parameter::linear("mu", 0.0, 1.0),
+    ];
+    let curve = |k1: f64, mu: f64| synthetic::void_ratio_ordered(&t.x, &[k1, 0.05, 0.4, mu, 4.0]);
+    let misfit = |y: &[f64]| {
+        y.iter()
+            .zip(&t.y)
+            .map(|(a, b)| ((a - b) / b).powi(2))
+            .sum::<f64>()
+    };
+    let n = 400;
+    let mut cells = vec![];
+    for i in 0..n {
+        for j in 0..n {
+            let (k1, mu) = (
+                100.0 + 4900.0 * (i as f64 + 0.5) / n as f64,
+                (j as f64 + 0.5) / n as f64,
+            );
+            cells.push((k1, mu, -0.5 * misfit(&curve(k1, mu)) / 1e-4));
+        }
+    }
+    let top = cells.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = cells.iter().map(|c| (c.2 - top).exp()).collect();
+    let total: f64 = w.iter().sum();
+    let moments = |f: &dyn Fn(&(f64, f64, f64)) -> f64| {
+        let m = cells.iter().zip(&w).map(|(c, w)| w * f(c)).sum::<f64>() / total;
+        let v = cells
+            .iter()
+            .zip(&w)
+            .map(|(c, w)| w * (f(c) - m).powi(2))
+            .sum::<f64>()
+            / total;
+        (m, v.sqrt())
+    };
+    let exact = [moments(&|c| c.0), moments(&|c| c.1)];
+
+    let settings = FilterSettings {
+        samples_per_iteration: 20,
+        max_iterations: 4,
+        sigma_rule: smectite_calib::SigmaRule::Fixed { sigma: 1e-4 },
+        stop_rule: smectite_calib::StopRule::MaxIterationsOnly,
+        ..FilterSettings::default()
+    };
+    let (mut state, mut batch) = start(&params, &settings, &t).unwrap();
+    let post = loop {
+        let results = batch
+            .iter()
+            .map(|p| {
+                Some(SimCurve {
+                    x: t.x.clone(),
+                    y: curve(p[0], p[1]),
+                })
+            })
+            .collect::<Vec<_>>();
+        let out = next_iteration(&state, &results).unwrap();
+        state = out.state;
+        match out.next {
+            Next::Proposals(p) => batch = p,
+            Next::Stop(_) => break out.posterior,
+        }
+    };
+    // 80 calls on a 2-D posterior: with an ESS above 15 the mean's standard error is about
+    // std/sqrt(ESS) ≤ 0.26 std, so |z| < 0.8 (3 standard errors) and the std within 35 %.
+    assert!(post.ess > 15.0, "ess {}", post.ess);
+    for (j, (m, s)) in exact.iter().enumerate() {
+        let z = (post.mean[j] - m) / s;
+        let ratio = post.std[j] / s;
+        assert!(
+            z.abs() < 0.8 && (0.65..1.35).contains(&ratio),
+            "{}: z {z}, ratio {ratio}",
+            params[j].name
+        );
+    }
+}
