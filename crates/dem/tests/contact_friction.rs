@@ -144,7 +144,7 @@ fn adhesive_contact_has_a_friction_cone_of_its_tensile_force() {
     .unwrap();
     let law = ContactLaw::new(hyst).with_sliding(sliding(params()));
     let mut hist = ContactHistory::default();
-    let mut at = |overlap: f64, v: f64, hist: &mut ContactHistory| {
+    let at = |overlap: f64, v: f64, hist: &mut ContactHistory| {
         let kin = PairKinematics {
             overlap,
             ..slipping(v)
