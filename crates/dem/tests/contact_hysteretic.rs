@@ -109,6 +109,9 @@ fn unloading_stiffness_grows_with_the_maximum_overlap() {
     assert!(k2 > K1 && k2 < K2);
     assert_force(press(&law, &mut hist, 0.008), k2 * (0.008 - d0));
     assert_force(press(&law, &mut hist, d0), 0.0);
+    let normal = HystereticNormal::new(params(false)).unwrap();
+    let reported = normal.plastic_overlap(hist.max_overlap, RADIUS / 2.0);
+    assert!((reported - d0).abs() <= 4.0 * f64::EPSILON * d0);
     let dmin = (k2 - K1) * dmax / (k2 + KC);
     assert_force(press(&law, &mut hist, dmin), -KC * dmin);
 

@@ -166,6 +166,18 @@ fn files_are_validated_with_the_parameter_named() {
     assert_eq!(law.sliding.unwrap().params().static_friction, None);
     assert!(law.rolling.is_none());
 
+    // The example of the module documentation.
+    let documented: ContactLaw = serde_json::from_str(
+        r#"{"normal": {"type": "hysteretic", "k1": 1e3, "k2_max": 5e3, "kc": 1e3,
+                       "penetration_depth_max": 0.1, "damping": {"absolute": 0.02}},
+            "sliding": {"stiffness": 286.0, "friction": 0.5},
+            "rolling": {"stiffness": 286.0, "friction": 0.3},
+            "spring_rotation": "first_order"}"#,
+    )
+    .unwrap();
+    assert_eq!(phi(&documented), Some(0.1));
+    assert!(documented.rolling.is_some());
+
     let bad = r#"[{"species": [0, 0], "inter_cluster": {"normal":
         {"type": "hysteretic", "k1": -1.0, "k2_max": 5.0, "kc": 1.0, "penetration_depth_max": 0.1}}}]"#;
     let err = serde_json::from_str::<ContactLaws>(bad)

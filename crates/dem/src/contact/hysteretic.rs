@@ -83,14 +83,7 @@ impl HystereticNormal {
         // beyond a lowered δ* would give k2 > k2*, so it is capped.
         *max_overlap = max_overlap.min(dstar);
         let dmax = *max_overlap;
-        let k2 = if p.constant_unloading_stiffness || dstar == 0.0 {
-            // φ = 0 is the limit φ → 0 of the law: δ* → 0, so k2 → k2*
-            // and δ0 → 0 (elastic with k2*), continuous for a φ ramp.
-            p.k2_max
-        } else {
-            // With k2* = k1, δ* = +∞ and this is k1: plain elasticity.
-            p.k1 + (p.k2_max - p.k1) * dmax / dstar
-        };
+        let k2 = self.unloading_stiffness(dmax, dstar);
         let plastic_overlap = (k2 - p.k1) / k2 * dmax;
         let mut f = k2 * (overlap - plastic_overlap);
         let adhesive = -p.kc * overlap;
@@ -102,6 +95,28 @@ impl HystereticNormal {
             f = adhesive;
         }
         f - p.damping.coefficient(m_eff) * v_n
+    }
+
+    /// The plastic overlap δ0 = (1 − k1/k2)·δmax, where the un/reloading line
+    /// of a contact with maximum overlap `max_overlap` gives zero force.
+    pub fn plastic_overlap(&self, max_overlap: f64, r_eff: f64) -> f64 {
+        let dmax = max_overlap.min(self.fluid_overlap(r_eff));
+        let k2 = self.unloading_stiffness(dmax, self.fluid_overlap(r_eff));
+        (k2 - self.params.k1) / k2 * dmax
+    }
+
+    /// k2 = k1 + (k2* − k1)·δmax/δ*, or k2* with constant unloading stiffness.
+    #[inline]
+    fn unloading_stiffness(&self, max_overlap: f64, fluid_overlap: f64) -> f64 {
+        let p = &self.params;
+        if p.constant_unloading_stiffness || fluid_overlap == 0.0 {
+            // φ = 0 is the limit φ → 0 of the law: δ* → 0, so k2 → k2*
+            // and δ0 → 0 (elastic with k2*), continuous for a φ ramp.
+            p.k2_max
+        } else {
+            // With k2* = k1, δ* = +∞ and this is k1: plain elasticity.
+            p.k1 + (p.k2_max - p.k1) * max_overlap / fluid_overlap
+        }
     }
 
     /// MercuryDPM's contact energy ½ k1 δ²: it ignores plasticity, but keeps

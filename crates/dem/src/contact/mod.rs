@@ -5,6 +5,23 @@
 //! A law turns the pair's kinematics and its history into the force on P; the
 //! engine applies the opposite force to I and the torques from the contact
 //! point `c = x_P - (r_P - δ/2) n`.
+//!
+//! A [`ContactLaw`] is a normal force ([`LinearNormal`] or Luding's
+//! [`HystereticNormal`]) plus optional [`SlidingFriction`] and
+//! [`RollingResistance`]; [`ContactLaws`] picks one per species pair and
+//! cluster membership. Every part validates its parameters when built or
+//! deserialised. In campaign files a law reads, e.g.
+//!
+//! ```json
+//! {"normal": {"type": "hysteretic", "k1": 1e3, "k2_max": 5e3, "kc": 1e3,
+//!             "penetration_depth_max": 0.1, "damping": {"absolute": 0.02}},
+//!  "sliding": {"stiffness": 286.0, "friction": 0.5},
+//!  "rolling": {"stiffness": 286.0, "friction": 0.3},
+//!  "spring_rotation": "first_order"}
+//! ```
+//!
+//! and a table is a list of `{"species": [0, 0], "inter_cluster": law,
+//! "intra_cluster": law}` entries (intra defaults to inter).
 
 mod collision;
 mod coulomb;
