@@ -6,13 +6,14 @@
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|ess|fixed:<σ>`, `--weighting dm|batch|last`,
-//! `--components K`, `--ess F`, `--linearised F`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
+//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
 //! (GrainLearning-like preset), `--shared DIR` (default `../shared` beside the repository).
 
 use std::path::PathBuf;
 
 use smectite_calib::{
-    FilterSettings, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration, start, synthetic,
+    FilterSettings, MixtureSpace, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration,
+    start, synthetic,
 };
 
 struct Reference {
@@ -73,6 +74,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(v) = opt("--linearised") {
         settings.linearised_weight = v.parse()?;
+    }
+    if let Some(v) = opt("--space") {
+        settings.mixture_space = if v == "physical" {
+            MixtureSpace::Physical
+        } else {
+            MixtureSpace::Scaled
+        };
     }
     if let Some(v) = opt("--ess") {
         settings.ess_target = v.parse()?;

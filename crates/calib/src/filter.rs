@@ -7,42 +7,17 @@
 //! proposal used so far (all densities in the unit cube, where the prior is 1), so early
 //! broad batches and late focused ones pool into one consistent estimate.
 
-use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
 use crate::curve::{SimCurve, Target, relative_residuals};
-use crate::linearise::linearised_posterior;
-use crate::mixture::{GaussianMixture, fit_selected, log_sum_exp};
+use crate::mixture::log_sum_exp;
 use crate::params::{Parameter, unit_to_physical, validate_all};
 use crate::posterior::{PosteriorSummary, summarise};
+use crate::proposal::{Densities, Proposal, ProposalInfo, ProposalKind, iteration_rng, propose};
 use crate::qmc::scrambled_halton;
 use crate::settings::{FilterSettings, SigmaRule, StopRule, Weighting};
-use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
-
-/// A distribution new samples were drawn from, with the number drawn.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Proposal {
-    /// Samples drawn from it.
-    pub count: usize,
-    /// Which distribution.
-    pub kind: ProposalKind,
-}
-
-/// The distributions a batch can be drawn from (densities on the unit cube).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum ProposalKind {
-    /// Uniform on the cube (the quasi-random first design, or defensive draws).
-    Uniform,
-    /// A Gaussian mixture truncated to the cube.
-    Mixture {
-        /// The mixture, in unit-cube coordinates.
-        mixture: GaussianMixture,
-        /// Its mass inside the cube (the truncation's normaliser).
-        mass_in_cube: f64,
-    },
-}
+use crate::weights::{Weighed, sigma_for_ess, weights};
 
 /// One evaluated (or failed) simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -130,17 +105,6 @@ pub struct IterationOutcome {
     pub proposal: Option<ProposalInfo>,
 }
 
-/// Diagnostics of a proposal step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ProposalInfo {
-    /// σ of the weights the mixture was fitted to (≥ the posterior σ when tempering).
-    pub sigma: f64,
-    /// Effective sample size of those weights.
-    pub ess: f64,
-    /// Mixture components (0 when the fit failed and the batch fell back to uniform).
-    pub components: usize,
-}
-
 /// Validates the inputs and returns the state with the first (scrambled Halton) design
 /// pending, and that design in physical units.
 pub fn start(
@@ -223,7 +187,8 @@ pub fn next_iteration(
         });
     }
     st.iteration += 1;
-    let (proposals, info) = propose(&mut st, posterior.sigma);
+    let weighed = weighed_samples(&st);
+    let (proposals, info) = propose(&mut st, &weighed, posterior.sigma);
     Ok(IterationOutcome {
         state: st,
         posterior,
@@ -253,7 +218,8 @@ pub fn extend(
     st.settings.max_iterations = st.iteration + 1 + extra_iterations;
     let sigma = posterior_of(&st)?.sigma;
     st.iteration += 1;
-    let (proposals, _) = propose(&mut st, sigma);
+    let weighed = weighed_samples(&st);
+    let (proposals, _) = propose(&mut st, &weighed, sigma);
     Ok((st, proposals))
 }
 
@@ -300,21 +266,8 @@ fn posterior_sigma(st: &FilterState, weighed: &[Weighed], best_misfit: f64) -> f
 
 /// Each sample's misfit and importance correction under the weighting scheme.
 fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
-    let prepared: Vec<Option<(crate::mixture::Prepared, f64)>> = st
-        .proposals
-        .iter()
-        .map(|p| match &p.kind {
-            ProposalKind::Uniform => None,
-            ProposalKind::Mixture {
-                mixture,
-                mass_in_cube,
-            } => mixture.prepare().map(|m| (m, mass_in_cube.ln())),
-        })
-        .collect();
-    let log_q = |k: usize, x: &[f64]| match &prepared[k] {
-        None => 0.0,
-        Some((m, ln_mass)) => m.log_density(x) - ln_mass,
-    };
+    let densities = Densities::new(&st.params, &st.proposals);
+    let log_q = |k: usize, x: &[f64]| densities.log_density(k, x);
     let total: usize = st.proposals.iter().map(|p| p.count).sum();
     let last = st.samples.last().map_or(0, |s| s.iteration);
     st.samples
@@ -355,130 +308,4 @@ fn converged(st: &FilterState, post: &PosteriorSummary) -> Option<StopReason> {
             normalised_covariance: post.normalised_covariance,
             tolerance: tol,
         })
-}
-
-/// Fits the proposal mixture for iteration `st.iteration`, draws its batch into
-/// `st.pending` and returns the batch in physical units.
-fn propose(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
-    let s = &st.settings;
-    let weighed = weighed_samples(st);
-    let sigma_p = if s.temper_proposal {
-        let floor = s.ess_target * s.samples_per_iteration as f64;
-        sigma.max(sigma_for_ess(&weighed, floor).unwrap_or(sigma))
-    } else {
-        sigma
-    };
-    let w = weights(&weighed, sigma_p);
-    let ess = effective_sample_size(&w);
-    let mut rng = iteration_rng(s.seed, st.iteration);
-    let n = s.samples_per_iteration;
-    let n_uniform = ((s.defensive_fraction * n as f64).round() as usize).min(n);
-    let (pts, w_fit): (Vec<Vec<f64>>, Vec<f64>) = st
-        .samples
-        .iter()
-        .zip(&w)
-        .filter(|(_, w)| **w > 0.0)
-        .map(|(s, w)| (s.unit.clone(), *w))
-        .unzip();
-    let fitted = fit_selected(
-        &pts,
-        &w_fit,
-        s.max_components,
-        s.select_components_by_bic,
-        ess,
-        &mut rng,
-    )
-    .map(|m| with_linearised(m, st, &w, sigma))
-    .map(|m| m.inflated(s.proposal_inflation))
-    .and_then(|m| {
-        let p = m.prepare()?;
-        let mass = p.mass_in_cube(&mut rng);
-        let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
-        Some((m, mass, draws))
-    })
-    .filter(|(_, _, draws)| !draws.is_empty());
-    let components = fitted.as_ref().map_or(0, |f| f.0.weights.len());
-    let mut units = Vec::with_capacity(n);
-    // A degenerate fit (e.g. one surviving sample) leaves the whole batch to uniform draws.
-    if let Some((mixture, mass_in_cube, draws)) = fitted {
-        st.proposals.push(Proposal {
-            count: draws.len(),
-            kind: ProposalKind::Mixture {
-                mixture,
-                mass_in_cube,
-            },
-        });
-        let k = st.proposals.len() - 1;
-        units.extend(draws.into_iter().map(|u| (k, u)));
-    }
-    let n_rest = n - units.len();
-    if n_rest > 0 {
-        st.proposals.push(Proposal {
-            count: n_rest,
-            kind: ProposalKind::Uniform,
-        });
-        let k = st.proposals.len() - 1;
-        units.extend(
-            scrambled_halton(n_rest, st.params.len(), &mut rng)
-                .into_iter()
-                .map(|u| (k, u)),
-        );
-    }
-    st.pending = units
-        .iter()
-        .map(|(k, u)| Pending {
-            proposal: *k,
-            unit: u.clone(),
-        })
-        .collect();
-    let physical = units
-        .iter()
-        .map(|(_, u)| unit_to_physical(&st.params, u))
-        .collect();
-    (
-        physical,
-        ProposalInfo {
-            sigma: sigma_p,
-            ess,
-            components,
-        },
-    )
-}
-
-/// Adds the Gauss–Newton (Laplace) component at the posterior σ, weighted
-/// `settings.linearised_weight`, fitted on the samples carrying tempered weight `w`.
-fn with_linearised(
-    mut m: GaussianMixture,
-    st: &FilterState,
-    w: &[f64],
-    sigma: f64,
-) -> GaussianMixture {
-    let lambda = st.settings.linearised_weight;
-    if lambda <= 0.0 {
-        return m;
-    }
-    let (mut pts, mut res, mut ww) = (vec![], vec![], vec![]);
-    for (s, &wi) in st.samples.iter().zip(w) {
-        if let (true, Some(r)) = (wi > 0.0, &s.residuals) {
-            pts.push(s.unit.clone());
-            res.push(r.clone());
-            ww.push(wi);
-        }
-    }
-    if let Some((mean, cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
-        m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
-        m.weights.push(lambda);
-        m.means.push(mean);
-        m.covariances.push(cov);
-    }
-    m
-}
-
-/// The generator of one iteration: the campaign seed selects the state, the iteration the
-/// stream, so iterations never share random numbers and each replays on its own.
-fn iteration_rng(seed: u64, iteration: usize) -> Pcg64 {
-    Pcg64::new(
-        u128::from(seed) ^ 0xcafe_f00d_d15e_a5e5,
-        0x0a02_bdbf_7bb3_c0a7_ac28_fa16_a64a_bf96 + iteration as u128,
-    )
 }

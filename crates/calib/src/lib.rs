@@ -10,6 +10,7 @@ mod linearise;
 pub mod mixture;
 mod params;
 mod posterior;
+mod proposal;
 mod qmc;
 mod settings;
 pub mod synthetic;
@@ -18,9 +19,10 @@ mod weights;
 pub use curve::{SimCurve, Target, misfit, relative_residuals};
 pub use error::CalibError;
 pub use filter::{
-    FilterState, IterationOutcome, Next, Pending, Proposal, ProposalInfo, ProposalKind, Sample,
-    StopReason, extend, next_iteration, posterior_of, start,
+    FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
+    posterior_of, start,
 };
 pub use params::{Parameter, Scale};
 pub use posterior::PosteriorSummary;
-pub use settings::{FilterSettings, SigmaRule, StopRule, Weighting};
+pub use proposal::{Proposal, ProposalInfo, ProposalKind};
+pub use settings::{FilterSettings, MixtureSpace, SigmaRule, StopRule, Weighting};

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
+use crate::settings::MixtureSpace;
 
 /// How a parameter is searched: uniformly in its own units or in log10 of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -147,6 +148,51 @@ pub fn unit_to_scaled(params: &[Parameter], unit: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Unit-cube point to the mixture's fit space: the identity for [`MixtureSpace::Scaled`];
+/// for [`MixtureSpace::Physical`], log-scale parameters become `(x − lo)/(hi − lo)`.
+pub fn to_fit_space(params: &[Parameter], space: MixtureSpace, unit: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(unit)
+        .map(|(p, &u)| match (space, p.scale) {
+            (MixtureSpace::Physical, Scale::Log) => (p.from_unit(u) - p.lo) / (p.hi - p.lo),
+            _ => u,
+        })
+        .collect()
+}
+
+/// The inverse of [`to_fit_space`].
+pub fn from_fit_space(params: &[Parameter], space: MixtureSpace, fit: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(fit)
+        .map(|(p, &v)| match (space, p.scale) {
+            (MixtureSpace::Physical, Scale::Log) => {
+                p.to_unit(p.lo + v * (p.hi - p.lo)).clamp(0.0, 1.0)
+            }
+            _ => v,
+        })
+        .collect()
+}
+
+/// `ln |∂v/∂u|` of [`to_fit_space`] at `unit`: a density on the fit space times its
+/// exponential is a density on the unit cube. For a log parameter `x = 10^(a + u (b − a))`,
+/// `∂v/∂u = x ln 10 (b − a) / (hi − lo)`.
+pub fn fit_space_log_jacobian(params: &[Parameter], space: MixtureSpace, unit: &[f64]) -> f64 {
+    if space == MixtureSpace::Scaled {
+        return 0.0;
+    }
+    params
+        .iter()
+        .zip(unit)
+        .filter(|(p, _)| p.scale == Scale::Log)
+        .map(|(p, &u)| {
+            let (a, b) = p.scaled_bounds();
+            (p.from_unit(u) * std::f64::consts::LN_10 * (b - a) / (p.hi - p.lo)).ln()
+        })
+        .sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,6 +214,35 @@ mod tests {
         }
         assert_eq!(p.from_unit(1.0 + 1e-15), 5000.0);
         assert_eq!(p.from_unit(-1e-15), 100.0);
+    }
+
+    #[test]
+    fn physical_fit_space_round_trips_and_its_jacobian_integrates_to_one() {
+        let ps = [
+            Parameter::linear("k1", 100.0, 5000.0),
+            Parameter::log("rk_c", 1e-3, 1.0),
+        ];
+        let u = [0.3, 0.6];
+        let v = to_fit_space(&ps, MixtureSpace::Physical, &u);
+        assert_eq!(v[0], 0.3);
+        assert!((v[1] - (10f64.powf(-1.2) - 1e-3) / (1.0 - 1e-3)).abs() < 1e-12);
+        let back = from_fit_space(&ps, MixtureSpace::Physical, &v);
+        assert!((back[1] - 0.6).abs() < 1e-12);
+        // ∫₀¹ |∂v/∂u| du = v(1) − v(0) = 1: midpoint rule on 10⁴ cells, error ≪ 1e-6.
+        let n = 10_000;
+        let integral: f64 = (0..n)
+            .map(|i| {
+                fit_space_log_jacobian(
+                    &ps,
+                    MixtureSpace::Physical,
+                    &[0.5, (i as f64 + 0.5) / n as f64],
+                )
+                .exp()
+            })
+            .sum::<f64>()
+            / n as f64;
+        assert!((integral - 1.0).abs() < 1e-6, "{integral}");
+        assert_eq!(fit_space_log_jacobian(&ps, MixtureSpace::Scaled, &u), 0.0);
     }
 
     #[test]

@@ -35,6 +35,17 @@ pub enum Weighting {
     DeterministicMixture,
 }
 
+/// The coordinates the proposal mixture is fitted in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MixtureSpace {
+    /// The prior's unit cube: log10 for log-scale parameters.
+    #[default]
+    Scaled,
+    /// Linear physical units for every parameter (GrainLearning), rescaled to `[0, 1]`.
+    Physical,
+}
+
 /// When the filter stops before `max_iterations`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -75,6 +86,8 @@ pub struct FilterSettings {
     pub max_components: usize,
     /// Choose the component count by BIC (else always `max_components`).
     pub select_components_by_bic: bool,
+    /// Coordinates of the mixture fit.
+    pub mixture_space: MixtureSpace,
     /// Factor applied to every component covariance of the proposal (≥ 1 widens it).
     pub proposal_inflation: f64,
     /// Weight of the Gauss–Newton (Laplace) component added to the proposal mixture (0 = none):
@@ -99,6 +112,7 @@ impl Default for FilterSettings {
             temper_proposal: true,
             max_components: 3,
             select_components_by_bic: true,
+            mixture_space: MixtureSpace::Scaled,
             proposal_inflation: 1.5,
             linearised_weight: 0.5,
             defensive_fraction: 0.0,
@@ -109,7 +123,8 @@ impl Default for FilterSettings {
 
 impl FilterSettings {
     /// GrainLearning 2.0.5's behaviour (with its σ search fixed): last batch only,
-    /// likelihood-only weights, σ from the ESS target, one Gaussian.
+    /// likelihood-only weights, σ from the ESS target, one Gaussian, no Gauss–Newton
+    /// component (fitted in the scaled space, as the benchmark reparameterised rk_c to log10).
     pub fn grainlearning_like() -> Self {
         Self {
             sigma_rule: SigmaRule::EssTarget,

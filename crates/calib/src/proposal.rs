@@ -1,0 +1,224 @@
+//! Proposals: the distributions batches are drawn from, their densities on the unit cube
+//! (where the prior is uniform), and the fit of the next one: a Gaussian mixture on the
+//! tempered weights plus a Gauss–Newton component, truncated to the cube.
+
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use crate::filter::{FilterState, Pending};
+use crate::linearise::linearised_posterior;
+use crate::mixture::{GaussianMixture, Prepared, fit_selected};
+use crate::params::{
+    Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space, unit_to_physical,
+};
+use crate::qmc::scrambled_halton;
+use crate::settings::MixtureSpace;
+use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
+
+/// A distribution new samples were drawn from, with the number drawn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Proposal {
+    /// Samples drawn from it.
+    pub count: usize,
+    /// Which distribution.
+    pub kind: ProposalKind,
+}
+
+/// The distributions a batch can be drawn from (densities on the unit cube).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum ProposalKind {
+    /// Uniform on the cube (the quasi-random first design, or defensive draws).
+    Uniform,
+    /// A Gaussian mixture truncated to the cube.
+    Mixture {
+        /// The mixture, in the coordinates of `space`.
+        mixture: GaussianMixture,
+        /// Its mass inside the cube (the truncation's normaliser).
+        mass_in_cube: f64,
+        /// The coordinates the mixture lives in.
+        #[serde(default)]
+        space: MixtureSpace,
+    },
+}
+
+/// Diagnostics of a proposal step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProposalInfo {
+    /// σ of the weights the mixture was fitted to (≥ the posterior σ when tempering).
+    pub sigma: f64,
+    /// Effective sample size of those weights.
+    pub ess: f64,
+    /// Mixture components (0 when the fit failed and the batch fell back to uniform).
+    pub components: usize,
+}
+
+/// Every proposal of a state, ready for density evaluation.
+pub(crate) struct Densities<'a> {
+    params: &'a [Parameter],
+    prepared: Vec<Option<(Prepared, f64, MixtureSpace)>>,
+}
+
+impl<'a> Densities<'a> {
+    /// Factorises each mixture once.
+    pub(crate) fn new(params: &'a [Parameter], proposals: &[Proposal]) -> Self {
+        let prepared = proposals
+            .iter()
+            .map(|p| match &p.kind {
+                ProposalKind::Uniform => None,
+                ProposalKind::Mixture {
+                    mixture,
+                    mass_in_cube,
+                    space,
+                } => mixture.prepare().map(|m| (m, mass_in_cube.ln(), *space)),
+            })
+            .collect();
+        Self { params, prepared }
+    }
+
+    /// Log-density of proposal `k` at the unit-cube point `u` (the Jacobian of the fit
+    /// space included, so that every density is on the prior's unit cube).
+    pub(crate) fn log_density(&self, k: usize, u: &[f64]) -> f64 {
+        match &self.prepared[k] {
+            None => 0.0,
+            Some((m, ln_mass, space)) => {
+                let v = to_fit_space(self.params, *space, u);
+                m.log_density(&v) - ln_mass + fit_space_log_jacobian(self.params, *space, u)
+            }
+        }
+    }
+}
+
+/// Fits the proposal mixture for iteration `st.iteration`, draws its batch into
+/// `st.pending` and returns the batch in physical units.
+pub(crate) fn propose(
+    st: &mut FilterState,
+    weighed: &[Weighed],
+    sigma: f64,
+) -> (Vec<Vec<f64>>, ProposalInfo) {
+    let s = &st.settings;
+    let sigma_p = if s.temper_proposal {
+        let floor = s.ess_target * s.samples_per_iteration as f64;
+        sigma.max(sigma_for_ess(weighed, floor).unwrap_or(sigma))
+    } else {
+        sigma
+    };
+    let w = weights(weighed, sigma_p);
+    let ess = effective_sample_size(&w);
+    let mut rng = iteration_rng(s.seed, st.iteration);
+    let n = s.samples_per_iteration;
+    let n_uniform = ((s.defensive_fraction * n as f64).round() as usize).min(n);
+    let (pts, w_fit): (Vec<Vec<f64>>, Vec<f64>) = st
+        .samples
+        .iter()
+        .zip(&w)
+        .filter(|(_, w)| **w > 0.0)
+        .map(|(smp, w)| (to_fit_space(&st.params, s.mixture_space, &smp.unit), *w))
+        .unzip();
+    let fitted = fit_selected(
+        &pts,
+        &w_fit,
+        s.max_components,
+        s.select_components_by_bic,
+        ess,
+        &mut rng,
+    )
+    .map(|m| with_linearised(m, st, &w, sigma))
+    .map(|m| m.inflated(s.proposal_inflation))
+    .and_then(|m| {
+        let p = m.prepare()?;
+        let mass = p.mass_in_cube(&mut rng);
+        let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
+        let draws = draws
+            .iter()
+            .map(|v| from_fit_space(&st.params, s.mixture_space, v))
+            .collect::<Vec<_>>();
+        Some((m, mass, draws))
+    })
+    .filter(|(_, _, draws)| !draws.is_empty());
+    let components = fitted.as_ref().map_or(0, |f| f.0.weights.len());
+    let mut units = Vec::with_capacity(n);
+    // A degenerate fit (e.g. one surviving sample) leaves the whole batch to uniform draws.
+    if let Some((mixture, mass_in_cube, draws)) = fitted {
+        st.proposals.push(Proposal {
+            count: draws.len(),
+            kind: ProposalKind::Mixture {
+                mixture,
+                mass_in_cube,
+                space: st.settings.mixture_space,
+            },
+        });
+        let k = st.proposals.len() - 1;
+        units.extend(draws.into_iter().map(|u| (k, u)));
+    }
+    let n_rest = n - units.len();
+    if n_rest > 0 {
+        st.proposals.push(Proposal {
+            count: n_rest,
+            kind: ProposalKind::Uniform,
+        });
+        let k = st.proposals.len() - 1;
+        units.extend(
+            scrambled_halton(n_rest, st.params.len(), &mut rng)
+                .into_iter()
+                .map(|u| (k, u)),
+        );
+    }
+    st.pending = units
+        .iter()
+        .map(|(k, u)| Pending {
+            proposal: *k,
+            unit: u.clone(),
+        })
+        .collect();
+    let physical = units
+        .iter()
+        .map(|(_, u)| unit_to_physical(&st.params, u))
+        .collect();
+    (
+        physical,
+        ProposalInfo {
+            sigma: sigma_p,
+            ess,
+            components,
+        },
+    )
+}
+
+/// Adds the Gauss–Newton (Laplace) component at the posterior σ, weighted
+/// `settings.linearised_weight`, fitted on the samples carrying tempered weight `w`.
+fn with_linearised(
+    mut m: GaussianMixture,
+    st: &FilterState,
+    w: &[f64],
+    sigma: f64,
+) -> GaussianMixture {
+    let lambda = st.settings.linearised_weight;
+    if lambda <= 0.0 {
+        return m;
+    }
+    let (mut pts, mut res, mut ww) = (vec![], vec![], vec![]);
+    for (s, &wi) in st.samples.iter().zip(w) {
+        if let (true, Some(r)) = (wi > 0.0, &s.residuals) {
+            pts.push(to_fit_space(&st.params, st.settings.mixture_space, &s.unit));
+            res.push(r.clone());
+            ww.push(wi);
+        }
+    }
+    if let Some((mean, cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
+        m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
+        m.weights.push(lambda);
+        m.means.push(mean);
+        m.covariances.push(cov);
+    }
+    m
+}
+
+/// The generator of one iteration: the campaign seed selects the state, the iteration the
+/// stream, so iterations never share random numbers and each replays on its own.
+pub(crate) fn iteration_rng(seed: u64, iteration: usize) -> Pcg64 {
+    Pcg64::new(
+        u128::from(seed) ^ 0xcafe_f00d_d15e_a5e5,
+        0x0a02_bdbf_7bb3_c0a7_ac28_fa16_a64a_bf96 + iteration as u128,
+    )
+}
