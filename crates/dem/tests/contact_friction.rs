@@ -63,7 +63,11 @@ fn assert_rel(actual: f64, expected: f64, tol: f64) {
 
 #[test]
 fn block_pushed_sideways_sticks_then_slides_at_the_coulomb_limit() {
-    for rotation in [SpringRotation::FirstOrder, SpringRotation::Projection] {
+    for rotation in [
+        SpringRotation::FirstOrder,
+        SpringRotation::Projection,
+        SpringRotation::RotationKeepingLength,
+    ] {
         let law = ContactLaw::new(normal())
             .with_sliding(sliding(params()))
             .with_spring_rotation(rotation);
@@ -185,7 +189,11 @@ fn springs_follow_a_rigidly_turning_contact() {
     let (omega, steps, dt) = (10.0, 10_000, 5e-6);
     let theta = omega * steps as f64 * dt;
     let xi0 = 1e-6;
-    for rotation in [SpringRotation::FirstOrder, SpringRotation::Projection] {
+    for rotation in [
+        SpringRotation::FirstOrder,
+        SpringRotation::Projection,
+        SpringRotation::RotationKeepingLength,
+    ] {
         let mut xi = Vec3::x() * xi0;
         let law = ContactLaw::new(normal())
             .with_sliding(sliding(SlidingParams {
@@ -204,16 +212,21 @@ fn springs_follow_a_rigidly_turning_contact() {
             };
             law.force(&kin, &mut hist, dt);
             xi = hist.sliding_spring;
-            if rotation == SpringRotation::Projection {
+            if rotation != SpringRotation::FirstOrder {
                 // Projection keeps ξ in the tangent plane to rounding.
                 assert!(xi.dot(&n).abs() <= 4.0 * f64::EPSILON * xi0);
             }
+            if rotation == SpringRotation::RotationKeepingLength {
+                // ...and the rescaling keeps its length, to a few roundings per step.
+                assert!((xi.norm() / xi0 - 1.0).abs() <= 8.0 * f64::EPSILON * s as f64);
+            }
         }
         let exact = Vec3::new(theta.cos(), 0.0, -theta.sin()) * xi0;
-        // Both schemes are first order: per step the length changes by a
+        // All schemes are first order: per step the length changes by a
         // factor 1 ± (Ω dt)²/2 (explicit Euler rotation grows it, projection
-        // shrinks it), so over θ/(Ω dt) steps by θ Ω dt/2 relative; and the
-        // projection lags by one step, Ω dt. Bound: 2 θ Ω dt.
+        // shrinks it, the rescaling keeps it), so over θ/(Ω dt) steps by
+        // θ Ω dt/2 relative; and the projections lag by one step, Ω dt.
+        // Bound: 2 θ Ω dt.
         let tol = 2.0 * theta * omega * dt * xi0;
         assert!(
             (xi - exact).norm() <= tol,

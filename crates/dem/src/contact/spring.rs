@@ -16,6 +16,10 @@ pub enum SpringRotation {
     /// LAMMPS `gran/hooke/history` and LIGGGHTS: ξ += ξ̇ dt, then ξ is
     /// projected onto the tangent plane, ξ −= (ξ·n) n.
     Projection,
+    /// Thesis §2.2.1 (MercuryDPM's superquadric variant): ξ is projected onto
+    /// the tangent plane and rescaled to its old length, a rotation that
+    /// keeps |ξ|, then ξ += ξ̇ dt.
+    RotationKeepingLength,
 }
 
 impl SpringRotation {
@@ -30,6 +34,16 @@ impl SpringRotation {
             Self::Projection => {
                 *spring += rate * dt;
                 *spring -= n * spring.dot(&n);
+            }
+            Self::RotationKeepingLength => {
+                let length_sq = spring.norm_squared();
+                *spring -= n * spring.dot(&n);
+                let projected_sq = spring.norm_squared();
+                // A spring along n has no tangential direction to keep: it stays 0.
+                if projected_sq > 0.0 {
+                    *spring *= (length_sq / projected_sq).sqrt();
+                }
+                *spring += rate * dt;
             }
         }
     }
