@@ -5,7 +5,7 @@
 //! `cargo run --release -p smectite-calib --example synthetic_benchmark -- --seeds 10 --budget 140`
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
-//! into K equal batches), `--sigma residual|ess|fixed:<σ>`, `--weighting dm|batch|last`,
+//! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
 //! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
 //! (GrainLearning-like preset), `--shared DIR` (default `../shared` beside the repository).
 
@@ -54,6 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.sigma_rule = match v.as_str() {
             "residual" => SigmaRule::ResidualVariance,
             "ess" => SigmaRule::EssTarget,
+            "marginal" => SigmaRule::Marginal,
             s => SigmaRule::Fixed {
                 sigma: s.trim_start_matches("fixed:").parse()?,
             },

@@ -17,7 +17,7 @@ use crate::posterior::{PosteriorSummary, summarise};
 use crate::proposal::{Densities, Proposal, ProposalInfo, ProposalKind, iteration_rng, propose};
 use crate::qmc::scrambled_halton;
 use crate::settings::{FilterSettings, SigmaRule, StopRule, Weighting};
-use crate::weights::{Weighed, sigma_for_ess, weights};
+use crate::weights::{Weighed, marginal_weights, sigma_for_ess, weights};
 
 /// One evaluated (or failed) simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -236,7 +236,10 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
             CalibError::Results("every sample so far failed; there is nothing to weigh".into())
         })?;
     let sigma = posterior_sigma(st, &weighed, best_misfit);
-    let w = weights(&weighed, sigma);
+    let w = match st.settings.sigma_rule {
+        SigmaRule::Marginal => marginal_weights(&weighed, st.target.x.len()),
+        _ => weights(&weighed, sigma),
+    };
     let unit: Vec<Vec<f64>> = st.samples.iter().map(|s| s.unit.clone()).collect();
     Ok(summarise(
         &st.params,
@@ -257,7 +260,7 @@ fn posterior_sigma(st: &FilterState, weighed: &[Weighed], best_misfit: f64) -> f
             let n_ok = weighed.iter().filter(|w| w.misfit.is_some()).count() as f64;
             sigma_for_ess(weighed, st.settings.ess_target * n_ok).unwrap_or(1.0)
         }
-        SigmaRule::ResidualVariance => {
+        SigmaRule::ResidualVariance | SigmaRule::Marginal => {
             let dof = st.target.x.len().saturating_sub(st.params.len()).max(1);
             (best_misfit / dof as f64).max(f64::MIN_POSITIVE)
         }

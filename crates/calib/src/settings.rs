@@ -15,6 +15,9 @@ pub enum SigmaRule {
     /// Infer the noise level: the residual variance of the best fit so far, `min_i S_i / (m − d)`
     /// (S = sum of squared relative residuals, m observed points, d free parameters).
     ResidualVariance,
+    /// Integrate σ out under Jeffreys' prior (weights ∝ `S^(−m/2)`); the reported σ and the
+    /// proposal's σ are those of [`SigmaRule::ResidualVariance`].
+    Marginal,
     /// A known relative variance.
     Fixed {
         /// The relative variance.

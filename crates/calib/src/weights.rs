@@ -15,11 +15,23 @@ pub struct Weighed {
 /// covariance `σ·diag(y_obs²)` (its normalising constant is common to all samples). Failed
 /// samples get 0. All zeros if no sample succeeded.
 pub fn weights(samples: &[Weighed], sigma: f64) -> Vec<f64> {
+    normalise(samples, |m| -0.5 * m / sigma)
+}
+
+/// Normalised weights with the noise level integrated out under Jeffreys' prior
+/// `p(σ) ∝ 1/σ`: `∫ σ^(−m/2) exp(−S/(2σ)) dσ/σ ∝ S^(−m/2)`, so `w_i ∝ S_i^(−m/2) e^(c_i)`
+/// for `m` observed points.
+pub fn marginal_weights(samples: &[Weighed], m: usize) -> Vec<f64> {
+    normalise(samples, |s| -0.5 * m as f64 * s.max(f64::MIN_POSITIVE).ln())
+}
+
+/// `w_i ∝ exp(log_lik(S_i) + c_i)`, normalised; failed samples 0; all zeros if none succeeded.
+fn normalise(samples: &[Weighed], log_lik: impl Fn(f64) -> f64) -> Vec<f64> {
     let logw: Vec<f64> = samples
         .iter()
         .map(|s| {
             s.misfit
-                .map_or(f64::NEG_INFINITY, |m| -0.5 * m / sigma + s.log_correction)
+                .map_or(f64::NEG_INFINITY, |m| log_lik(m) + s.log_correction)
         })
         .collect();
     // Shift by the largest log-weight (exact) rather than the log-sum (rounded at its magnitude).
@@ -107,6 +119,13 @@ mod tests {
         ];
         let w = weights(&s, 1.0);
         assert!((w[0] - 2.0 / 3.0).abs() < 1e-15 && w[2] == 0.0);
+    }
+
+    #[test]
+    fn marginal_weights_by_hand() {
+        // m = 2 points: w ∝ 1/S, so S = 1 and S = 3 weigh 3/4 and 1/4.
+        let w = marginal_weights(&plain(&[1.0, 3.0]), 2);
+        assert!((w[0] - 0.75).abs() < 1e-15 && (w[1] - 0.25).abs() < 1e-15);
     }
 
     #[test]
