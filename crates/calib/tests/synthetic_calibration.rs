@@ -319,3 +319,61 @@ fn a_two_parameter_subset_matches_a_brute_force_grid_posterior() {
         );
     }
 }
+
+#[test]
+fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
+    // Model y(x) = a at every x, noise known (σ = 1e-4 relative). With residuals (a − y_j)/y_j the
+    // posterior is Gaussian: precision Σ 1/(σ y_j²), mean Σ (1/y_j) / Σ (1/y_j²).
+    // The box [0, 10] is > 100 std wide on either side, so truncation is negligible.
+    let t = Target {
+        x: vec![1.0, 2.0, 4.0, 8.0, 16.0],
+        y: vec![1.00, 1.02, 0.99, 1.01, 0.98],
+    };
+    let sigma = 1e-4;
+    let inv2: f64 = t.y.iter().map(|y| 1.0 / (y * y)).sum();
+    let mean = t.y.iter().map(|y| 1.0 / y).sum::<f64>() / inv2;
+    let std = (sigma / inv2).sqrt();
+    let settings = FilterSettings {
+        samples_per_iteration: 20,
+        max_iterations: 4,
+        sigma_rule: smectite_calib::SigmaRule::Fixed { sigma },
+        stop_rule: smectite_calib::StopRule::MaxIterationsOnly,
+        ..FilterSettings::default()
+    };
+    let params = [smectite_calib::Parameter::linear("a", 0.0, 10.0)];
+    let (mut state, mut batch) = start(&params, &settings, &t).unwrap();
+    let post = loop {
+        let results: Vec<_> = batch
+            .iter()
+            .map(|p| {
+                Some(SimCurve {
+                    x: t.x.clone(),
+                    y: vec![p[0]; 5],
+                })
+            })
+            .collect();
+        let out = next_iteration(&state, &results).unwrap();
+        state = out.state;
+        match out.next {
+            Next::Proposals(p) => batch = p,
+            Next::Stop(_) => break out.posterior,
+        }
+    };
+    // The model is exactly linear, so the Gauss–Newton component is the posterior itself and
+    // the ESS is high (> 20): 3 standard errors of the mean are < 0.7 std; std within 30 %.
+    assert!(post.ess > 20.0, "ess {}", post.ess);
+    let z = (post.mean[0] - mean) / std;
+    assert!(
+        z.abs() < 0.7 && (post.std[0] / std - 1.0).abs() < 0.3,
+        "z {z}, ratio {}",
+        post.std[0] / std
+    );
+    // The 95 % interval ends estimate mean ± 1.96 std; a 2.5 % quantile from ESS n has standard
+    // error sqrt(0.025 · 0.975 / n) / φ(1.96) ≈ 0.5 std at n = 28, so allow 3 of them.
+    let (lo, hi) = post.credible_intervals[0];
+    assert!(
+        (lo - (mean - 1.96 * std)).abs() < 1.5 * std
+            && (hi - (mean + 1.96 * std)).abs() < 1.5 * std
+    );
+    assert!(lo < mean && mean < hi);
+}
