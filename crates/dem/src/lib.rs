@@ -12,6 +12,7 @@ pub mod measures;
 pub mod neighbour;
 mod parallel;
 pub mod particles;
+pub mod peers;
 pub mod protocol;
 pub mod sample;
 pub mod settings;

@@ -51,6 +51,18 @@ struct Remap {
     factor: Vec3,
 }
 
+impl Remap {
+    /// Remaps `x`; sides that keep their length are left bit for bit.
+    #[inline]
+    fn apply(&self, x: &mut Vec3) {
+        for ((x, c), f) in x.iter_mut().zip(self.centre.iter()).zip(self.factor.iter()) {
+            if *f != 1.0 {
+                *x = c + (*x - c) * f;
+            }
+        }
+    }
+}
+
 /// How to measure displacements since the list was built.
 #[derive(Clone, Copy)]
 enum Frame {
@@ -364,11 +376,7 @@ impl<L: ContactModel> Simulation<L> {
                     w[k] += torque[g] * (inv_inertia[g] * half);
                 }
                 if let Some(r) = remap {
-                    for a in 0..3 {
-                        if r.factor[a] != 1.0 {
-                            x[k][a] = r.centre[a] + (x[k][a] - r.centre[a]) * r.factor[a];
-                        }
-                    }
+                    r.apply(&mut x[k]);
                 }
                 if measure {
                     // A particle added since the build has no reference: rebuild.
