@@ -43,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &mut |p| {
             ticks += 1;
-            if p.stage_index != last_stage || ticks % 50 == 0 {
+            if p.stage_index != last_stage || ticks.is_multiple_of(50) {
                 last_stage = p.stage_index;
                 let r = p.record;
                 eprintln!(

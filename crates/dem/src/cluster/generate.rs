@@ -230,7 +230,9 @@ pub fn generate(spec: &ClusterSpec, threads: usize) -> Result<GeneratedCluster, 
         overlaps += 0.5 * (c.overlap / rp + c.overlap / ri);
         contacts += 1;
     }
-    let template = Template::new(&sim.particles().position, &sim.particles().radius);
+    let bonds = sim.contacts().map(|c| (c.p, c.i, *c.history)).collect();
+    let template =
+        Template::new(&sim.particles().position, &sim.particles().radius).with_bonds(bonds);
     let shape: ClusterShape = template.shape;
     let solid_fraction = shape.solid_fraction();
     Ok(GeneratedCluster {

@@ -7,7 +7,7 @@ use super::record::record;
 use super::spec::{AxisDrive, Protocol, SpecError, Stage, StopCondition, StressMeasure};
 use crate::contact::{ContactLaws, LawError};
 use crate::sample::SampleSpec;
-use crate::sample::assemble::{SampleError, assemble};
+use crate::sample::assemble::{SampleError, assemble, seed_bonds};
 use crate::sample::laws::{contact_laws, time_step};
 use crate::sample::parameters::ModelParameters;
 use crate::{AxisControl, DemError, Domain, PeriodicBox, Settings, Simulation, Vec3};
@@ -258,6 +258,7 @@ pub fn run(
         Vec3::repeat(sample.box_length),
     )?);
     let mut sim = Simulation::new(sample.particles.clone(), laws, domain, settings)?;
+    seed_bonds(&mut sim, &sample.bonds);
     if let Some(dir) = &options.output_dir {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }

@@ -25,6 +25,8 @@ pub struct Sample {
     pub templates: Vec<Template>,
     /// Template index of every aggregate.
     pub template_of: Vec<usize>,
+    /// Glued contacts inherited from the templates (p < i) and their histories.
+    pub bonds: Vec<(usize, usize, crate::contact::ContactHistory)>,
     /// Side of the initial periodic cube [m].
     pub box_length: f64,
 }
@@ -117,6 +119,7 @@ pub fn assemble(
         radii,
         cluster,
         template_of,
+        bonds,
         box_length,
     } = place_gas(&templates, spec.clusters, spec.gas_fraction, &mut rng)?;
     let single = matches!(model, ModelParameters::SinglePorosity(_));
@@ -132,6 +135,30 @@ pub fn assemble(
         members,
         templates,
         template_of,
+        bonds,
         box_length,
     })
+}
+
+/// Gives the listed pairs of `sim` the histories of the sample's bonds.
+///
+/// The engine has no public setter for contact histories yet, so this uses
+/// its crate-internal neighbour list; the first half-kick still uses the
+/// forces evaluated before the histories were set (a virgin-loading
+/// impulse of one half step, negligible next to the bonds' energy).
+pub fn seed_bonds(
+    sim: &mut crate::Simulation<crate::contact::ContactLaws>,
+    bonds: &[(usize, usize, crate::contact::ContactHistory)],
+) -> usize {
+    let lookup: std::collections::HashMap<(usize, usize), crate::contact::ContactHistory> =
+        bonds.iter().map(|&(p, i, h)| ((p, i), h)).collect();
+    let (pairs, histories) = sim.state.neighbours.pairs_and_history_mut();
+    let mut seeded = 0;
+    for (pair, history) in pairs.iter().zip(histories.iter_mut()) {
+        if let Some(h) = lookup.get(&(pair.p as usize, pair.i as usize)) {
+            *history = *h;
+            seeded += 1;
+        }
+    }
+    seeded
 }

@@ -4,6 +4,7 @@
 
 use crate::Vec3;
 use crate::cluster::geometry::ClusterShape;
+use crate::contact::ContactHistory;
 use nalgebra::{Quaternion, UnitQuaternion};
 use rand::RngExt;
 use rand_pcg::Pcg64;
@@ -17,6 +18,10 @@ pub struct Template {
     pub radii: Vec<f64>,
     /// Its shape as built, the reference of the gyration volume estimate.
     pub shape: ClusterShape,
+    /// Its contacts as built, by local indices (a < b) with their histories:
+    /// a copy must start with them, or every glued contact would restart
+    /// on virgin loading and push its particles apart.
+    pub bonds: Vec<(usize, usize, ContactHistory)>,
 }
 
 impl Template {
@@ -32,7 +37,13 @@ impl Template {
             positions,
             radii: radii.to_vec(),
             shape,
+            bonds: Vec::new(),
         }
+    }
+
+    /// The template with the contacts it was built with.
+    pub fn with_bonds(self, bonds: Vec<(usize, usize, ContactHistory)>) -> Template {
+        Template { bonds, ..self }
     }
 
     /// Radius of the smallest origin-centred sphere that holds every particle.
@@ -56,6 +67,9 @@ pub struct Layout {
     pub cluster: Vec<u32>,
     /// Template index of every aggregate.
     pub template_of: Vec<usize>,
+    /// Contacts inherited from the templates, by particle index (p < i),
+    /// springs rotated with their aggregate.
+    pub bonds: Vec<(usize, usize, ContactHistory)>,
     /// Side of the periodic cube.
     pub box_length: f64,
 }
@@ -166,11 +180,21 @@ pub fn place_gas(
         radii: Vec::new(),
         cluster: Vec::new(),
         template_of,
+        bonds: Vec::new(),
         box_length,
     };
     for (k, centre) in placed.iter().enumerate() {
         let template = &templates[layout.template_of[k]];
         let rotation = random_rotation(rng);
+        let offset = layout.positions.len();
+        layout.bonds.extend(template.bonds.iter().map(|&(a, b, h)| {
+            let history = ContactHistory {
+                sliding_spring: rotation * h.sliding_spring,
+                rolling_spring: rotation * h.rolling_spring,
+                ..h
+            };
+            (offset + a, offset + b, history)
+        }));
         for (p, &r) in template.positions.iter().zip(&template.radii) {
             let x = centre + rotation * p;
             layout.positions.push(x.map(|v| v.rem_euclid(box_length)));

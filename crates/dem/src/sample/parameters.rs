@@ -55,6 +55,63 @@ pub enum ModelParameters {
     SinglePorosity(SinglePorosityParameters),
 }
 
+/// A parameter name [`ModelParameters::set`] does not know for the model.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("parameter `{name}` is not one of the {model} model's: expected one of {expected}")]
+pub struct UnknownParameter {
+    /// The name given.
+    pub name: String,
+    /// The model.
+    pub model: &'static str,
+    /// The accepted names.
+    pub expected: &'static str,
+}
+
+impl ModelParameters {
+    /// Sets one parameter by its calibration name: `k1`, `rk_c`, `rk_t`, `mu`,
+    /// `D_s`, `delta0` (dual porosity only), `r` [m], `density`, `restitution`.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
+        let slot = match self {
+            ModelParameters::DualPorosity(p) => match name {
+                "k1" => &mut p.k1_n_per_m,
+                "rk_c" => &mut p.rk_c,
+                "rk_t" => &mut p.rk_t,
+                "mu" => &mut p.mu,
+                "D_s" => &mut p.size_dispersity,
+                "delta0" => &mut p.penetration_depth_max,
+                "r" => &mut p.particle_radius_m,
+                "density" => &mut p.density_kg_per_m3,
+                "restitution" => &mut p.restitution,
+                _ => {
+                    return Err(UnknownParameter {
+                        name: name.into(),
+                        model: "dual_porosity",
+                        expected: "k1, rk_c, rk_t, mu, D_s, delta0, r, density, restitution",
+                    });
+                }
+            },
+            ModelParameters::SinglePorosity(p) => match name {
+                "k1" => &mut p.k1_n_per_m,
+                "rk_t" => &mut p.rk_t,
+                "mu" => &mut p.mu,
+                "D_s" => &mut p.size_dispersity,
+                "r" => &mut p.particle_radius_m,
+                "density" => &mut p.density_kg_per_m3,
+                "restitution" => &mut p.restitution,
+                _ => {
+                    return Err(UnknownParameter {
+                        name: name.into(),
+                        model: "single_porosity",
+                        expected: "k1, rk_t, mu, D_s, r, density, restitution",
+                    });
+                }
+            },
+        };
+        *slot = value;
+        Ok(())
+    }
+}
+
 /// Stiffnesses of the dual-porosity model derived from its parameters [N/m].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DualPorosityStiffness {
@@ -148,6 +205,20 @@ mod tests {
         assert!((s.kc_intra / 30.0 - 1.0).abs() < 0.04);
         assert!((s.kt_intra / 157.0 - 1.0).abs() < 0.002);
         assert!((s.k_inter / 8185.0 - 1.0).abs() < 0.002);
+    }
+
+    #[test]
+    fn parameters_are_set_by_calibration_name() {
+        let mut m = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
+        m.set("delta0", 0.251).unwrap();
+        m.set("k1", 400.0).unwrap();
+        let ModelParameters::DualPorosity(p) = m else {
+            unreachable!()
+        };
+        assert_eq!((p.penetration_depth_max, p.k1_n_per_m), (0.251, 400.0));
+        let mut single = ModelParameters::SinglePorosity(SinglePorosityParameters::thesis());
+        let err = single.set("rk_c", 0.1).unwrap_err();
+        assert!(err.to_string().contains("rk_c"), "{err}");
     }
 
     #[test]
