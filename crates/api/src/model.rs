@@ -29,6 +29,64 @@ pub enum ModelSpec {
         /// The CSV column read as the curve's y.
         y_column: String,
     },
+    /// The oedometric DEM protocol of `smectite_dem::protocol` on the
+    /// sample of a thesis preset: x = σ_zz of the uniaxial stage in Pa,
+    /// y = void ratio, series `e_macro` and `e_micro` (and `k1` when
+    /// anchored). Parameters use the calibration names of
+    /// `smectite_dem::sample::parameters` (`k1`, `rk_c`, `rk_t`, `mu`, `D_s`,
+    /// `delta0`, ...) and override the preset's values.
+    DemOedometer {
+        /// `febex-water`, `febex-nacl` or `single-porosity`.
+        preset: String,
+        /// Aggregates in the sample (clusters, or spheres for single porosity).
+        clusters: usize,
+        /// Particles per cluster (ignored for single porosity).
+        particles_per_cluster: usize,
+        /// Distinct generated clusters the sample copies.
+        #[serde(default = "default_templates")]
+        templates: usize,
+        /// Factor on every strain per step of the preset (1 = thesis rate).
+        #[serde(default = "default_strain_rate_scale")]
+        strain_rate_scale: f64,
+        /// How k1 enters the run (thesis §4.3 stiffness scaling).
+        #[serde(default)]
+        stiffness: StiffnessScaling,
+    },
+}
+
+/// How the loading stiffness k1 enters a DEM run. With linear contacts in
+/// the quasi-static limit, scaling every stiffness by c scales the stress
+/// axis by c (thesis §4.3), so k1 need not be simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StiffnessScaling {
+    /// Simulate at the job's `k1`.
+    #[default]
+    Simulated,
+    /// Simulate at `reference_k1` and multiply the stresses by k1/reference_k1.
+    Rescaled {
+        /// The stiffness actually simulated [N/m].
+        reference_k1: f64,
+    },
+    /// Simulate at `reference_k1` and choose k1 so that the uniaxial curve
+    /// passes through (`stress_pa`, `void_ratio`); the job's `k1`, if any, is
+    /// ignored and the chosen one is reported as the constant series `k1`.
+    Anchored {
+        /// The stiffness actually simulated [N/m].
+        reference_k1: f64,
+        /// Void ratio of the anchor point.
+        void_ratio: f64,
+        /// Stress of the anchor point [Pa].
+        stress_pa: f64,
+    },
+}
+
+fn default_templates() -> usize {
+    5
+}
+
+fn default_strain_rate_scale() -> f64 {
+    1.0
 }
 
 fn default_timeout_s() -> u64 {

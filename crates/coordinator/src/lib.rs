@@ -1,1 +1,121 @@
 //! The coordinator: the REST server and the campaign scheduler.
+//!
+//! [`Coordinator::open`] opens the database; [`serve`] runs the HTTP API and
+//! the scheduler on a bound listener until a shutdown signal, so the same
+//! code runs as `smectite serve` and embedded in another process.
+
+mod auth;
+mod clock;
+mod config;
+mod csv_out;
+mod error;
+mod extract;
+mod metrics;
+mod openapi;
+mod routes;
+mod scheduler;
+mod seeds;
+mod settings;
+mod validate;
+
+pub use auth::{Scope, Tokens};
+pub use clock::Clock;
+pub use config::ServeConfig;
+pub use error::ApiError;
+pub use seeds::job_seed;
+
+use smectite_store::Store;
+use std::sync::Arc;
+use tokio::net::TcpListener;
+use tokio::sync::{Notify, watch};
+
+/// Shared by every handler and the scheduler.
+#[derive(Clone)]
+pub(crate) struct AppState {
+    store: Store,
+    tokens: Arc<Tokens>,
+    clock: Clock,
+    /// Poked when a job finishes, so the scheduler checks its iteration now.
+    wake: Arc<Notify>,
+}
+
+/// An opened coordinator: the database, the tokens and the clock.
+#[derive(Clone)]
+pub struct Coordinator {
+    state: AppState,
+    body_limit_bytes: usize,
+    tick: std::time::Duration,
+}
+
+impl Coordinator {
+    /// Opens the database named in `config` (creating and migrating it).
+    pub async fn open(config: &ServeConfig) -> Result<Self, ApiError> {
+        Self::open_with_clock(config, Clock::system()).await
+    }
+
+    /// As [`Coordinator::open`], with a given clock (tests drive time by hand).
+    pub async fn open_with_clock(config: &ServeConfig, clock: Clock) -> Result<Self, ApiError> {
+        let tokens = config.tokens()?;
+        let store = Store::open(&config.db).await?;
+        Ok(Self {
+            state: AppState {
+                store,
+                tokens: Arc::new(tokens),
+                clock,
+                wake: Arc::new(Notify::new()),
+            },
+            body_limit_bytes: config.body_limit_bytes,
+            tick: config.tick,
+        })
+    }
+
+    /// The HTTP API (every route, with authentication and limits).
+    pub fn router(&self) -> axum::Router {
+        routes::router(self.state.clone(), self.body_limit_bytes)
+    }
+
+    /// The OpenAPI document the router serves at `/api/openapi.json`.
+    pub fn openapi(&self) -> utoipa::openapi::OpenApi {
+        routes::split(self.state.clone()).1
+    }
+
+    /// One scheduler pass: expire stale leases, then advance every running
+    /// campaign whose iteration is complete. Returns how many advanced.
+    pub async fn schedule_once(&self) -> Result<usize, ApiError> {
+        scheduler::pass(&self.state).await
+    }
+
+    /// Closes the database.
+    pub async fn close(&self) {
+        self.state.store.close().await;
+    }
+}
+
+/// Serves the API on `listener` and runs the scheduler until `shutdown`
+/// resolves; then stops accepting, finishes requests in flight and closes the
+/// database.
+pub async fn serve<F>(
+    coordinator: Coordinator,
+    listener: TcpListener,
+    shutdown: F,
+) -> std::io::Result<()>
+where
+    F: Future<Output = ()> + Send + 'static,
+{
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let scheduler = tokio::spawn(scheduler::run(
+        coordinator.state.clone(),
+        coordinator.tick,
+        stop_rx,
+    ));
+    let served = axum::serve(listener, coordinator.router())
+        .with_graceful_shutdown(shutdown)
+        .await;
+    // The receiver lives until the scheduler task ends, so this cannot fail.
+    let _ = stop_tx.send(true);
+    if let Err(e) = scheduler.await {
+        tracing::error!("scheduler task ended abnormally: {e}");
+    }
+    coordinator.close().await;
+    served
+}

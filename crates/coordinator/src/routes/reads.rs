@@ -1,0 +1,178 @@
+//! User-scope reads: iterations, samples with weights, posteriors, curves.
+
+use super::campaigns::load;
+use crate::extract::{Path, Query};
+use crate::{ApiError, AppState, csv_out};
+use axum::extract::State;
+use axum::http::{HeaderMap, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use smectite_api::*;
+use smectite_calib::PosteriorSummary;
+use utoipa::IntoParams;
+
+/// A campaign's iterations with their posteriors.
+#[utoipa::path(get, path = "/api/v1/campaigns/{id}/iterations", tag = "reads",
+    params(("id" = i64, Path, description = "the campaign")), security(("bearer" = [])),
+    responses((status = 200, body = Vec<IterationView>), (status = 404, body = ErrorBody)))]
+pub(crate) async fn iterations(
+    State(s): State<AppState>,
+    Path(id): Path<i64>,
+) -> Result<axum::Json<Vec<IterationView>>, ApiError> {
+    load(&s, id).await?;
+    let mut out = Vec::new();
+    for it in s.store.iterations(id).await? {
+        let posterior = it
+            .posterior_json
+            .as_deref()
+            .map(|p| posterior_view(it.iteration, p))
+            .transpose()?;
+        out.push(IterationView {
+            iteration: it.iteration,
+            jobs: it.jobs,
+            started_at: it.started_at,
+            finished_at: it.finished_at,
+            duration_s: it.finished_at.map(|f| f - it.started_at),
+            posterior,
+        });
+    }
+    Ok(axum::Json(out))
+}
+
+/// The parameter sets of one iteration, with their weights once computed.
+#[utoipa::path(get, path = "/api/v1/campaigns/{id}/iterations/{n}/samples", tag = "reads",
+    params(("id" = i64, Path, description = "the campaign"), ("n" = i64, Path, description = "the iteration, from 0")),
+    security(("bearer" = [])),
+    responses((status = 200, body = Vec<SampleView>), (status = 404, body = ErrorBody)))]
+pub(crate) async fn samples(
+    State(s): State<AppState>,
+    Path((id, n)): Path<(i64, i64)>,
+) -> Result<axum::Json<Vec<SampleView>>, ApiError> {
+    load(&s, id).await?;
+    let its = s.store.iterations(id).await?;
+    let Some(it) = its.iter().find(|it| it.iteration == n) else {
+        return Err(ApiError::not_found(format!(
+            "campaign {id} has no iteration {n}"
+        )));
+    };
+    // The filter's weights run over every sample so far, iteration by iteration.
+    let offset: i64 = its
+        .iter()
+        .filter(|i| i.iteration < n)
+        .map(|i| total(&i.jobs))
+        .sum();
+    let weights = match &it.posterior_json {
+        Some(p) => Some(serde_json::from_str::<PosteriorSummary>(p)?.weights),
+        None => None,
+    };
+    let rows = s.store.samples(id, n).await?;
+    Ok(axum::Json(
+        rows.into_iter()
+            .map(|r| SampleView {
+                weight: weights
+                    .as_ref()
+                    .and_then(|w| w.get((offset + r.index) as usize).copied()),
+                job_id: r.job_id,
+                index: r.index,
+                state: r.state,
+                parameters: r.parameters,
+                seed: r.seed,
+                attempts: r.attempts,
+                failures: r.failures,
+                lease_expiries: r.lease_expiries,
+                last_error: r.last_error,
+            })
+            .collect(),
+    ))
+}
+
+/// The latest posterior summary.
+#[utoipa::path(get, path = "/api/v1/campaigns/{id}/posterior", tag = "reads",
+    params(("id" = i64, Path, description = "the campaign")), security(("bearer" = [])),
+    responses((status = 200, body = PosteriorView), (status = 404, body = ErrorBody, description = "no iteration finished yet")))]
+pub(crate) async fn posterior(
+    State(s): State<AppState>,
+    Path(id): Path<i64>,
+) -> Result<axum::Json<PosteriorView>, ApiError> {
+    load(&s, id).await?;
+    let its = s.store.iterations(id).await?;
+    let latest = its
+        .iter()
+        .rev()
+        .find_map(|it| it.posterior_json.as_deref().map(|p| (it.iteration, p)));
+    let (n, p) = latest.ok_or_else(|| {
+        ApiError::not_found(format!(
+            "campaign {id} has no posterior yet: iteration 0 is still running"
+        ))
+    })?;
+    Ok(axum::Json(posterior_view(n, p)?))
+}
+
+/// `?format=json|csv` for a curve.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(crate) struct CurveFormat {
+    /// `json` (default) or `csv`; `Accept: text/csv` also selects CSV.
+    format: Option<String>,
+}
+
+/// The accepted curve of a job, as JSON or CSV.
+#[utoipa::path(get, path = "/api/v1/jobs/{job_id}/curve", tag = "reads",
+    params(("job_id" = i64, Path, description = "the job"), CurveFormat), security(("bearer" = [])),
+    responses((status = 200, description = "the curve", content((Curve = "application/json"), (String = "text/csv"))),
+        (status = 404, body = ErrorBody, description = "no such job, or no result yet"), (status = 422, body = ErrorBody)))]
+pub(crate) async fn curve(
+    State(s): State<AppState>,
+    Path(job_id): Path<i64>,
+    Query(q): Query<CurveFormat>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let csv = match q.format.as_deref() {
+        Some("csv") => true,
+        Some("json") => false,
+        Some(other) => {
+            return Err(ApiError::invalid(format!(
+                "format: expected json or csv, got {other:?}"
+            )));
+        }
+        None => headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|v| v.contains("text/csv")),
+    };
+    let curve = s
+        .store
+        .curve(job_id)
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("job {job_id} has no result yet")))?;
+    if csv {
+        let text =
+            csv_out::curve_csv(&curve).map_err(|e| ApiError::invalid(format!("curve: {e}")))?;
+        Ok(([(header::CONTENT_TYPE, "text/csv")], text).into_response())
+    } else {
+        Ok(axum::Json(curve).into_response())
+    }
+}
+
+fn total(j: &JobCounts) -> i64 {
+    j.queued + j.leased + j.done + j.failed
+}
+
+fn posterior_view(iteration: i64, json: &str) -> Result<PosteriorView, ApiError> {
+    let p: PosteriorSummary = serde_json::from_str(json)?;
+    Ok(PosteriorView {
+        iteration,
+        names: p.names,
+        mean: p.mean,
+        std: p.std,
+        covariance: p.covariance,
+        credible_intervals: p
+            .credible_intervals
+            .into_iter()
+            .map(|(a, b)| [a, b])
+            .collect(),
+        most_probable: p.most_probable,
+        ess: p.ess,
+        sigma: p.sigma,
+    })
+}

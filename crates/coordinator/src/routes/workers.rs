@@ -1,0 +1,199 @@
+//! Worker-scope endpoints: register, lease, heartbeat, result, failure, release.
+
+use crate::extract::{Json, Path};
+use crate::{ApiError, AppState};
+use axum::extract::State;
+use axum::http::StatusCode;
+use smectite_api::*;
+use std::collections::HashMap;
+
+/// How long an idle worker should wait before asking again.
+const RETRY_AFTER_S: f64 = 2.0;
+/// The most jobs one lease request may take.
+const MAX_JOBS_PER_LEASE: u32 = 1000;
+
+/// Register a worker.
+#[utoipa::path(post, path = "/api/v1/workers", tag = "workers", request_body = RegisterWorker,
+    security(("bearer" = [])),
+    responses((status = 201, body = WorkerRegistered), (status = 401, body = ErrorBody),
+        (status = 403, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub(crate) async fn register(
+    State(s): State<AppState>,
+    Json(w): Json<RegisterWorker>,
+) -> Result<(StatusCode, axum::Json<WorkerRegistered>), ApiError> {
+    if w.name.trim().is_empty() {
+        return Err(ApiError::invalid("name: expected a non-empty worker name"));
+    }
+    if w.slots == 0 {
+        return Err(ApiError::invalid("slots: expected at least 1"));
+    }
+    let worker_id = s.store.register_worker(&w, s.clock.now()).await?;
+    Ok((
+        StatusCode::CREATED,
+        axum::Json(WorkerRegistered { worker_id }),
+    ))
+}
+
+/// Lease up to `max_jobs` queued jobs (one atomic claim).
+#[utoipa::path(post, path = "/api/v1/leases", tag = "workers", request_body = LeaseRequest,
+    security(("bearer" = [])),
+    responses((status = 200, body = LeaseResponse), (status = 401, body = ErrorBody),
+        (status = 404, body = ErrorBody, description = "unregistered worker_id"), (status = 422, body = ErrorBody)))]
+pub(crate) async fn lease(
+    State(s): State<AppState>,
+    Json(r): Json<LeaseRequest>,
+) -> Result<axum::Json<LeaseResponse>, ApiError> {
+    if !(1..=MAX_JOBS_PER_LEASE).contains(&r.max_jobs) {
+        return Err(ApiError::invalid(format!(
+            "max_jobs: expected 1 to {MAX_JOBS_PER_LEASE}, got {}",
+            r.max_jobs
+        )));
+    }
+    let claimed = s
+        .store
+        .claim(r.worker_id, r.max_jobs, s.clock.now())
+        .await?;
+    let mut models: HashMap<i64, ModelSpec> = HashMap::new();
+    let mut jobs = Vec::with_capacity(claimed.len());
+    for j in claimed {
+        let model = match models.get(&j.campaign_id) {
+            Some(m) => m.clone(),
+            None => {
+                let c = s.store.campaign(j.campaign_id).await?.ok_or_else(|| {
+                    ApiError::not_found(format!(
+                        "campaign {} of job {} vanished",
+                        j.campaign_id, j.job_id
+                    ))
+                })?;
+                models.insert(j.campaign_id, c.spec.model.clone());
+                c.spec.model
+            }
+        };
+        jobs.push(LeasedJob {
+            job_id: j.job_id,
+            attempt: j.attempt,
+            campaign_id: j.campaign_id,
+            iteration: j.iteration,
+            index: j.index,
+            model,
+            parameters: j.parameters,
+            seed: j.seed,
+            lease_seconds: j.lease_seconds,
+            lease_expires_at: j.lease_expires_at,
+        });
+    }
+    Ok(axum::Json(LeaseResponse {
+        jobs,
+        retry_after_s: RETRY_AFTER_S,
+    }))
+}
+
+/// Renew a lease.
+#[utoipa::path(post, path = "/api/v1/jobs/{job_id}/heartbeat", tag = "workers", request_body = LeaseRef,
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
+    responses((status = 200, body = HeartbeatResponse), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "the lease is no longer this worker's")))]
+pub(crate) async fn heartbeat(
+    State(s): State<AppState>,
+    Path(job_id): Path<i64>,
+    Json(r): Json<LeaseRef>,
+) -> Result<axum::Json<HeartbeatResponse>, ApiError> {
+    match s
+        .store
+        .heartbeat(job_id, r.worker_id, r.attempt, s.clock.now())
+        .await?
+    {
+        Some(lease_expires_at) => Ok(axum::Json(HeartbeatResponse { lease_expires_at })),
+        None => Err(ApiError::conflict(format!(
+            "job {job_id}: attempt {} of worker {} no longer holds the lease (expired, released, finished or cancelled)",
+            r.attempt, r.worker_id
+        ))),
+    }
+}
+
+/// Post a job's curve.
+#[utoipa::path(post, path = "/api/v1/jobs/{job_id}/result", tag = "workers", request_body = JobResult,
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
+    responses((status = 200, body = ResultResponse), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub(crate) async fn result(
+    State(s): State<AppState>,
+    Path(job_id): Path<i64>,
+    Json(r): Json<JobResult>,
+) -> Result<axum::Json<ResultResponse>, ApiError> {
+    validate_curve(&r.curve)?;
+    let status = s
+        .store
+        .post_result(
+            job_id,
+            r.worker_id,
+            r.attempt,
+            &r.curve,
+            &r.diagnostics,
+            s.clock.now(),
+        )
+        .await?;
+    if status == ResultStatus::Accepted {
+        s.wake.notify_one();
+    }
+    Ok(axum::Json(ResultResponse { status }))
+}
+
+/// Report that the simulation failed.
+#[utoipa::path(post, path = "/api/v1/jobs/{job_id}/failure", tag = "workers", request_body = JobFailure,
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
+    responses((status = 200, body = FailureResponse), (status = 404, body = ErrorBody)))]
+pub(crate) async fn failure(
+    State(s): State<AppState>,
+    Path(job_id): Path<i64>,
+    Json(r): Json<JobFailure>,
+) -> Result<axum::Json<FailureResponse>, ApiError> {
+    let status = s
+        .store
+        .post_failure(job_id, r.worker_id, r.attempt, &r.error, s.clock.now())
+        .await?;
+    if status == FailureStatus::Failed {
+        s.wake.notify_one();
+    }
+    Ok(axum::Json(FailureResponse {
+        status,
+        will_retry: status == FailureStatus::Requeued,
+    }))
+}
+
+/// Hand a lease back without counting an attempt.
+#[utoipa::path(post, path = "/api/v1/jobs/{job_id}/release", tag = "workers", request_body = LeaseRef,
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
+    responses((status = 200, body = ReleaseResponse), (status = 404, body = ErrorBody)))]
+pub(crate) async fn release(
+    State(s): State<AppState>,
+    Path(job_id): Path<i64>,
+    Json(r): Json<LeaseRef>,
+) -> Result<axum::Json<ReleaseResponse>, ApiError> {
+    let status = s.store.release(job_id, r.worker_id, r.attempt).await?;
+    Ok(axum::Json(ReleaseResponse { status }))
+}
+
+/// A curve must be non-empty, rectangular and finite to be scored.
+fn validate_curve(c: &Curve) -> Result<(), ApiError> {
+    if c.x.is_empty() {
+        return Err(ApiError::invalid("curve.x: expected at least one point"));
+    }
+    if c.x.len() != c.y.len() {
+        return Err(ApiError::invalid(format!(
+            "curve: x has {} points and y {}; expected equal lengths",
+            c.x.len(),
+            c.y.len()
+        )));
+    }
+    if let Some((name, s)) = c.series.iter().find(|(_, s)| s.len() != c.x.len()) {
+        return Err(ApiError::invalid(format!(
+            "curve.series.{name}: {} values for {} points; expected one per point",
+            s.len(),
+            c.x.len()
+        )));
+    }
+    if c.x.iter().chain(&c.y).any(|v| !v.is_finite()) {
+        return Err(ApiError::invalid("curve: x and y must be finite numbers"));
+    }
+    Ok(())
+}

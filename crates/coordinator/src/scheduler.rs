@@ -1,0 +1,148 @@
+//! The campaign scheduler: the filter's first proposals on submission, and
+//! the advance of each complete iteration through `next_iteration`.
+
+use crate::settings::{filter_settings, parameters, target};
+use crate::{ApiError, AppState, job_seed};
+use smectite_api::{CampaignStatus, CreateCampaign};
+use smectite_calib::{FilterState, Next, SimCurve, StopReason};
+use smectite_store::{Decision, IterationInputs, NewJob};
+use std::collections::BTreeMap;
+use std::time::Duration;
+use tokio::sync::watch;
+
+/// The filter's initial state (JSON) and the first iteration's jobs.
+pub(crate) fn plan_start(spec: &CreateCampaign) -> Result<(String, Vec<NewJob>), ApiError> {
+    let (state, proposals) =
+        smectite_calib::start(&parameters(spec), &filter_settings(spec), &target(spec))
+            .map_err(|e| ApiError::invalid(e.to_string()))?;
+    Ok((
+        serde_json::to_string(&state)?,
+        jobs_for(spec, 0, &proposals),
+    ))
+}
+
+/// One job per proposal: free values by parameter order merged with the
+/// fixed ones, and the derived seed.
+fn jobs_for(spec: &CreateCampaign, iteration: i64, proposals: &[Vec<f64>]) -> Vec<NewJob> {
+    proposals
+        .iter()
+        .enumerate()
+        .map(|(index, values)| {
+            let mut parameters: BTreeMap<String, f64> = spec.fixed.clone();
+            parameters.extend(
+                spec.parameters
+                    .iter()
+                    .map(|p| p.name.clone())
+                    .zip(values.iter().copied()),
+            );
+            NewJob {
+                parameters,
+                seed: job_seed(spec.seed, iteration as u64, index as u64),
+            }
+        })
+        .collect()
+}
+
+/// Feeds a complete iteration's results to the filter.
+fn decide(inputs: IterationInputs) -> Decision {
+    let fail = |reason: String| Decision::Fail { reason };
+    let state: FilterState = match serde_json::from_str(&inputs.state_json) {
+        Ok(s) => s,
+        Err(e) => {
+            return fail(format!(
+                "stored filter state of iteration {} unreadable: {e}",
+                inputs.iteration
+            ));
+        }
+    };
+    let results: Vec<Option<SimCurve>> = inputs
+        .results
+        .into_iter()
+        .map(|c| c.map(|c| SimCurve { x: c.x, y: c.y }))
+        .collect();
+    let outcome = match smectite_calib::next_iteration(&state, &results) {
+        Ok(o) => o,
+        Err(e) => {
+            return fail(format!(
+                "the filter stopped at iteration {}: {e}",
+                inputs.iteration
+            ));
+        }
+    };
+    let (posterior_json, state_json) = match (
+        serde_json::to_string(&outcome.posterior),
+        serde_json::to_string(&outcome.state),
+    ) {
+        (Ok(p), Ok(s)) => (p, s),
+        (Err(e), _) | (_, Err(e)) => {
+            return fail(format!("could not serialise the filter output: {e}"));
+        }
+    };
+    match outcome.next {
+        Next::Proposals(p) => Decision::Next {
+            posterior_json,
+            state_json,
+            jobs: jobs_for(&inputs.spec, inputs.iteration + 1, &p),
+        },
+        Next::Stop(reason) => {
+            let (status, reason) = match reason {
+                StopReason::Converged {
+                    normalised_covariance,
+                    tolerance,
+                } => (
+                    CampaignStatus::Converged,
+                    format!(
+                        "converged: normalised covariance {normalised_covariance:.3e} < tolerance {tolerance:.3e}"
+                    ),
+                ),
+                StopReason::MaxIterations => (
+                    CampaignStatus::Finished,
+                    format!(
+                        "reached the iteration limit after iteration {}",
+                        inputs.iteration
+                    ),
+                ),
+            };
+            Decision::Stop {
+                posterior_json,
+                state_json,
+                status,
+                reason,
+            }
+        }
+    }
+}
+
+/// Expires stale leases, then advances every running campaign whose
+/// current iteration is complete. Returns how many advanced.
+pub(crate) async fn pass(state: &AppState) -> Result<usize, ApiError> {
+    let now = state.clock.now();
+    let expired = state.store.expire_leases(now).await?;
+    if !expired.is_empty() {
+        tracing::info!("{} expired lease(s) returned to the queue", expired.len());
+    }
+    let mut advanced = 0;
+    for id in state.store.running_campaigns().await? {
+        if state.store.advance(id, state.clock.now(), decide).await? {
+            tracing::info!("campaign {id}: iteration finished");
+            advanced += 1;
+        }
+    }
+    Ok(advanced)
+}
+
+/// Runs passes every `tick`, and at once when a job finishes, until `stop`.
+/// The first pass runs at start, so a restarted coordinator picks up
+/// iterations completed before it went down.
+pub(crate) async fn run(state: AppState, tick: Duration, mut stop: watch::Receiver<bool>) {
+    loop {
+        if let Err(e) = pass(&state).await {
+            tracing::error!("scheduler pass failed: {e}");
+        }
+        tokio::select! {
+            _ = state.wake.notified() => {}
+            _ = tokio::time::sleep(tick) => {}
+            _ = stop.changed() => return,
+        }
+    }
+}
