@@ -35,7 +35,12 @@ fn output() -> &'static RunOutput {
 }
 
 fn stage(name: &str) -> Vec<&'static CurveRecord> {
-    output().curve.records.iter().filter(|r| r.stage == name).collect()
+    output()
+        .curve
+        .records
+        .iter()
+        .filter(|r| r.stage == name)
+        .collect()
 }
 
 #[test]
