@@ -7,7 +7,8 @@
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
 //! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
-//! (GrainLearning-like preset), `--shared DIR` (default `../shared` beside the repository).
+//! (GrainLearning-like preset), `--fail F` / `--short F` (fractions of runs that fail or
+//! stop at 70 % of the load steps), `--shared DIR` (default `../shared` beside the repository).
 
 use std::path::PathBuf;
 
@@ -19,6 +20,21 @@ use smectite_calib::{
 struct Reference {
     mean: Vec<f64>,
     std: Vec<f64>,
+}
+
+/// Simulated infrastructure trouble: the fraction of runs that fail, and of runs that stop
+/// short of the last load step.
+struct Faults {
+    fail: f64,
+    short: f64,
+}
+
+/// A uniform number in [0, 1) from (seed, call index) (splitmix64), so faults replay.
+fn unit_hash(seed: u64, call: u64) -> f64 {
+    let mut z = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ call.wrapping_add(0x6a09_e667_f3bc_c909);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    (z ^ (z >> 31)) as f64 / 2f64.powi(64)
 }
 
 struct RunResult {
@@ -111,6 +127,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.temper_proposal,
         settings.defensive_fraction
     );
+    let faults = Faults {
+        fail: opt("--fail").map_or(Ok(0.0), |v| v.parse())?,
+        short: opt("--short").map_or(Ok(0.0), |v| v.parse())?,
+    };
     let runs: Vec<RunResult> = (0..seeds)
         .map(|seed| {
             run(
@@ -120,6 +140,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
                 &target,
                 &reference,
+                &faults,
                 flag("--verbose"),
             )
         })
@@ -177,6 +198,7 @@ fn run(
     settings: &FilterSettings,
     target: &Target,
     reference: &Reference,
+    faults: &Faults,
     verbose: bool,
 ) -> Result<RunResult, Box<dyn std::error::Error>> {
     let params = synthetic::search_parameters();
@@ -186,7 +208,8 @@ fn run(
     loop {
         let results: Vec<Option<SimCurve>> = batch
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(i, p)| {
                 let y = synthetic::void_ratio_ordered(&target.x, &[p[0], p[1], p[2], p[3], p[4]]);
                 let mse = y
                     .iter()
@@ -194,6 +217,18 @@ fn run(
                     .map(|(a, b)| (a - b) * (a - b))
                     .sum::<f64>()
                     / y.len() as f64;
+                let draw = unit_hash(settings.seed, calls as u64 + i as u64);
+                if draw < faults.fail {
+                    return None;
+                }
+                if draw < faults.fail + faults.short {
+                    // The run stopped at 70 % of the load steps: the filter scores the rest.
+                    let k = target.x.len() * 7 / 10;
+                    return Some(SimCurve {
+                        x: target.x[..k].to_vec(),
+                        y: y[..k].to_vec(),
+                    });
+                }
                 best_rmse = best_rmse.min(mse.sqrt());
                 Some(SimCurve {
                     x: target.x.clone(),

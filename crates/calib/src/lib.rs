@@ -7,7 +7,7 @@ mod curve;
 mod error;
 mod filter;
 mod linearise;
-pub mod mixture;
+mod mixture;
 mod params;
 mod posterior;
 mod proposal;
@@ -22,6 +22,7 @@ pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
     posterior_of, start,
 };
+pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
 pub use posterior::PosteriorSummary;
 pub use proposal::{Proposal, ProposalInfo, ProposalKind};
