@@ -1,6 +1,7 @@
-//! Contact forces: each listed pair's force computed into its own slot, then
-//! summed per particle over its pairs in a fixed order. Neither step depends
-//! on how the work is split, so any thread count gives the same bits.
+//! Contact forces. On one thread a loop over the pairs adds each force to
+//! its two particles; on several, each pair's force goes into its own slot and
+//! every particle then sums its pairs' slots in pair order. Both add the same
+//! terms in the same order, so any thread count gives the same bits.
 
 use crate::Vec3;
 use crate::contact::{ContactHistory, PairKinematics};
@@ -14,15 +15,14 @@ use serde::{Deserialize, Serialize};
 pub(crate) struct PairOutput {
     /// Force on P (−force on I) [N].
     pub force: Vec3,
-    /// Torque on P [N m].
-    pub torque_p: Vec3,
-    /// Torque on I [N m].
-    pub torque_i: Vec3,
     /// Elastic energy stored in the contact [J].
     pub elastic_energy: f64,
     /// The pair overlapped (δ > 0).
     pub in_contact: bool,
 }
+
+/// Torques of one contact on P and on I [N m].
+pub(crate) type PairTorques = [Vec3; 2];
 
 /// Read-only particle data the pair kernel needs.
 pub(crate) struct PairInputs<'a> {
@@ -53,34 +53,40 @@ impl PairInputs<'_> {
 }
 
 /// Evaluates one pair: the law if it overlaps (MercuryDPM contact point
-/// c = x_P − (r_P − δ/2) n), else clears its history (a contact that opens
-/// is forgotten).
+/// c = x_P − (r_P − δ/2) n), writing `output` and returning the torques;
+/// else clears the pair (a contact that opens is forgotten). A pair that
+/// was not in contact already holds the cleared values, so it is not written.
 #[inline]
 pub(crate) fn pair_force<L: ContactModel>(
     laws: &L,
     input: &PairInputs<'_>,
     pair: &Pair,
     history: &mut ContactHistory,
-) -> PairOutput {
+    output: &mut PairOutput,
+) -> Option<PairTorques> {
     let (p, i) = (pair.p as usize, pair.i as usize);
     let d = input.branch(pair);
     let (rp, ri) = (input.radius[p], input.radius[i]);
     let sum = rp + ri;
     let dist_sq = d.norm_squared();
     if dist_sq >= sum * sum {
-        *history = ContactHistory::default();
-        return PairOutput::default();
+        if output.in_contact {
+            *history = ContactHistory::default();
+            *output = PairOutput::default();
+        }
+        return None;
     }
     let inv_mass = input.inv_mass[p] + input.inv_mass[i];
     if inv_mass == 0.0 {
         // Two fixed particles: nothing can move, no force is exerted.
-        return PairOutput {
+        *output = PairOutput {
             in_contact: true,
             ..PairOutput::default()
         };
+        return Some([Vec3::zeros(); 2]);
     }
     let distance = dist_sq.sqrt();
-    let normal = d / distance;
+    let normal = d * (1.0 / distance);
     let overlap = sum - distance;
     let arm_p = rp - 0.5 * overlap;
     let arm_i = ri - 0.5 * overlap;
@@ -105,14 +111,13 @@ pub(crate) fn pair_force<L: ContactModel>(
         same_cluster: cp == ci && cp != NO_CLUSTER,
     };
     let out = laws.contact_force(class, &kin, history, input.dt);
-    let moment = normal.cross(&out.force);
-    PairOutput {
+    *output = PairOutput {
         force: out.force,
-        torque_p: out.torque - moment * arm_p,
-        torque_i: -out.torque - moment * arm_i,
         elastic_energy: out.elastic_energy,
         in_contact: true,
-    }
+    };
+    let moment = normal.cross(&out.force);
+    Some([out.torque - moment * arm_p, -out.torque - moment * arm_i])
 }
 
 /// For each particle, the pairs it belongs to, in increasing pair order:
@@ -145,23 +150,29 @@ impl Incidence {
         Self { start, entries }
     }
 
-    /// Sum of the contact forces and torques on `particle`.
+    /// Sum of the contact forces and torques on `particle`, added in pair
+    /// order: the order in which a sequential loop over the pairs adds them.
     #[inline]
-    pub(crate) fn gather(&self, particle: usize, outputs: &[PairOutput]) -> (Vec3, Vec3) {
+    pub(crate) fn gather(
+        &self,
+        particle: usize,
+        outputs: &[PairOutput],
+        torques: &[PairTorques],
+    ) -> (Vec3, Vec3) {
         let mut force = Vec3::zeros();
         let mut torque = Vec3::zeros();
         let range = self.start[particle] as usize..self.start[particle + 1] as usize;
         for &entry in &self.entries[range] {
-            let out = &outputs[(entry >> 1) as usize];
-            if !out.in_contact {
+            let k = (entry >> 1) as usize;
+            if !outputs[k].in_contact {
                 continue;
             }
             if entry & 1 == 0 {
-                force += out.force;
-                torque += out.torque_p;
+                force += outputs[k].force;
+                torque += torques[k][0];
             } else {
-                force -= out.force;
-                torque += out.torque_i;
+                force -= outputs[k].force;
+                torque += torques[k][1];
             }
         }
         (force, torque)

@@ -5,9 +5,9 @@ use crate::Vec3;
 use crate::contact::ContactLaws;
 use crate::domain::{AxisControl, Domain};
 use crate::error::{DemError, require};
-use crate::forces::{Incidence, PairInputs, PairOutput, pair_force};
+use crate::forces::{Incidence, PairInputs, PairOutput, PairTorques, pair_force};
 use crate::law::ContactModel;
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{NeighbourList, carry_over};
 use crate::parallel::{PAIR_CHUNK, PARTICLE_CHUNK, map_chunks};
 use crate::particles::Particles;
 use crate::settings::Settings;
@@ -38,6 +38,8 @@ pub struct Simulation<L = ContactLaws> {
     pub(crate) state: State,
     pool: Option<rayon::ThreadPool>,
     incidence: Incidence,
+    /// Per-pair torque slots of the parallel force pass.
+    torques: Vec<PairTorques>,
     inv_mass: Vec<f64>,
     inv_inertia: Vec<f64>,
     /// Particles were edited: refresh derived data and rebuild the list.
@@ -120,6 +122,7 @@ impl<L: ContactModel> Simulation<L> {
             laws,
             pool: build_pool(state.settings.threads)?,
             incidence: Incidence::default(),
+            torques: Vec::new(),
             inv_mass: Vec::new(),
             inv_inertia: Vec::new(),
             stale: false,
@@ -402,25 +405,73 @@ impl<L: ContactModel> Simulation<L> {
     /// Pair forces, then per particle: contact + external + gravity force and
     /// torque; with `kick`, the velocity damping and the second half-kick.
     fn evaluate_forces(&mut self, kick: bool) {
-        let pool = self.pool.as_ref();
         let settings = &self.state.settings;
         let p = &mut self.state.particles;
+        // Contact sums: straight into force/torque on one thread, via per-pair slots on several.
+        let mut contact_force = std::mem::take(&mut p.force);
+        let mut contact_torque = std::mem::take(&mut p.torque);
         let input = pair_inputs(p, &self.inv_mass, &self.state.domain, settings.dt);
         let (pairs, history) = self.state.neighbours.pairs_and_history_mut();
+        let outputs = &mut self.state.outputs;
         let laws = &self.laws;
-        let chunks: Vec<_> = pairs
-            .chunks(PAIR_CHUNK)
-            .zip(history.chunks_mut(PAIR_CHUNK))
-            .zip(self.state.outputs.chunks_mut(PAIR_CHUNK))
-            .collect();
-        map_chunks(pool, chunks, |((pairs, history), outputs)| {
-            for k in 0..pairs.len() {
-                outputs[k] = pair_force(laws, &input, &pairs[k], &mut history[k]);
+        match self.pool.as_ref() {
+            None => {
+                contact_force.iter_mut().for_each(|f| *f = Vec3::zeros());
+                contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+                for k in 0..pairs.len() {
+                    let pair = &pairs[k];
+                    if let Some([tp, ti]) =
+                        pair_force(laws, &input, pair, &mut history[k], &mut outputs[k])
+                    {
+                        let (a, b) = (pair.p as usize, pair.i as usize);
+                        contact_force[a] += outputs[k].force;
+                        contact_torque[a] += tp;
+                        contact_force[b] -= outputs[k].force;
+                        contact_torque[b] += ti;
+                    }
+                }
             }
-        });
+            Some(pool) => {
+                self.torques.resize(pairs.len(), [Vec3::zeros(); 2]);
+                let chunks: Vec<_> = pairs
+                    .chunks(PAIR_CHUNK)
+                    .zip(history.chunks_mut(PAIR_CHUNK))
+                    .zip(outputs.chunks_mut(PAIR_CHUNK))
+                    .zip(self.torques.chunks_mut(PAIR_CHUNK))
+                    .collect();
+                map_chunks(
+                    Some(pool),
+                    chunks,
+                    |(((pairs, history), outputs), torques)| {
+                        for k in 0..pairs.len() {
+                            if let Some(t) = pair_force(
+                                laws,
+                                &input,
+                                &pairs[k],
+                                &mut history[k],
+                                &mut outputs[k],
+                            ) {
+                                torques[k] = t;
+                            }
+                        }
+                    },
+                );
+                let (incidence, outputs, torques) = (&self.incidence, &*outputs, &self.torques);
+                let chunks: Vec<_> = contact_force
+                    .chunks_mut(PARTICLE_CHUNK)
+                    .zip(contact_torque.chunks_mut(PARTICLE_CHUNK))
+                    .enumerate()
+                    .collect();
+                map_chunks(Some(pool), chunks, |(c, (f, t))| {
+                    for k in 0..f.len() {
+                        (f[k], t[k]) = incidence.gather(c * PARTICLE_CHUNK + k, outputs, torques);
+                    }
+                });
+            }
+        }
+        p.force = contact_force;
+        p.torque = contact_torque;
 
-        let outputs = &self.state.outputs;
-        let incidence = &self.incidence;
         let (inv_mass, inv_inertia) = (&self.inv_mass, &self.inv_inertia);
         let (external, mass) = (&p.external_force, &p.mass);
         let (gravity, damping, half) = (
@@ -431,23 +482,21 @@ impl<L: ContactModel> Simulation<L> {
         let chunks: Vec<_> = p
             .force
             .chunks_mut(PARTICLE_CHUNK)
-            .zip(p.torque.chunks_mut(PARTICLE_CHUNK))
+            .zip(p.torque.chunks(PARTICLE_CHUNK))
             .zip(p.velocity.chunks_mut(PARTICLE_CHUNK))
             .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .collect();
-        map_chunks(pool, chunks, |(c, (((f, t), v), w))| {
+        map_chunks(self.pool.as_ref(), chunks, |(c, (((f, t), v), w))| {
             let start = c * PARTICLE_CHUNK;
             for k in 0..f.len() {
                 let g = start + k;
-                let (fc, tc) = incidence.gather(g, outputs);
                 let free = inv_mass[g] != 0.0;
                 f[k] = if free {
-                    fc + external[g] + gravity * mass[g]
+                    f[k] + external[g] + gravity * mass[g]
                 } else {
-                    fc + external[g]
+                    f[k] + external[g]
                 };
-                t[k] = tc;
                 if kick && free {
                     if damping != 1.0 {
                         v[k] *= damping;
@@ -465,15 +514,18 @@ impl<L: ContactModel> Simulation<L> {
     /// Rebuilds the neighbour list (keeping histories) and its incidence.
     fn rebuild(&mut self) -> Result<(), DemError> {
         let p = &mut self.state.particles;
-        self.state.neighbours.rebuild(
+        let old_pairs = self.state.neighbours.rebuild(
             &mut p.position,
             &p.radius,
             &self.state.domain,
             self.state.settings.skin,
             self.pool.as_ref(),
         )?;
-        let n_pairs = self.state.neighbours.pairs().len();
-        self.state.outputs = vec![PairOutput::default(); n_pairs];
+        self.state.outputs = carry_over(
+            &old_pairs,
+            &self.state.outputs,
+            self.state.neighbours.pairs(),
+        );
         self.incidence = Incidence::new(self.state.neighbours.pairs(), p.len());
         self.stale = false;
         Ok(())

@@ -82,7 +82,8 @@ impl NeighbourList {
     }
 
     /// Rebuilds the list for the current positions (wrapped into the box
-    /// first), keeping the history of every pair that stays listed.
+    /// first), keeping the history of every pair that stays listed; returns
+    /// the old pairs so that the caller can carry its own per-pair data over.
     pub(crate) fn rebuild(
         &mut self,
         position: &mut [Vec3],
@@ -90,7 +91,7 @@ impl NeighbourList {
         domain: &Domain,
         skin: f64,
         pool: Option<&rayon::ThreadPool>,
-    ) -> Result<(), DemError> {
+    ) -> Result<Vec<Pair>, DemError> {
         let n = position.len();
         let max_radius = radius.iter().copied().fold(0.0, f64::max);
         let (lower, extent, lengths) = match domain {
@@ -132,8 +133,8 @@ impl NeighbourList {
             lists.concat()
         };
         new_pairs.sort_unstable();
-        self.history = merge_history(&self.pairs, &self.history, &new_pairs);
-        self.pairs = new_pairs;
+        self.history = carry_over(&self.pairs, &self.history, &new_pairs);
+        let old_pairs = std::mem::replace(&mut self.pairs, new_pairs);
         self.reference = match lengths {
             Some(l) => position
                 .iter()
@@ -145,7 +146,7 @@ impl NeighbourList {
         self.skin = skin;
         self.max_radius = max_radius;
         self.builds += 1;
-        Ok(())
+        Ok(old_pairs)
     }
 }
 
@@ -189,12 +190,12 @@ fn search_partners(
     found
 }
 
-/// Histories for `new` pairs: the old one where the pair was listed before, else empty.
-fn merge_history(
+/// Per-pair values for `new` pairs: the old value where the pair was listed before, else the default.
+pub(crate) fn carry_over<T: Copy + Default>(
     old: &[Pair],
-    old_history: &[ContactHistory],
+    old_values: &[T],
     new: &[Pair],
-) -> Vec<ContactHistory> {
+) -> Vec<T> {
     let mut out = Vec::with_capacity(new.len());
     let mut k = 0;
     for pair in new {
@@ -202,11 +203,7 @@ fn merge_history(
             k += 1;
         }
         let kept = k < old.len() && (old[k].p, old[k].i) == (pair.p, pair.i);
-        out.push(if kept {
-            old_history[k]
-        } else {
-            ContactHistory::default()
-        });
+        out.push(if kept { old_values[k] } else { T::default() });
     }
     out
 }
