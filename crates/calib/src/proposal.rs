@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::filter::{FilterState, Pending};
 use crate::linearise::linearised_posterior;
-use crate::mixture::{GaussianMixture, Prepared, fit_selected};
+use crate::mixture::{GaussianMixture, Prepared, REG_COVAR, fit_selected};
 use crate::params::{
     Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space, unit_to_physical,
 };
@@ -205,7 +205,10 @@ fn with_linearised(
             ww.push(wi);
         }
     }
-    if let Some((mean, cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
+    if let Some((mean, mut cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
+        // The same jitter as the fitted components: a noiseless target (σ → 0) must not give
+        // a singular component.
+        (0..cov.len()).for_each(|a| cov[a][a] += REG_COVAR);
         m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
         m.weights.push(lambda);
         m.means.push(mean);

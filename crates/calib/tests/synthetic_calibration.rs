@@ -377,3 +377,36 @@ fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
     );
     assert!(lo < mean && mean < hi);
 }
+
+#[test]
+fn a_noiseless_target_closes_in_on_the_truth_without_degenerating() {
+    // The target is the model's own noise-free curve: the inferred σ shrinks towards 0 as the
+    // best fit improves, which must neither produce NaN weights nor a singular proposal.
+    let stress = synthetic::target_stresses_kpa();
+    let t = Target {
+        y: synthetic::void_ratio_ordered(&stress, &synthetic::TRUTH),
+        x: stress,
+    };
+    let settings = FilterSettings::default();
+    let (mut state, mut batch) = start(&synthetic::search_parameters(), &settings, &t).unwrap();
+    let post = loop {
+        let out = next_iteration(&state, &simulate(&t, &batch)).unwrap();
+        assert!(out.posterior.weights.iter().all(|w| w.is_finite()));
+        state = out.state;
+        match out.next {
+            Next::Proposals(p) => batch = p,
+            Next::Stop(_) => break out.posterior,
+        }
+    };
+    // The best of 140 runs fits the exact curve 8× better than the 1 % noise floor of the real
+    // target (rel. RMSE 0.0085 at its optimum); k1 and mu, the identified pair, lie within 5 %.
+    assert!(
+        post.most_probable_rel_rmse < 0.001,
+        "{}",
+        post.most_probable_rel_rmse
+    );
+    assert!(
+        (post.most_probable[0] / 1500.0 - 1.0).abs() < 0.05
+            && (post.most_probable[3] / 0.35 - 1.0).abs() < 0.05
+    );
+}
