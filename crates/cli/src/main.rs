@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod serve;
 mod slurm;
 
 /// Calibrate DEM models of active clays against compression data.
@@ -15,6 +16,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the coordinator: REST API, job queue and campaign scheduler.
+    Serve(serve::ServeArgs),
     /// Start workers through Slurm job arrays.
     Slurm(slurm::SlurmArgs),
 }
@@ -22,6 +25,7 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Serve(args) => serve::run(args),
         Command::Slurm(args) => slurm::run(args),
     }
 }
