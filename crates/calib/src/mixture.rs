@@ -11,7 +11,7 @@ use crate::posterior::mean_cov;
 
 /// Diagonal jitter added to every fitted covariance, in unit-cube units² (keeps a component
 /// fitted to nearly collinear samples invertible; 1e-6 is sklearn's `reg_covar`).
-pub(crate) const REG_COVAR: f64 = 1e-6;
+const REG_COVAR: f64 = 1e-6;
 /// EM stops when the weighted mean log-density improves by less than this.
 const EM_TOL: f64 = 1e-9;
 const EM_MAX_ITER: usize = 300;

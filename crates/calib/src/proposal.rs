@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::filter::{FilterState, Pending};
 use crate::linearise::linearised_posterior;
-use crate::mixture::{GaussianMixture, Prepared, REG_COVAR, fit_selected};
+use crate::mixture::{GaussianMixture, Prepared, fit_selected};
 use crate::params::{
     Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space, unit_to_physical,
 };
@@ -206,9 +206,9 @@ fn with_linearised(
         }
     }
     if let Some((mean, mut cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
-        // The same jitter as the fitted components: a noiseless target (σ → 0) must not give
-        // a singular component.
-        (0..cov.len()).for_each(|a| cov[a][a] += REG_COVAR);
+        // A noiseless target drives σ → 0; this jitter (std 1e-7 of the range, far below any
+        // posterior width the data can support) keeps the component non-singular.
+        (0..cov.len()).for_each(|a| cov[a][a] += 1e-14);
         m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
         m.weights.push(lambda);
         m.means.push(mean);
