@@ -24,15 +24,53 @@ pub(crate) struct PairOutput {
 /// Torques of one contact on P and on I [N m].
 pub(crate) type PairTorques = [Vec3; 2];
 
+/// Per-pair quantities that only change with the list or the particles.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PairConstants {
+    /// Radii of P and I [m].
+    pub radius: [f64; 2],
+    /// Effective radius r_P r_I/(r_P + r_I) [m].
+    pub r_eff: f64,
+    /// Effective mass [kg], or 0 if both particles are fixed.
+    pub m_eff: f64,
+    /// Which law applies.
+    pub class: PairClass,
+}
+
+/// The constants of every pair, from particle data and inverse masses (0 = fixed).
+pub(crate) fn pair_constants(
+    pairs: &[Pair],
+    radius: &[f64],
+    inv_mass: &[f64],
+    species: &[u16],
+    cluster: &[u32],
+) -> Vec<PairConstants> {
+    pairs
+        .iter()
+        .map(|pair| {
+            let (p, i) = (pair.p as usize, pair.i as usize);
+            let (rp, ri) = (radius[p], radius[i]);
+            let inv = inv_mass[p] + inv_mass[i];
+            PairConstants {
+                radius: [rp, ri],
+                r_eff: rp * ri / (rp + ri),
+                m_eff: if inv == 0.0 { 0.0 } else { 1.0 / inv },
+                class: PairClass {
+                    species_p: species[p],
+                    species_i: species[i],
+                    same_cluster: cluster[p] == cluster[i] && cluster[p] != NO_CLUSTER,
+                },
+            }
+        })
+        .collect()
+}
+
 /// Read-only particle data the pair kernel needs.
 pub(crate) struct PairInputs<'a> {
     pub position: &'a [Vec3],
     pub velocity: &'a [Vec3],
     pub angular_velocity: &'a [Vec3],
     pub radius: &'a [f64],
-    pub inv_mass: &'a [f64],
-    pub species: &'a [u16],
-    pub cluster: &'a [u32],
     /// Box sides (zero in open space), to turn pair images into separations.
     pub lengths: Vec3,
     pub dt: f64,
@@ -61,12 +99,13 @@ pub(crate) fn pair_force<L: ContactModel>(
     laws: &L,
     input: &PairInputs<'_>,
     pair: &Pair,
+    constants: &PairConstants,
     history: &mut ContactHistory,
     output: &mut PairOutput,
 ) -> Option<PairTorques> {
     let (p, i) = (pair.p as usize, pair.i as usize);
     let d = input.branch(pair);
-    let (rp, ri) = (input.radius[p], input.radius[i]);
+    let [rp, ri] = constants.radius;
     let sum = rp + ri;
     let dist_sq = d.norm_squared();
     if dist_sq >= sum * sum {
@@ -76,8 +115,7 @@ pub(crate) fn pair_force<L: ContactModel>(
         }
         return None;
     }
-    let inv_mass = input.inv_mass[p] + input.inv_mass[i];
-    if inv_mass == 0.0 {
+    if constants.m_eff == 0.0 {
         // Two fixed particles: nothing can move, no force is exerted.
         *output = PairOutput {
             in_contact: true,
@@ -101,16 +139,10 @@ pub(crate) fn pair_force<L: ContactModel>(
         v_rel,
         v_centres,
         w_rel: wp - wi,
-        r_eff: rp * ri / sum,
-        m_eff: 1.0 / inv_mass,
+        r_eff: constants.r_eff,
+        m_eff: constants.m_eff,
     };
-    let (cp, ci) = (input.cluster[p], input.cluster[i]);
-    let class = PairClass {
-        species_p: input.species[p],
-        species_i: input.species[i],
-        same_cluster: cp == ci && cp != NO_CLUSTER,
-    };
-    let out = laws.contact_force(class, &kin, history, input.dt);
+    let out = laws.contact_force(constants.class, &kin, history, input.dt);
     *output = PairOutput {
         force: out.force,
         elastic_energy: out.elastic_energy,

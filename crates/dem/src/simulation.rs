@@ -5,7 +5,9 @@ use crate::Vec3;
 use crate::contact::ContactLaws;
 use crate::domain::{AxisControl, Domain};
 use crate::error::{DemError, require};
-use crate::forces::{Incidence, PairInputs, PairOutput, PairTorques, pair_force};
+use crate::forces::{
+    Incidence, PairConstants, PairInputs, PairOutput, PairTorques, pair_constants, pair_force,
+};
 use crate::law::ContactModel;
 use crate::neighbour::{NeighbourList, carry_over};
 use crate::parallel::{PAIR_CHUNK, PARTICLE_CHUNK, map_chunks};
@@ -38,6 +40,8 @@ pub struct Simulation<L = ContactLaws> {
     pub(crate) state: State,
     pool: Option<rayon::ThreadPool>,
     incidence: Incidence,
+    /// Per-pair constants, aligned with the list.
+    constants: Vec<PairConstants>,
     /// Per-pair torque slots of the parallel force pass.
     torques: Vec<PairTorques>,
     inv_mass: Vec<f64>,
@@ -122,6 +126,7 @@ impl<L: ContactModel> Simulation<L> {
             laws,
             pool: build_pool(state.settings.threads)?,
             incidence: Incidence::default(),
+            constants: Vec::new(),
             torques: Vec::new(),
             inv_mass: Vec::new(),
             inv_inertia: Vec::new(),
@@ -275,7 +280,6 @@ impl<L: ContactModel> Simulation<L> {
     pub(crate) fn pair_inputs(&self) -> PairInputs<'_> {
         pair_inputs(
             &self.state.particles,
-            &self.inv_mass,
             &self.state.domain,
             self.state.settings.dt,
         )
@@ -410,7 +414,8 @@ impl<L: ContactModel> Simulation<L> {
         // Contact sums: straight into force/torque on one thread, via per-pair slots on several.
         let mut contact_force = std::mem::take(&mut p.force);
         let mut contact_torque = std::mem::take(&mut p.torque);
-        let input = pair_inputs(p, &self.inv_mass, &self.state.domain, settings.dt);
+        let input = pair_inputs(p, &self.state.domain, settings.dt);
+        let constants = &self.constants;
         let (pairs, history) = self.state.neighbours.pairs_and_history_mut();
         let outputs = &mut self.state.outputs;
         let laws = &self.laws;
@@ -420,9 +425,14 @@ impl<L: ContactModel> Simulation<L> {
                 contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
                 for k in 0..pairs.len() {
                     let pair = &pairs[k];
-                    if let Some([tp, ti]) =
-                        pair_force(laws, &input, pair, &mut history[k], &mut outputs[k])
-                    {
+                    if let Some([tp, ti]) = pair_force(
+                        laws,
+                        &input,
+                        pair,
+                        &constants[k],
+                        &mut history[k],
+                        &mut outputs[k],
+                    ) {
                         let (a, b) = (pair.p as usize, pair.i as usize);
                         contact_force[a] += outputs[k].force;
                         contact_torque[a] += tp;
@@ -435,6 +445,7 @@ impl<L: ContactModel> Simulation<L> {
                 self.torques.resize(pairs.len(), [Vec3::zeros(); 2]);
                 let chunks: Vec<_> = pairs
                     .chunks(PAIR_CHUNK)
+                    .zip(constants.chunks(PAIR_CHUNK))
                     .zip(history.chunks_mut(PAIR_CHUNK))
                     .zip(outputs.chunks_mut(PAIR_CHUNK))
                     .zip(self.torques.chunks_mut(PAIR_CHUNK))
@@ -442,12 +453,13 @@ impl<L: ContactModel> Simulation<L> {
                 map_chunks(
                     Some(pool),
                     chunks,
-                    |(((pairs, history), outputs), torques)| {
+                    |((((pairs, constants), history), outputs), torques)| {
                         for k in 0..pairs.len() {
                             if let Some(t) = pair_force(
                                 laws,
                                 &input,
                                 &pairs[k],
+                                &constants[k],
                                 &mut history[k],
                                 &mut outputs[k],
                             ) {
@@ -526,12 +538,20 @@ impl<L: ContactModel> Simulation<L> {
             &self.state.outputs,
             self.state.neighbours.pairs(),
         );
-        self.incidence = Incidence::new(self.state.neighbours.pairs(), p.len());
+        self.refresh_pair_data();
         self.stale = false;
         Ok(())
     }
 
-    /// Inverse masses and inertias (0 for fixed particles) and the incidence.
+    /// The incidence and constants of the listed pairs.
+    fn refresh_pair_data(&mut self) {
+        let p = &self.state.particles;
+        let pairs = self.state.neighbours.pairs();
+        self.incidence = Incidence::new(pairs, p.len());
+        self.constants = pair_constants(pairs, &p.radius, &self.inv_mass, &p.species, &p.cluster);
+    }
+
+    /// Inverse masses and inertias (0 for fixed particles) and the pair data.
     fn refresh_derived(&mut self) {
         let p = &self.state.particles;
         self.inv_mass = (0..p.len())
@@ -540,7 +560,7 @@ impl<L: ContactModel> Simulation<L> {
         self.inv_inertia = (0..p.len())
             .map(|k| if p.fixed[k] { 0.0 } else { 1.0 / p.inertia[k] })
             .collect();
-        self.incidence = Incidence::new(self.state.neighbours.pairs(), p.len());
+        self.refresh_pair_data();
     }
 
     /// The error for a run whose positions became non-finite.
@@ -560,20 +580,12 @@ impl<L: ContactModel> Simulation<L> {
 }
 
 /// The pair kernel's view of `p`.
-fn pair_inputs<'a>(
-    p: &'a Particles,
-    inv_mass: &'a [f64],
-    domain: &Domain,
-    dt: f64,
-) -> PairInputs<'a> {
+fn pair_inputs<'a>(p: &'a Particles, domain: &Domain, dt: f64) -> PairInputs<'a> {
     PairInputs {
         position: &p.position,
         velocity: &p.velocity,
         angular_velocity: &p.angular_velocity,
         radius: &p.radius,
-        inv_mass,
-        species: &p.species,
-        cluster: &p.cluster,
         lengths: domain
             .periodic_box()
             .map_or_else(Vec3::zeros, |b| b.lengths),
