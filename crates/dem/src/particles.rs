@@ -87,6 +87,37 @@ impl Particles {
         self.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum()
     }
 
+    /// Reorders the particles along a Morton (Z-order) curve through cells of
+    /// `cell_size` [m], so that neighbours in space are near in memory. Call
+    /// it before building a simulation: it changes every particle's index.
+    pub fn sort_spatially(&mut self, cell_size: f64) {
+        let lower = self
+            .position
+            .iter()
+            .fold(Vec3::repeat(f64::INFINITY), |lo, x| lo.inf(x));
+        let key = |x: &Vec3| {
+            let c = (x - lower) / cell_size;
+            (0..3).fold(0u64, |code, a| code | spread_bits(c[a] as u64) << a)
+        };
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&k| (key(&self.position[k]), k));
+        fn permute<T: Clone>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&k| v[k].clone()).collect();
+        }
+        permute(&mut self.position, &order);
+        permute(&mut self.velocity, &order);
+        permute(&mut self.angular_velocity, &order);
+        permute(&mut self.force, &order);
+        permute(&mut self.torque, &order);
+        permute(&mut self.external_force, &order);
+        permute(&mut self.radius, &order);
+        permute(&mut self.mass, &order);
+        permute(&mut self.inertia, &order);
+        permute(&mut self.species, &order);
+        permute(&mut self.cluster, &order);
+        permute(&mut self.fixed, &order);
+    }
+
     /// Checks that every array has the same length and every value is usable.
     pub fn validate(&self) -> Result<(), DemError> {
         let n = self.len();
@@ -159,4 +190,14 @@ impl Particles {
         }
         Ok(())
     }
+}
+
+/// The low 21 bits of `v` spread to every third bit (for a 3-D Morton code).
+fn spread_bits(v: u64) -> u64 {
+    let mut x = v.min((1 << 21) - 1);
+    x = (x | x << 32) & 0x1f00000000ffff;
+    x = (x | x << 16) & 0x1f0000ff0000ff;
+    x = (x | x << 8) & 0x100f00f00f00f00f;
+    x = (x | x << 4) & 0x10c30c30c30c30c3;
+    (x | x << 2) & 0x1249249249249249
 }

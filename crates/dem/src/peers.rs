@@ -47,6 +47,8 @@ pub fn simulation(packing: &Packing, threads: usize) -> Result<Simulation, DemEr
     for (x, r) in packing.position.iter().zip(&packing.radius) {
         particles.push_sphere(*x, *r, DENSITY, 0);
     }
+    // Memory order follows space (the peers sort atoms likewise): fewer cache misses.
+    particles.sort_spatially(2.0 * SKIN + 2.0 * packing.radius.iter().copied().fold(0.0, f64::max));
     let settings = Settings {
         threads,
         ..Settings::new(TIME_STEP, SKIN)
