@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod serve;
 mod slurm;
+mod worker;
 
 /// Calibrate DEM models of active clays against compression data.
 #[derive(Parser)]
@@ -20,6 +21,8 @@ enum Command {
     Serve(serve::ServeArgs),
     /// Start workers through Slurm job arrays.
     Slurm(slurm::SlurmArgs),
+    /// Lease jobs from a coordinator, run them, post the curves.
+    Worker(worker::WorkerArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -27,5 +30,6 @@ fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Serve(args) => serve::run(args),
         Command::Slurm(args) => slurm::run(args),
+        Command::Worker(args) => worker::run(args),
     }
 }

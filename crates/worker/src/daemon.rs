@@ -5,6 +5,7 @@ use std::future::Future;
 use std::sync::Arc;
 use std::time::Duration;
 
+use serde::Serialize;
 use smectite_api::{LeaseRequest, RegisterWorker};
 use thiserror::Error;
 use tokio::task::JoinSet;
@@ -36,7 +37,8 @@ pub enum WorkerError {
 }
 
 /// Why the worker stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The shutdown signal arrived.
     Shutdown,
@@ -47,7 +49,7 @@ pub enum StopReason {
 }
 
 /// What a worker did before it stopped.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct RunSummary {
     /// Why it stopped (`None` only in a default value).
     pub stop: Option<StopReason>,
