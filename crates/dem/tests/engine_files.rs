@@ -9,16 +9,22 @@ use std::path::Path;
 fn packing_file_gives_box_and_spheres() {
     let p = read_packing(Path::new("tests/data/dense_N1000.txt")).unwrap();
     assert_eq!(p.radius.len(), 1000);
-    assert_eq!(p.periodic_box.lengths, Vec3::repeat(2.535905936669940e-4));
+    // The file's first lines, parsed the standard way, must come back exactly.
+    let num = |s: &str| s.parse::<f64>().unwrap();
+    assert_eq!(
+        p.periodic_box.lengths,
+        Vec3::repeat(num("2.535905936669940e-04"))
+    );
+    let first = [
+        "2.440944739457650e-05",
+        "2.336048440950227e-05",
+        "7.054864393628565e-06",
+    ];
     assert_eq!(
         p.position[0],
-        Vec3::new(
-            2.440944739457650e-05,
-            2.336048440950227e-05,
-            7.054864393628565e-06
-        )
+        Vec3::new(num(first[0]), num(first[1]), num(first[2]))
     );
-    assert_eq!(p.radius[0], 1.319957544891000e-05);
+    assert_eq!(p.radius[0], num("1.319957544891000e-05"));
 }
 
 #[test]
