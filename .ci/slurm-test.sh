@@ -30,15 +30,16 @@ fail() {
 
 # --- packages -------------------------------------------------------------
 missing=()
-for tool in munged slurmctld slurmd sbatch scancel curl jq; do
+for tool in munged slurmctld slurmd sbatch scancel curl jq sqlite3; do
     command -v "$tool" >/dev/null || missing+=("$tool")
 done
 if ((${#missing[@]})); then
-    log "installing slurm-wlm, munge, curl, jq (missing: ${missing[*]})"
+    log "installing slurm-wlm, munge, curl, jq, sqlite3 (missing: ${missing[*]})"
     export DEBIAN_FRONTEND=noninteractive
     timeout 600 apt-get update -q >/dev/null || fail "apt-get update failed"
     timeout 900 apt-get install -y -q --no-install-recommends \
-        slurm-wlm munge curl jq ca-certificates >/dev/null || fail "apt-get install slurm-wlm munge curl jq failed"
+        slurm-wlm munge curl jq sqlite3 ca-certificates >/dev/null ||
+        fail "apt-get install slurm-wlm munge curl jq sqlite3 failed"
 fi
 
 # --- the binary -------------------------------------------------------------
@@ -176,18 +177,32 @@ status=$(campaign_status "$c1")
 [[ $status == converged ]] || fail "campaign $c1 ended as $status, expected converged: $(get "/campaigns/$c1" | jq -r .stop_reason)"
 log "campaign $c1 converged: $(get "/campaigns/$c1" | jq -c '{iteration, jobs_total}')"
 
-# Every job must be done, by a worker that an array task of $array1 started.
+# Every job must be done, its accepted result posted by a worker that an
+# array task of $2 started (the labels the worker registered with). The REST
+# API does not say which worker ran a job, so this reads the database, which
+# SQLite allows beside the running coordinator.
 check_slurm_workers() {
-    local campaign=$1 array=$2 last bad
-    last=$(get "/campaigns/$campaign" | jq -r .iteration)
-    for it in $(seq 0 "$last"); do
-        bad=$(get "/campaigns/$campaign/iterations/$it/samples" | jq -r --arg a "$array" \
-            '.[] | select(.state != "done" or .worker.labels.slurm_array_job_id != $a) | .job_id')
-        [[ -z $bad ]] || fail "campaign $campaign iteration $it: job(s) $bad not done by a task of array $array"
-    done
+    local campaign=$1 array=$2 bad
+    bad=$(sqlite3 -readonly "$SMECTITE_STATE_DIR/smectite.db" "
+        SELECT j.id || ':' || j.state || ':' || COALESCE(w.labels_json, 'no worker')
+        FROM jobs j
+        LEFT JOIN results r ON r.job_id = j.id AND r.accepted = 1
+        LEFT JOIN workers w ON w.id = r.worker_id
+        WHERE j.campaign_id = $campaign
+          AND (j.state != 'done'
+               OR json_extract(w.labels_json, '$.slurm_array_job_id') IS NOT '$array'
+               OR json_extract(w.labels_json, '$.slurm_array_task_id') IS NULL
+               OR json_extract(w.labels_json, '$.slurm_job_id') IS NULL);") ||
+        fail "cannot read $SMECTITE_STATE_DIR/smectite.db"
+    [[ -z $bad ]] || fail "campaign $campaign: job(s) not done by a task of array $array (id:state:labels): $bad"
+    local total
+    total=$(sqlite3 -readonly "$SMECTITE_STATE_DIR/smectite.db" \
+        "SELECT COUNT(*) FROM jobs WHERE campaign_id = $campaign")
+    ((total > 0)) || fail "campaign $campaign has no jobs"
+    echo "$total"
 }
-check_slurm_workers "$c1" "$array1"
-log "every job of campaign $c1 was done by a task of array $array1"
+jobs1=$(check_slurm_workers "$c1" "$array1")
+log "all $jobs1 jobs of campaign $c1 were done by tasks of array $array1"
 
 # With no work left the tasks end by themselves after the 15 s idle timeout.
 wait_until 60 array_gone "$array1" ||
@@ -242,7 +257,8 @@ rerun=$(jq '[.[] | select(.attempts >= 2)] | length' <<<"$samples")
 expired=$(jq '[.[] | .lease_expiries] | add' <<<"$samples")
 ((rerun >= 2)) || fail "campaign $c2: expected the two interrupted jobs to run again, $rerun job(s) had a second attempt"
 ((expired >= 1)) || fail "campaign $c2: expected the SIGKILLed task's lease to expire, none did"
-log "campaign $c2: every job completed; $rerun re-run, $expired expired lease(s)"
+check_slurm_workers "$c2" "$array2" >/dev/null
+log "campaign $c2: every job completed by a task of array $array2; $rerun re-run, $expired expired lease(s)"
 
 passed=1
 log "PASS"

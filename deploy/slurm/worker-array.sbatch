@@ -14,6 +14,8 @@
 #                             gets SLURM_CPUS_PER_TASK / SMECTITE_SLOTS threads
 #   SMECTITE_IDLE_TIMEOUT     seconds without work before the task ends (default 300)
 #   SMECTITE_MAX_RUN_TIME     seconds before the worker stops taking work (optional)
+#   SMECTITE_WORKER_ARGS      further `smectite worker` options, split on spaces
+#                             (e.g. "--poll-interval 1 --on-sigterm finish")
 #
 # Slurm sends SIGTERM 5 minutes before the time limit (--signal below), and on
 # preemption or scancel: the worker hands its leases back and the jobs run
@@ -52,8 +54,10 @@ slots=${SMECTITE_SLOTS:-1}
 threads=$((cpus / slots))
 export RAYON_NUM_THREADS=$threads
 
-max_run=()
-[[ -n ${SMECTITE_MAX_RUN_TIME:-} ]] && max_run=(--max-run-time "$SMECTITE_MAX_RUN_TIME")
+extra=()
+[[ -n ${SMECTITE_MAX_RUN_TIME:-} ]] && extra+=(--max-run-time "$SMECTITE_MAX_RUN_TIME")
+read -r -a more <<<"${SMECTITE_WORKER_ARGS:-}"
+extra+=("${more[@]}")
 
 echo "smectite-worker: job ${SLURM_JOB_ID:-?} array ${SLURM_ARRAY_JOB_ID:-?}_${SLURM_ARRAY_TASK_ID:-?} on $(hostname): $slots slot(s) x $threads thread(s), coordinator $SMECTITE_COORDINATOR"
 
@@ -64,4 +68,4 @@ exec "${SMECTITE_BIN:-smectite}" worker \
     --slots "$slots" \
     --threads-per-job "$threads" \
     --idle-timeout "${SMECTITE_IDLE_TIMEOUT:-300}" \
-    "${max_run[@]}"
+    "${extra[@]}"
