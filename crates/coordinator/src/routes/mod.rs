@@ -85,7 +85,10 @@ async fn json_errors(req: Request, next: Next, limit: usize) -> Response {
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .is_some_and(|v| v.starts_with("application/json"));
-    if !(status.is_client_error() || status.is_server_error()) || is_json {
+    // 413s are rewritten even when JSON: the extractor's message cannot name the limit.
+    if !(status.is_client_error() || status.is_server_error())
+        || (is_json && status != StatusCode::PAYLOAD_TOO_LARGE)
+    {
         return resp;
     }
     let error = match status {
