@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod serve;
+mod simulate;
 mod slurm;
 mod worker;
 
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Run the coordinator: REST API, job queue and campaign scheduler.
     Serve(serve::ServeArgs),
+    /// Run one oedometric DEM simulation and write its curve.
+    Simulate(simulate::SimulateArgs),
     /// Start workers through Slurm job arrays.
     Slurm(slurm::SlurmArgs),
     /// Lease jobs from a coordinator, run them, post the curves.
@@ -29,6 +32,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::Simulate(args) => simulate::run(args),
         Command::Slurm(args) => slurm::run(args),
         Command::Worker(args) => worker::run(args),
     }

@@ -1,0 +1,186 @@
+//! `smectite simulate`: one oedometric DEM run from a preset or a protocol
+//! file, with parameters from the command line or a TOML file; writes the
+//! curve (CSV and JSON), diagnostics, VTK snapshots and restart files.
+
+use anyhow::{Context, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use smectite_dem::protocol::presets::{PRESET_NAMES, preset};
+use smectite_dem::protocol::spec::Protocol;
+use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run as run_protocol};
+use smectite_dem::sample::parameters::ModelParameters;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `smectite simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Preset: febex-water, febex-nacl or single-porosity (its model, protocol and sample).
+    #[arg(long, default_value = "febex-water")]
+    preset: String,
+    /// A protocol file (TOML) replacing the preset's protocol.
+    #[arg(long)]
+    protocol: Option<PathBuf>,
+    /// A model file (TOML, `model = "dual_porosity"` plus its fields) replacing the preset's parameters.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Parameter overrides NAME=VALUE (k1, rk_c, rk_t, mu, D_s, delta0, r, density, restitution).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Number of aggregates (clusters, or spheres for single porosity).
+    #[arg(long)]
+    clusters: Option<usize>,
+    /// Particles per cluster.
+    #[arg(long)]
+    particles_per_cluster: Option<usize>,
+    /// Multiply every strain per step (and divide the step limits) by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    rate_scale: f64,
+    /// Seed of the sample.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Engine threads.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
+    let p = preset(&args.preset).with_context(|| {
+        format!(
+            "--preset {}: expected one of {}",
+            args.preset,
+            PRESET_NAMES.join(", ")
+        )
+    })?;
+    let mut parameters = p.model;
+    if let Some(path) = &args.params {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading --params {}", path.display()))?;
+        parameters = toml::from_str::<ModelParameters>(&text)
+            .with_context(|| format!("--params {}: not a model file", path.display()))?;
+    }
+    for item in &args.set {
+        let (name, value) = item
+            .split_once('=')
+            .with_context(|| format!("--set {item}: expected NAME=VALUE"))?;
+        let value: f64 = value
+            .parse()
+            .with_context(|| format!("--set {item}: the value must be a number"))?;
+        parameters.set(name, value)?;
+    }
+    let mut protocol = match &args.protocol {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading --protocol {}", path.display()))?;
+            toml::from_str::<Protocol>(&text)
+                .with_context(|| format!("--protocol {}: not a protocol file", path.display()))?
+        }
+        None => p.protocol,
+    };
+    if args.rate_scale != 1.0 {
+        if !(args.rate_scale > 0.0) {
+            bail!(
+                "--rate-scale {}: expected a positive factor",
+                args.rate_scale
+            );
+        }
+        protocol = protocol.with_strain_rate_scaled(args.rate_scale);
+    }
+    protocol.validate()?;
+    let mut sample = p.sample;
+    if let Some(n) = args.clusters {
+        sample.clusters = n;
+    }
+    if let Some(n) = args.particles_per_cluster {
+        sample.particles_per_cluster = n;
+    }
+    Ok(ProtocolJob {
+        parameters,
+        protocol,
+        sample,
+        seed: args.seed,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let job = job(&args)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating --out {}", args.out.display()))?;
+    std::fs::write(
+        args.out.join("job.json"),
+        serde_json::to_string_pretty(&job)?,
+    )?;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>12} [{bar:30}] {msg}")?.progress_chars("=> "),
+    );
+    let started = Instant::now();
+    let mut current = usize::MAX;
+    let output = run_protocol(
+        &job,
+        &RunOptions {
+            threads: args.threads,
+            output_dir: Some(args.out.clone()),
+        },
+        &mut |p| {
+            if p.stage_index != current {
+                current = p.stage_index;
+                bar.set_prefix(format!(
+                    "{}/{} {}",
+                    p.stage_index + 1,
+                    p.stage_count,
+                    p.record.stage
+                ));
+            }
+            bar.set_position((p.stage_fraction * 1000.0) as u64);
+            let eta = if p.stage_fraction > 0.0 {
+                format!(
+                    "{:.0} s",
+                    p.stage_wall_s * (1.0 - p.stage_fraction) / p.stage_fraction
+                )
+            } else {
+                "?".into()
+            };
+            let r = p.record;
+            bar.set_message(format!(
+                "step {} e {:.4} (e_M {:.3}, e_m {:.3}) σzz {:.3e} Pa, K/U {:.1e}, stage ETA {eta}, {:.0} s",
+                r.step,
+                r.e,
+                r.e_macro,
+                r.e_micro,
+                r.sigma_zz_pa,
+                r.ke_over_ue,
+                started.elapsed().as_secs_f64()
+            ));
+            Flow::Continue
+        },
+    )?;
+    bar.finish_and_clear();
+    output.curve.write_files(&args.out)?;
+    std::fs::write(
+        args.out.join("diagnostics.json"),
+        serde_json::to_string_pretty(&output.diagnostics)?,
+    )?;
+    let d = &output.diagnostics;
+    println!(
+        "{} particles, {:.1} s, {:.3e} particle-steps/s; wrote {}",
+        d.particles,
+        d.wall_time_s,
+        d.particle_steps as f64 / (d.wall_time_s - d.assembly_wall_time_s).max(1e-9),
+        args.out.join("curve.csv").display()
+    );
+    for s in &d.stages {
+        println!(
+            "  {:<11} {:>9} steps {:>8.1} s  stopped by {:?}",
+            s.name, s.steps, s.wall_time_s, s.stopped_by
+        );
+    }
+    for w in &d.warnings {
+        println!("  warning: {w}");
+    }
+    Ok(())
+}
