@@ -1,0 +1,75 @@
+//! Lease throughput of the coordinator's queue, through the router in
+//! process (no sockets): `WORKERS` simulated workers lease one job at a time
+//! and post a result at once, until `JOBS` jobs are done.
+//!
+//! `cargo run --release -p smectite-coordinator --example lease_throughput [JOBS] [WORKERS]`
+
+use axum::body::Body;
+use axum::http::{Request, header};
+use http_body_util::BodyExt;
+use serde_json::{Value, json};
+use smectite_coordinator::{Coordinator, ServeConfig};
+use std::time::Instant;
+use tower::ServiceExt;
+
+async fn call(c: &Coordinator, uri: &str, token: &str, body: Value) -> Value {
+    let req = Request::post(uri)
+        .header(header::AUTHORIZATION, format!("Bearer {token}"))
+        .header(header::CONTENT_TYPE, "application/json")
+        .body(Body::from(body.to_string()))
+        .unwrap();
+    let resp = c.router().oneshot(req).await.unwrap();
+    serde_json::from_slice(&resp.into_body().collect().await.unwrap().to_bytes()).unwrap()
+}
+
+#[tokio::main]
+async fn main() {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().expect("JOBS and WORKERS are counts"))
+        .collect();
+    let jobs = args.first().copied().unwrap_or(5000);
+    let workers = args.get(1).copied().unwrap_or(100);
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = ServeConfig::new(dir.path().join("bench.sqlite"));
+    config.user_token = Some("u".into());
+    config.worker_token = Some("w".into());
+    let c = Coordinator::open(&config).await.unwrap();
+    let campaign = json!({
+        "name": "bench", "model": {"kind": "command", "program": "true", "x_column": "x", "y_column": "y"},
+        "parameters": [{"name": "a", "lo": 0.0, "hi": 1.0}],
+        "target": {"x": [1.0, 2.0], "y": [1.0, 2.0]},
+        "filter": {"samples_per_iteration": jobs, "max_iterations": 1}, "seed": 1
+    });
+    let created = call(&c, "/api/v1/campaigns", "u", campaign).await;
+    assert!(created["id"].is_number(), "{created}");
+    let start = Instant::now();
+    let mut tasks = Vec::new();
+    for i in 0..workers {
+        let c = c.clone();
+        tasks.push(tokio::spawn(async move {
+            let reg = call(&c, "/api/v1/workers", "w", json!({"name": format!("w{i}"), "host": "h", "slots": 1})).await;
+            let w = reg["worker_id"].as_i64().unwrap();
+            let mut leased = 0usize;
+            loop {
+                let r = call(&c, "/api/v1/leases", "w", json!({"worker_id": w, "max_jobs": 1})).await;
+                let Some(job) = r["jobs"].as_array().and_then(|j| j.first().cloned()) else {
+                    return leased;
+                };
+                leased += 1;
+                let body = json!({"worker_id": w, "attempt": job["attempt"], "curve": {"x": [1.0, 2.0], "y": [1.0, 2.0]},
+                                  "diagnostics": {"wall_time_s": 0.0}});
+                call(&c, &format!("/api/v1/jobs/{}/result", job["job_id"]), "w", body).await;
+            }
+        }));
+    }
+    let mut total = 0;
+    for t in tasks {
+        total += t.await.unwrap();
+    }
+    let secs = start.elapsed().as_secs_f64();
+    println!(
+        "{total} jobs leased and completed by {workers} workers in {secs:.2} s: {:.0} lease+result cycles per second",
+        total as f64 / secs
+    );
+}
