@@ -8,9 +8,9 @@
 #      converge, every job done by a worker carrying Slurm labels, and the
 #      array tasks must end by themselves (idle timeout);
 #   2. a campaign of slow `command` jobs: one array task is cancelled with
-#      scancel (SIGTERM: the worker hands its lease back) and one killed with
-#      SIGKILL (its lease must expire) while running jobs; every job must still
-#      complete.
+#      scancel (SIGTERM: the worker hands its lease back, no failure counted)
+#      and one worker is SIGKILLed (its lease must expire) while running jobs;
+#      every job must still complete, on the remaining task.
 # Every daemon it starts is stopped by pid on exit. Needs root (apt-get,
 # slurmd). Exits non-zero with a message naming the failed check.
 #
@@ -56,6 +56,10 @@ export SMECTITE_BIN
 work=$(mktemp -d /tmp/smectite-slurm-test.XXXXXX)
 chmod 755 "$work"
 export SMECTITE_CONFIG_DIR=$work/config SMECTITE_STATE_DIR=$work/state
+# Where coordinator.sh writes the worker token; sbatch hands this to the tasks.
+export SMECTITE_WORKER_TOKEN_FILE=$SMECTITE_CONFIG_DIR/worker-token
+# Ask for work every second, not every 5 s, between the filter's iterations.
+export SMECTITE_WORKER_ARGS="--poll-interval 1"
 array_jobs=()
 passed=0
 cleanup() {
@@ -164,7 +168,7 @@ EOF
 c1=$(create_campaign "$work/synthetic.json") || fail "POST /campaigns (synthetic) was refused"
 log "campaign $c1 (synthetic) created"
 
-submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c1" --slots 1 --max-tasks 4 \
+submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c1" --token-file "$SMECTITE_CONFIG_DIR/user-token" --slots 1 --max-tasks 4 \
     --idle-timeout 15 --log-dir "$work/logs") || fail "smectite slurm submit failed"
 log "$submit_out"
 array1=$(sed -n 's/^submitted array job \([0-9]*\):.*/\1/p' <<<"$submit_out")
@@ -235,7 +239,7 @@ cat >"$work/slow.json" <<EOF
 EOF
 c2=$(create_campaign "$work/slow.json") || fail "POST /campaigns (command) was refused"
 log "campaign $c2 (slow command) created"
-submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c2" --slots 1 --max-tasks 3 \
+submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c2" --token-file "$SMECTITE_CONFIG_DIR/user-token" --slots 1 --max-tasks 3 \
     --idle-timeout 30 --log-dir "$work/logs") || fail "smectite slurm submit failed"
 array2=$(sed -n 's/^submitted array job \([0-9]*\):.*/\1/p' <<<"$submit_out")
 [[ -n $array2 ]] || fail "smectite slurm submit printed no array job id"
@@ -244,9 +248,21 @@ array_jobs+=("$array2")
 wait_until 60 leased_at_least "$c2" 3 ||
     fail "the three jobs of campaign $c2 were not all leased within 60 s: $(get "/campaigns/$c2" | jq -c .jobs)"
 sleep 2
-log "all three jobs running: scancel ${array2}_0 (SIGTERM), scancel --signal=KILL ${array2}_1"
+# scancel: Slurm sends SIGTERM to every process of the task, the worker and
+# its model run alike; the worker must hand the lease back.
+log "all three jobs running: scancel ${array2}_0, SIGKILL the worker of ${array2}_1"
 scancel "${array2}_0" || fail "scancel ${array2}_0 failed"
-scancel --full --signal=KILL "${array2}_1" || fail "scancel --signal=KILL ${array2}_1 failed"
+# A node that dies says nothing: SIGKILL the worker process itself (scancel
+# --signal=KILL would not do, Slurm turns it into an orderly cancel). Its
+# lease must expire.
+job1=$(squeue -h -j "${array2}_1" -o %A) || fail "squeue does not know ${array2}_1"
+killed=
+for pid in $(scontrol listpids "$job1" | awk 'NR > 1 {print $1}'); do
+    if [[ $(readlink "/proc/$pid/exe" 2>/dev/null) == "$SMECTITE_BIN" ]]; then
+        kill -9 "$pid" && killed=$pid
+    fi
+done
+[[ -n $killed ]] || fail "no smectite worker process found in Slurm job $job1 (${array2}_1)"
 
 wait_until 120 campaign_stopped "$c2" ||
     fail "campaign $c2 still running 120 s after the cancels: $(get "/campaigns/$c2" | jq -c .jobs)"
@@ -255,8 +271,10 @@ not_done=$(jq -r '.[] | select(.state != "done") | .job_id' <<<"$samples")
 [[ -z $not_done ]] || fail "campaign $c2: job(s) $not_done did not complete after the cancels"
 rerun=$(jq '[.[] | select(.attempts >= 2)] | length' <<<"$samples")
 expired=$(jq '[.[] | .lease_expiries] | add' <<<"$samples")
+failures=$(jq '[.[] | .failures] | add' <<<"$samples")
 ((rerun >= 2)) || fail "campaign $c2: expected the two interrupted jobs to run again, $rerun job(s) had a second attempt"
-((expired >= 1)) || fail "campaign $c2: expected the SIGKILLed task's lease to expire, none did"
+((expired >= 1)) || fail "campaign $c2: expected the killed worker's lease to expire, none did"
+((failures == 0)) || fail "campaign $c2: $failures simulation failure(s) counted; a scancel must hand the lease back, not fail the job: $(jq -c '[.[] | select(.failures > 0) | {job_id, last_error}]' <<<"$samples")"
 check_slurm_workers "$c2" "$array2" >/dev/null
 log "campaign $c2: every job completed by a task of array $array2; $rerun re-run, $expired expired lease(s)"
 

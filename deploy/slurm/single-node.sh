@@ -116,6 +116,10 @@ start() {
     echo "single-node Slurm up: export SLURM_CONF=$SLURM_CONF"
 }
 
+no_jobs() {
+    [[ -z $(squeue -h -o %A 2>/dev/null) ]]
+}
+
 # Sends SIGTERM to the pid in file $1, then SIGKILL after 10 s.
 stop_pidfile() {
     local file=$1 pid
@@ -126,6 +130,17 @@ stop_pidfile() {
 }
 
 stop() {
+    # Every job here is ours: cancel them first, or their slurmstepd and
+    # processes outlive slurmd.
+    if [[ -s $dir/slurmctld.pid ]] && kill -0 "$(cat "$dir/slurmctld.pid")" 2>/dev/null; then
+        export SLURM_CONF=$dir/slurm.conf
+        local jobs
+        mapfile -t jobs < <(squeue -h -o %A 2>/dev/null)
+        if ((${#jobs[@]})); then
+            scancel "${jobs[@]}" 2>/dev/null || true
+            wait_for no_jobs 30 || echo "warning: jobs still running after 30 s: $(squeue -h)" >&2
+        fi
+    fi
     stop_pidfile "$dir/slurmd.pid"
     stop_pidfile "$dir/slurmctld.pid"
     stop_pidfile "$dir/munge/munged.pid"

@@ -8,7 +8,8 @@
 #   SMECTITE_COORDINATOR      the coordinator URL (required), e.g. http://login2:8080
 #   SMECTITE_WORKER_TOKEN     the worker-scope token, or instead
 #   SMECTITE_WORKER_TOKEN_FILE  a file holding it, readable by you only
-#                             (default ~/.config/smectite/worker-token)
+#                             (default $SMECTITE_CONFIG_DIR/worker-token, where
+#                             SMECTITE_CONFIG_DIR defaults to ~/.config/smectite)
 #   SMECTITE_BIN              the smectite binary (default: smectite in PATH)
 #   SMECTITE_SLOTS            jobs run at once per task (default 1); each job
 #                             gets SLURM_CPUS_PER_TASK / SMECTITE_SLOTS threads
@@ -37,7 +38,7 @@ die() {
 [[ -n ${SMECTITE_COORDINATOR:-} ]] || die "SMECTITE_COORDINATOR is not set (expected the coordinator URL, e.g. http://login2:8080)"
 
 if [[ -z ${SMECTITE_WORKER_TOKEN:-} ]]; then
-    token_file=${SMECTITE_WORKER_TOKEN_FILE:-$HOME/.config/smectite/worker-token}
+    token_file=${SMECTITE_WORKER_TOKEN_FILE:-${SMECTITE_CONFIG_DIR:-$HOME/.config/smectite}/worker-token}
     [[ -r $token_file ]] || die "no SMECTITE_WORKER_TOKEN and token file $token_file is not readable"
     # The token grants job results: refuse a file others can read.
     mode=$(stat -c %a "$token_file")
