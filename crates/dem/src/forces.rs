@@ -1,7 +1,7 @@
 //! Contact forces. On one thread a loop over the pairs adds each force to
 //! its two particles; on several, each pair's force goes into its own slot and
-//! every particle then sums its pairs' slots in pair order. Both add the same
-//! terms in the same order, so any thread count gives the same bits.
+//! every particle then sums its pairs' slots. Both add the same terms in the
+//! same order and grouping, so any thread count gives the same bits.
 
 use crate::Vec3;
 use crate::contact::{ContactHistory, PairKinematics};
@@ -35,6 +35,8 @@ pub(crate) struct PairConstants {
     pub m_eff: f64,
     /// Which law applies.
     pub class: PairClass,
+    /// Index of the pair's periodic image in [`PairInputs::offsets`].
+    pub image: u8,
 }
 
 /// The constants of every pair, from particle data and inverse masses (0 = fixed).
@@ -60,6 +62,7 @@ pub(crate) fn pair_constants(
                     species_i: species[i],
                     same_cluster: cluster[p] == cluster[i] && cluster[p] != NO_CLUSTER,
                 },
+                image: image_index(pair.image) as u8,
             }
         })
         .collect()
@@ -71,8 +74,8 @@ pub(crate) struct PairInputs<'a> {
     pub velocity: &'a [Vec3],
     pub angular_velocity: &'a [Vec3],
     pub radius: &'a [f64],
-    /// Box sides (zero in open space), to turn pair images into separations.
-    pub lengths: Vec3,
+    /// The 27 periodic image offsets image ∘ L (zero in open space).
+    pub offsets: [Vec3; 27],
     pub dt: f64,
 }
 
@@ -80,14 +83,33 @@ impl PairInputs<'_> {
     /// Separation x_P − x_I of a listed pair (through its periodic image).
     #[inline]
     pub(crate) fn branch(&self, pair: &Pair) -> Vec3 {
-        let image = Vec3::new(
-            pair.image[0] as f64,
-            pair.image[1] as f64,
-            pair.image[2] as f64,
-        );
-        self.position[pair.p as usize] - self.position[pair.i as usize]
-            + image.component_mul(&self.lengths)
+        self.branch_through(pair, image_index(pair.image))
     }
+
+    #[inline]
+    fn branch_through(&self, pair: &Pair, image: usize) -> Vec3 {
+        self.position[pair.p as usize] - self.position[pair.i as usize] + self.offsets[image]
+    }
+}
+
+/// The offsets image ∘ L of the 27 images, indexed by [`image_index`].
+pub(crate) fn image_offsets(lengths: Vec3) -> [Vec3; 27] {
+    let mut out = [Vec3::zeros(); 27];
+    for (k, o) in out.iter_mut().enumerate() {
+        let image = Vec3::new(
+            (k % 3) as f64 - 1.0,
+            (k / 3 % 3) as f64 - 1.0,
+            (k / 9) as f64 - 1.0,
+        );
+        *o = image.component_mul(&lengths);
+    }
+    out
+}
+
+/// Index 0..27 of an image with components in {−1, 0, 1}.
+#[inline]
+fn image_index(image: [i8; 3]) -> usize {
+    ((image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1)) as usize
 }
 
 /// Evaluates one pair: the law if it overlaps (MercuryDPM contact point
@@ -104,7 +126,7 @@ pub(crate) fn pair_force<L: ContactModel>(
     output: &mut PairOutput,
 ) -> Option<PairTorques> {
     let (p, i) = (pair.p as usize, pair.i as usize);
-    let d = input.branch(pair);
+    let d = input.branch_through(pair, constants.image as usize);
     let [rp, ri] = constants.radius;
     let sum = rp + ri;
     let dist_sq = d.norm_squared();
@@ -182,8 +204,9 @@ impl Incidence {
         Self { start, entries }
     }
 
-    /// Sum of the contact forces and torques on `particle`, added in pair
-    /// order: the order in which a sequential loop over the pairs adds them.
+    /// Sum of the contact forces and torques on `particle`, in the order of
+    /// the sequential pair loop: its pairs as I one by one in pair order (all
+    /// come before its own row), plus the sum of its row, where it is P.
     #[inline]
     pub(crate) fn gather(
         &self,
@@ -191,8 +214,8 @@ impl Incidence {
         outputs: &[PairOutput],
         torques: &[PairTorques],
     ) -> (Vec3, Vec3) {
-        let mut force = Vec3::zeros();
-        let mut torque = Vec3::zeros();
+        let (mut force_i, mut torque_i) = (Vec3::zeros(), Vec3::zeros());
+        let (mut force_p, mut torque_p) = (Vec3::zeros(), Vec3::zeros());
         let range = self.start[particle] as usize..self.start[particle + 1] as usize;
         for &entry in &self.entries[range] {
             let k = (entry >> 1) as usize;
@@ -200,13 +223,13 @@ impl Incidence {
                 continue;
             }
             if entry & 1 == 0 {
-                force += outputs[k].force;
-                torque += torques[k][0];
+                force_p += outputs[k].force;
+                torque_p += torques[k][0];
             } else {
-                force -= outputs[k].force;
-                torque += torques[k][1];
+                force_i -= outputs[k].force;
+                torque_i += torques[k][1];
             }
         }
-        (force, torque)
+        (force_i + force_p, torque_i + torque_p)
     }
 }

@@ -6,7 +6,8 @@ use crate::contact::ContactLaws;
 use crate::domain::{AxisControl, Domain};
 use crate::error::{DemError, require};
 use crate::forces::{
-    Incidence, PairConstants, PairInputs, PairOutput, PairTorques, pair_constants, pair_force,
+    Incidence, PairConstants, PairInputs, PairOutput, PairTorques, image_offsets, pair_constants,
+    pair_force,
 };
 use crate::law::ContactModel;
 use crate::neighbour::{NeighbourList, carry_over};
@@ -423,22 +424,32 @@ impl<L: ContactModel> Simulation<L> {
             None => {
                 contact_force.iter_mut().for_each(|f| *f = Vec3::zeros());
                 contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-                for k in 0..pairs.len() {
-                    let pair = &pairs[k];
-                    if let Some([tp, ti]) = pair_force(
-                        laws,
-                        &input,
-                        pair,
-                        &constants[k],
-                        &mut history[k],
-                        &mut outputs[k],
-                    ) {
-                        let (a, b) = (pair.p as usize, pair.i as usize);
-                        contact_force[a] += outputs[k].force;
-                        contact_torque[a] += tp;
-                        contact_force[b] -= outputs[k].force;
-                        contact_torque[b] += ti;
+                // Row by row (pairs sorted by P): P's share is summed apart and
+                // added at the row's end, as `Incidence::gather` does.
+                let mut k = 0;
+                while k < pairs.len() {
+                    let a = pairs[k].p as usize;
+                    let (mut row_force, mut row_torque) = (Vec3::zeros(), Vec3::zeros());
+                    while k < pairs.len() && pairs[k].p as usize == a {
+                        let pair = &pairs[k];
+                        if let Some([tp, ti]) = pair_force(
+                            laws,
+                            &input,
+                            pair,
+                            &constants[k],
+                            &mut history[k],
+                            &mut outputs[k],
+                        ) {
+                            let b = pair.i as usize;
+                            row_force += outputs[k].force;
+                            row_torque += tp;
+                            contact_force[b] -= outputs[k].force;
+                            contact_torque[b] += ti;
+                        }
+                        k += 1;
                     }
+                    contact_force[a] += row_force;
+                    contact_torque[a] += row_torque;
                 }
             }
             Some(pool) => {
@@ -586,9 +597,11 @@ fn pair_inputs<'a>(p: &'a Particles, domain: &Domain, dt: f64) -> PairInputs<'a>
         velocity: &p.velocity,
         angular_velocity: &p.angular_velocity,
         radius: &p.radius,
-        lengths: domain
-            .periodic_box()
-            .map_or_else(Vec3::zeros, |b| b.lengths),
+        offsets: image_offsets(
+            domain
+                .periodic_box()
+                .map_or_else(Vec3::zeros, |b| b.lengths),
+        ),
         dt,
     }
 }
