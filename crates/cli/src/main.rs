@@ -3,6 +3,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod calibrate;
+mod campaign;
+mod report;
 mod serve;
 mod simulate;
 mod slurm;
@@ -18,6 +21,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a calibration campaign on this machine, to its end, with its report.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Submit and follow campaigns on a running coordinator.
+    Campaign(campaign::CampaignArgs),
+    /// Regenerate a campaign folder's posterior tables and plots from its database.
+    Report(report::ReportArgs),
     /// Run the coordinator: REST API, job queue and campaign scheduler.
     Serve(serve::ServeArgs),
     /// Run one oedometric DEM simulation and write its curve.
@@ -31,6 +40,9 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::Campaign(args) => campaign::run(args),
+        Command::Report(args) => report::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Slurm(args) => slurm::run(args),

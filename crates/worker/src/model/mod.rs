@@ -3,6 +3,7 @@
 //! oedometer protocol) is one more module and one more arm in [`build`].
 
 mod command;
+mod dem;
 mod synthetic;
 
 use std::collections::BTreeMap;
@@ -12,6 +13,7 @@ use thiserror::Error;
 use tokio_util::sync::CancellationToken;
 
 pub use command::CommandModel;
+pub use dem::DemOedometerModel;
 pub use synthetic::SyntheticModel;
 
 /// What one run gets: the parameter set and seed of the job.
@@ -78,6 +80,24 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             timeout: std::time::Duration::from_secs(*timeout_s),
             x_column: x_column.clone(),
             y_column: y_column.clone(),
+        }),
+        ModelSpec::DemOedometer {
+            preset,
+            clusters,
+            particles_per_cluster,
+            templates,
+            strain_rate_scale,
+            stiffness,
+        } => Box::new(DemOedometerModel {
+            preset: preset.clone(),
+            sample: smectite_dem::sample::SampleSpec {
+                clusters: *clusters,
+                particles_per_cluster: *particles_per_cluster,
+                templates: *templates,
+                ..smectite_dem::sample::SampleSpec::thesis_dual_porosity()
+            },
+            strain_rate_scale: *strain_rate_scale,
+            stiffness: *stiffness,
         }),
     }
 }

@@ -1,0 +1,113 @@
+//! A user-scope client of a coordinator's `/api/v1`: submit, inspect, read.
+
+use anyhow::{Context, bail};
+use serde::de::DeserializeOwned;
+use smectite_api::{
+    API_PREFIX, CampaignView, CreateCampaign, ErrorBody, IterationView, PosteriorView,
+};
+
+/// A coordinator and the token to talk to it.
+#[derive(Debug, Clone)]
+pub struct Client {
+    http: reqwest::Client,
+    base: String,
+    token: String,
+}
+
+impl Client {
+    /// A client of `base` (e.g. `http://127.0.0.1:8080`) with a user-scope token.
+    pub fn new(base: &str, token: &str) -> anyhow::Result<Self> {
+        let http = reqwest::Client::builder()
+            .timeout(std::time::Duration::from_secs(60))
+            .build()
+            .context("building the HTTP client")?;
+        Ok(Self {
+            http,
+            base: base.trim_end_matches('/').to_string(),
+            token: token.to_string(),
+        })
+    }
+
+    async fn send<T: DeserializeOwned>(
+        &self,
+        request: reqwest::RequestBuilder,
+        what: &str,
+    ) -> anyhow::Result<T> {
+        let response = request
+            .bearer_auth(&self.token)
+            .send()
+            .await
+            .with_context(|| format!("{what}: the coordinator at {} did not answer", self.base))?;
+        let status = response.status();
+        if !status.is_success() {
+            let text = response.text().await.unwrap_or_default();
+            let message = serde_json::from_str::<ErrorBody>(&text)
+                .map(|b| b.error)
+                .unwrap_or(text);
+            bail!("{what}: the coordinator answered {status}: {message}");
+        }
+        response
+            .json()
+            .await
+            .with_context(|| format!("{what}: unreadable reply"))
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{API_PREFIX}{path}", self.base)
+    }
+
+    /// Submits a campaign.
+    pub async fn submit(&self, spec: &CreateCampaign) -> anyhow::Result<CampaignView> {
+        self.send(
+            self.http.post(self.url("/campaigns")).json(spec),
+            "submitting the campaign",
+        )
+        .await
+    }
+
+    /// Every campaign.
+    pub async fn campaigns(&self) -> anyhow::Result<Vec<CampaignView>> {
+        self.send(self.http.get(self.url("/campaigns")), "listing campaigns")
+            .await
+    }
+
+    /// One campaign.
+    pub async fn campaign(&self, id: i64) -> anyhow::Result<CampaignView> {
+        self.send(
+            self.http.get(self.url(&format!("/campaigns/{id}"))),
+            &format!("reading campaign {id}"),
+        )
+        .await
+    }
+
+    /// Continues a cancelled campaign.
+    pub async fn resume(&self, id: i64) -> anyhow::Result<CampaignView> {
+        self.send(
+            self.http.post(self.url(&format!("/campaigns/{id}/resume"))),
+            &format!("resuming campaign {id}"),
+        )
+        .await
+    }
+
+    /// A campaign's iterations with their posteriors.
+    pub async fn iterations(&self, id: i64) -> anyhow::Result<Vec<IterationView>> {
+        let what = format!("reading the iterations of campaign {id}");
+        self.send(
+            self.http
+                .get(self.url(&format!("/campaigns/{id}/iterations"))),
+            &what,
+        )
+        .await
+    }
+
+    /// The latest posterior.
+    pub async fn posterior(&self, id: i64) -> anyhow::Result<PosteriorView> {
+        let what = format!("reading the posterior of campaign {id}");
+        self.send(
+            self.http
+                .get(self.url(&format!("/campaigns/{id}/posterior"))),
+            &what,
+        )
+        .await
+    }
+}

@@ -1,0 +1,197 @@
+//! The campaign file (TOML): what to submit to a coordinator, and how many
+//! local workers `smectite calibrate` starts. Documented key by key in
+//! `config/README.md`.
+
+use anyhow::{Context, bail};
+use serde::Deserialize;
+use smectite_api::{CreateCampaign, FilterSpec, ModelSpec, ParameterSpec, TargetSpec};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The default campaign, embedded so that it runs from any directory.
+pub const DEFAULT_CAMPAIGN: &str = include_str!("../../../../config/febex-water.toml");
+/// The name under which the embedded default is reported.
+pub const DEFAULT_CAMPAIGN_NAME: &str = "config/febex-water.toml (embedded)";
+
+/// A parsed, checked campaign file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignFile {
+    /// The submission.
+    pub spec: CreateCampaign,
+    /// Local execution settings.
+    pub local: Local,
+}
+
+/// How `smectite calibrate` runs the jobs on this machine.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Local {
+    /// Jobs run at once [default: cores / threads_per_job].
+    pub workers: Option<usize>,
+    /// Engine threads per job.
+    #[serde(default = "one")]
+    pub threads_per_job: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl Default for Local {
+    fn default() -> Self {
+        Self {
+            workers: None,
+            threads_per_job: 1,
+        }
+    }
+}
+
+/// The observed curve as written in the file: stresses in kPa.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Target {
+    stress_kpa: Vec<f64>,
+    void_ratio: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: String,
+    seed: u64,
+    #[serde(default)]
+    lease_seconds: Option<f64>,
+    #[serde(default)]
+    max_attempts: Option<u32>,
+    model: ModelSpec,
+    parameters: Vec<ParameterSpec>,
+    #[serde(default)]
+    fixed: BTreeMap<String, f64>,
+    target: Target,
+    #[serde(default)]
+    filter: FilterSpec,
+    #[serde(default)]
+    local: Local,
+}
+
+impl CampaignFile {
+    /// Reads `path`, or the embedded default when `None`.
+    pub fn load(path: Option<&Path>) -> anyhow::Result<Self> {
+        match path {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading the campaign file {}", p.display()))?;
+                Self::parse(&text).with_context(|| format!("in the campaign file {}", p.display()))
+            }
+            None => Self::parse(DEFAULT_CAMPAIGN).context(DEFAULT_CAMPAIGN_NAME),
+        }
+    }
+
+    /// Parses and checks a campaign file's text.
+    pub fn parse(text: &str) -> anyhow::Result<Self> {
+        let raw: Raw = toml::from_str(text)?;
+        let t = &raw.target;
+        if t.stress_kpa.len() != t.void_ratio.len() {
+            bail!(
+                "target: stress_kpa has {} values and void_ratio {}; expected one void ratio per stress",
+                t.stress_kpa.len(),
+                t.void_ratio.len()
+            );
+        }
+        if let Some(i) = t
+            .stress_kpa
+            .iter()
+            .position(|s| !(s.is_finite() && *s > 0.0))
+        {
+            bail!(
+                "target.stress_kpa[{i}] = {}: expected a positive stress in kPa",
+                t.stress_kpa[i]
+            );
+        }
+        if t.stress_kpa.windows(2).any(|w| w[1] <= w[0]) {
+            bail!("target.stress_kpa: expected strictly increasing stresses");
+        }
+        if let Some(n) = raw.local.workers.filter(|n| *n == 0) {
+            bail!("local.workers = {n}: expected at least 1 (or leave it out for one per core)");
+        }
+        if raw.local.threads_per_job == 0 {
+            bail!("local.threads_per_job = 0: expected at least 1");
+        }
+        if let ModelSpec::DemOedometer {
+            clusters,
+            particles_per_cluster,
+            strain_rate_scale,
+            ..
+        } = &raw.model
+        {
+            if *clusters == 0 || *particles_per_cluster == 0 {
+                bail!("model.clusters and model.particles_per_cluster: expected at least 1 each");
+            }
+            if !(strain_rate_scale.is_finite() && *strain_rate_scale > 0.0) {
+                bail!("model.strain_rate_scale = {strain_rate_scale}: expected a positive factor");
+            }
+        }
+        let mut spec = CreateCampaign {
+            name: raw.name,
+            model: raw.model,
+            parameters: raw.parameters,
+            fixed: raw.fixed,
+            target: TargetSpec {
+                x: t.stress_kpa.iter().map(|s| s * 1e3).collect(),
+                y: t.void_ratio.clone(),
+            },
+            filter: raw.filter,
+            seed: raw.seed,
+            // The API's own defaults, taken from a minimal submission.
+            ..serde_json::from_value(serde_json::json!({
+                "name": "", "model": {"kind": "synthetic"}, "parameters": [],
+                "target": {"x": [], "y": []}, "seed": 0
+            }))?
+        };
+        if let Some(v) = raw.lease_seconds {
+            spec.lease_seconds = v;
+        }
+        if let Some(v) = raw.max_attempts {
+            spec.max_attempts = v;
+        }
+        Ok(Self {
+            spec,
+            local: raw.local,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_default_parses_to_a_dem_campaign_on_the_febex_data() {
+        let c = CampaignFile::load(None).unwrap();
+        assert!(matches!(c.spec.model, ModelSpec::DemOedometer { .. }));
+        // Thesis table 4.1, distilled water: 500/1000/2000 kPa → 0.96/0.93/0.85.
+        assert_eq!(c.spec.target.x, vec![5e5, 1e6, 2e6]);
+        assert_eq!(c.spec.target.y, vec![0.96, 0.93, 0.85]);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let base = CampaignFile::load(None).unwrap();
+        assert!(base.spec.parameters.len() >= 2);
+        let bad = DEFAULT_CAMPAIGN.replace(
+            "stress_kpa = [500.0, 1000.0, 2000.0]",
+            "stress_kpa = [500.0, 1000.0]",
+        );
+        let err = format!("{:#}", CampaignFile::parse(&bad).unwrap_err());
+        assert!(
+            err.contains("stress_kpa") && err.contains("void_ratio"),
+            "{err}"
+        );
+        let unknown = format!("{DEFAULT_CAMPAIGN}\n[extra]\nx = 1\n");
+        let err = format!("{:#}", CampaignFile::parse(&unknown).unwrap_err());
+        assert!(err.contains("extra"), "{err}");
+        let workers = DEFAULT_CAMPAIGN.replace("[local]", "[local]\nworkers = 0");
+        let err = format!("{:#}", CampaignFile::parse(&workers).unwrap_err());
+        assert!(err.contains("local.workers"), "{err}");
+    }
+}

@@ -1,0 +1,151 @@
+//! `smectite report DIR`: every output of a campaign folder regenerated from
+//! its database alone: `posterior.csv`, `posterior.md` and `plots/`.
+
+pub mod load;
+pub mod plots;
+pub mod summary;
+
+use crate::calibrate::DATABASE;
+use anyhow::{Context, bail};
+use clap::Args;
+use load::CampaignData;
+use smectite_store::Store;
+use std::path::{Path, PathBuf};
+use summary::Summary;
+
+/// Options of `smectite report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The campaign folder (holding campaign.db).
+    dir: PathBuf,
+    /// The campaign, when the database holds several.
+    #[arg(long)]
+    campaign: Option<i64>,
+}
+
+/// What a report wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The final posterior, once an iteration has closed.
+    pub summary: Option<Summary>,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &Path) -> String {
+    let c = &data.campaign;
+    let mut md = format!("# Campaign {} `{}`\n\n", c.id, c.spec.name);
+    md += &format!(
+        "Status: **{}**{}; {} iteration(s).\n\n",
+        c.status.as_str(),
+        c.stop_reason
+            .as_deref()
+            .map_or(String::new(), |r| format!(" ({r})")),
+        data.iterations.len()
+    );
+    md += "| iteration | done | failed | wall time (s) | ESS |\n|---|---|---|---|---|\n";
+    for it in &data.iterations {
+        let r = &it.row;
+        let wall = r
+            .finished_at
+            .map_or("–".into(), |f| format!("{:.0}", f - r.started_at));
+        let ess = it
+            .posterior
+            .as_ref()
+            .map_or("–".into(), |p| format!("{:.1}", p.ess));
+        md += &format!(
+            "| {} | {} | {} | {wall} | {ess} |\n",
+            r.iteration, r.jobs.done, r.jobs.failed
+        );
+    }
+    md += &format!(
+        "\n## Posterior after iteration {} (ESS {:.1}, likelihood σ = {:.3e})\n\n",
+        summary.iteration, summary.ess, summary.sigma
+    );
+    md += &summary::markdown_table(summary);
+    if summary.rows.iter().any(|r| r.derived) {
+        md += "\nk1 (derived) is not sampled: every run simulates a reference k1 and is scaled to pass \
+               through the anchor point (thesis §4.3); its statistics use the final weights.\n";
+    }
+    md += &format!(
+        "\n## Most probable run (job {}) against the data\n\n",
+        summary.best_job
+    );
+    md += &summary::markdown_errors(summary);
+    md += "\n## Figures\n\n";
+    for f in figures {
+        let rel = f.strip_prefix(dir).unwrap_or(f);
+        md += &format!("- [{}]({})\n", rel.display(), rel.display());
+    }
+    md
+}
+
+/// Regenerates the outputs of campaign `id` (or the only one) of the
+/// database in `dir`.
+pub async fn write(dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
+    let db = dir.join(DATABASE);
+    if !db.is_file() {
+        bail!(
+            "{} does not exist: expected a folder written by `smectite calibrate`",
+            db.display()
+        );
+    }
+    let store = Store::open(&db)
+        .await
+        .with_context(|| format!("opening {}", db.display()))?;
+    let data = CampaignData::load(&store, id).await;
+    store.close().await;
+    let data = data?;
+    let Some(summary) = summary::summarise(&data) else {
+        return Ok(Written {
+            summary: None,
+            files: Vec::new(),
+        });
+    };
+    let mut files = plots::write_all(&data, &summary, &dir.join("plots"))?;
+    let csv = dir.join("posterior.csv");
+    std::fs::write(&csv, summary::csv(&summary))
+        .with_context(|| format!("writing {}", csv.display()))?;
+    let md = dir.join("posterior.md");
+    std::fs::write(&md, markdown(&data, &summary, &files, dir))
+        .with_context(|| format!("writing {}", md.display()))?;
+    files.splice(0..0, [csv, md]);
+    Ok(Written {
+        summary: Some(summary),
+        files,
+    })
+}
+
+/// Prints what a report wrote: the posterior, the errors and the files.
+pub fn print(written: &Written) {
+    match &written.summary {
+        Some(s) => {
+            println!(
+                "posterior after iteration {} (ESS {:.1}):\n{}",
+                s.iteration,
+                s.ess,
+                summary::markdown_table(s)
+            );
+            println!(
+                "most probable run (job {}):\n{}",
+                s.best_job,
+                summary::markdown_errors(s)
+            );
+        }
+        None => println!("no iteration has closed yet: nothing to report"),
+    }
+    for f in &written.files {
+        println!("wrote {}", f.display());
+    }
+}
+
+/// Runs `smectite report`.
+pub fn run(args: ReportArgs) -> anyhow::Result<()> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("could not start the async runtime")?;
+    let written = runtime.block_on(write(&args.dir, args.campaign))?;
+    print(&written);
+    Ok(())
+}

@@ -1,0 +1,247 @@
+//! The posterior table (mean, std, 95 % credible interval, most probable
+//! value per free parameter, plus k1 when it is derived from each run by
+//! stiffness scaling) and the best run's errors against the data.
+
+use super::load::CampaignData;
+use smectite_api::Curve;
+
+/// The curve series holding the k1 a run was scaled to (anchored mode).
+pub const DERIVED_K1: &str = "k1";
+
+/// One parameter's posterior.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The parameter.
+    pub name: String,
+    /// Weighted mean.
+    pub mean: f64,
+    /// Weighted standard deviation.
+    pub std: f64,
+    /// Central 95 % credible interval.
+    pub interval: [f64; 2],
+    /// Value of the most probable sample.
+    pub most_probable: f64,
+    /// Whether it was derived from the runs rather than sampled by the filter.
+    pub derived: bool,
+}
+
+/// The best run against one observed point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointError {
+    /// Observed stress [Pa].
+    pub stress_pa: f64,
+    /// Observed void ratio.
+    pub observed: f64,
+    /// Simulated void ratio there (None if the run did not reach the stress).
+    pub simulated: Option<f64>,
+}
+
+/// The final posterior of a campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// The iteration it follows.
+    pub iteration: i64,
+    /// Effective sample size (a count).
+    pub ess: f64,
+    /// The likelihood width.
+    pub sigma: f64,
+    /// One row per parameter.
+    pub rows: Vec<Row>,
+    /// The job of the most probable sample.
+    pub best_job: i64,
+    /// Its errors at the observed points.
+    pub errors: Vec<PointError>,
+}
+
+/// Void ratio at `stress` on `curve`, linear in ln σ between the first
+/// bracketing pair of points; None outside the simulated range.
+pub fn void_ratio_at(curve: &Curve, stress: f64) -> Option<f64> {
+    let t = stress.ln();
+    curve
+        .x
+        .windows(2)
+        .zip(curve.y.windows(2))
+        .find_map(|(x, y)| {
+            let (a, b) = (
+                x[0].max(f64::MIN_POSITIVE).ln(),
+                x[1].max(f64::MIN_POSITIVE).ln(),
+            );
+            (a.min(b) <= t && t <= a.max(b) && a != b)
+                .then(|| y[0] + (y[1] - y[0]) * (t - a) / (b - a))
+        })
+}
+
+/// The smallest value whose cumulative weight reaches `q` (weights summing to 1).
+fn weighted_quantile(pairs: &[(f64, f64)], q: f64) -> f64 {
+    let mut sorted = pairs.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut acc = 0.0;
+    for (v, w) in &sorted {
+        acc += w;
+        if acc >= q {
+            return *v;
+        }
+    }
+    sorted.last().map_or(f64::NAN, |p| p.0)
+}
+
+/// The posterior of k1 over the runs that report the k1 they were scaled
+/// to, with the final weights renormalised over them.
+fn derived_k1(data: &CampaignData, weights: &[f64], best: usize) -> Option<Row> {
+    let samples = data.all_samples();
+    let k1_of = |i: usize| {
+        data.curves
+            .get(&samples[i].job_id)?
+            .series
+            .get(DERIVED_K1)?
+            .first()
+            .copied()
+    };
+    let pairs: Vec<(f64, f64)> = (0..samples.len())
+        .filter_map(|i| Some((k1_of(i)?, weights.get(i).copied().unwrap_or(0.0))))
+        .collect();
+    let total: f64 = pairs.iter().map(|p| p.1).sum();
+    if pairs.is_empty() || total <= 0.0 {
+        return None;
+    }
+    let pairs: Vec<(f64, f64)> = pairs.into_iter().map(|(v, w)| (v, w / total)).collect();
+    let mean = pairs.iter().map(|(v, w)| v * w).sum::<f64>();
+    let var = pairs
+        .iter()
+        .map(|(v, w)| w * (v - mean).powi(2))
+        .sum::<f64>();
+    Some(Row {
+        name: DERIVED_K1.into(),
+        mean,
+        std: var.sqrt(),
+        interval: [
+            weighted_quantile(&pairs, 0.025),
+            weighted_quantile(&pairs, 0.975),
+        ],
+        most_probable: k1_of(best)?,
+        derived: true,
+    })
+}
+
+/// The summary of the last posterior, if an iteration has closed.
+pub fn summarise(data: &CampaignData) -> Option<Summary> {
+    let p = data.posterior()?;
+    let mut rows: Vec<Row> = p
+        .names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| Row {
+            name: name.clone(),
+            mean: p.mean[j],
+            std: p.std[j],
+            interval: [p.credible_intervals[j].0, p.credible_intervals[j].1],
+            most_probable: p.most_probable[j],
+            derived: false,
+        })
+        .collect();
+    if !p.names.iter().any(|n| n == DERIVED_K1) {
+        rows.extend(derived_k1(data, &p.weights, p.most_probable_index));
+    }
+    let best_job = data.all_samples().get(p.most_probable_index)?.job_id;
+    let target = &data.campaign.spec.target;
+    let curve = data.curves.get(&best_job);
+    let errors = target
+        .x
+        .iter()
+        .zip(&target.y)
+        .map(|(&stress_pa, &observed)| PointError {
+            stress_pa,
+            observed,
+            simulated: curve.and_then(|c| void_ratio_at(c, stress_pa)),
+        })
+        .collect();
+    Some(Summary {
+        iteration: data
+            .iterations
+            .iter()
+            .rev()
+            .find(|i| i.posterior.is_some())?
+            .row
+            .iteration,
+        ess: p.ess,
+        sigma: p.sigma,
+        rows,
+        best_job,
+        errors,
+    })
+}
+
+/// `posterior.csv`: one row per parameter.
+pub fn csv(summary: &Summary) -> String {
+    let mut out = String::from("parameter,mean,std,ci95_lo,ci95_hi,most_probable,derived\n");
+    for r in &summary.rows {
+        out += &format!(
+            "{},{},{},{},{},{},{}\n",
+            r.name, r.mean, r.std, r.interval[0], r.interval[1], r.most_probable, r.derived
+        );
+    }
+    out
+}
+
+/// The posterior as a Markdown table.
+pub fn markdown_table(summary: &Summary) -> String {
+    let mut out = String::from(
+        "| parameter | mean | std | 95 % credible interval | most probable |\n|---|---|---|---|---|\n",
+    );
+    for r in &summary.rows {
+        let name = if r.derived {
+            format!("{} (derived)", r.name)
+        } else {
+            r.name.clone()
+        };
+        out += &format!(
+            "| {name} | {:.4} | {:.4} | [{:.4}, {:.4}] | {:.4} |\n",
+            r.mean, r.std, r.interval[0], r.interval[1], r.most_probable
+        );
+    }
+    out
+}
+
+/// The best run's void-ratio errors as a Markdown table.
+pub fn markdown_errors(summary: &Summary) -> String {
+    let mut out =
+        String::from("| σ_v (kPa) | e measured | e simulated | error |\n|---|---|---|---|\n");
+    for e in &summary.errors {
+        let (sim, err) = match e.simulated {
+            Some(s) => (format!("{s:.4}"), format!("{:+.4}", s - e.observed)),
+            None => ("not reached".into(), "–".into()),
+        };
+        out += &format!(
+            "| {:.0} | {:.3} | {sim} | {err} |\n",
+            e.stress_pa / 1e3,
+            e.observed
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn void_ratio_is_interpolated_in_log_stress() {
+        let c = Curve {
+            x: vec![1e5, 1e6],
+            y: vec![1.0, 0.8],
+            series: Default::default(),
+        };
+        // sqrt(1e5 · 1e6) is half way in ln σ: e = 0.9 to rounding.
+        let e = void_ratio_at(&c, (1e5f64 * 1e6).sqrt()).unwrap();
+        assert!((e - 0.9).abs() < 1e-12, "{e}");
+        assert!(void_ratio_at(&c, 2e6).is_none());
+    }
+
+    #[test]
+    fn quantiles_follow_the_cumulative_weight() {
+        let pairs = [(3.0, 0.5), (1.0, 0.25), (2.0, 0.25)];
+        assert_eq!(weighted_quantile(&pairs, 0.2), 1.0);
+        assert_eq!(weighted_quantile(&pairs, 0.5), 2.0);
+        assert_eq!(weighted_quantile(&pairs, 0.975), 3.0);
+    }
+}

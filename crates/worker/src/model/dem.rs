@@ -1,0 +1,268 @@
+//! The `dem_oedometer` model kind: the oedometric protocol of
+//! `smectite_dem::protocol` on a thesis preset's sample, reported as the
+//! uniaxial stage's σ_zz (Pa) → e curve with `e_macro` and `e_micro` series.
+//!
+//! Stiffness scaling (thesis §4.3): under strain-per-step control with a
+//! time step proportional to sqrt(m/k), multiplying every stiffness by c
+//! leaves the trajectory unchanged and multiplies every stress by c
+//! (`crates/dem/tests/stiffness_scaling.rs` checks it), so a run at a
+//! reference k1 serves every k1.
+
+use std::collections::BTreeMap;
+
+use smectite_api::{Curve, StiffnessScaling};
+use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
+use smectite_dem::protocol::presets::{PRESET_NAMES, preset};
+use smectite_dem::protocol::{Flow, ProtocolError, ProtocolJob, RunOptions, run};
+use smectite_dem::sample::SampleSpec;
+
+use super::{Model, ModelError, RunContext, RunInput, RunOutput};
+
+/// The stiffness parameter the scaling acts on.
+const K1: &str = "k1";
+
+/// One DEM oedometer configuration; runs are independent and stateless.
+#[derive(Debug, Clone)]
+pub struct DemOedometerModel {
+    /// The thesis preset giving the model, its defaults and the protocol.
+    pub preset: String,
+    /// The sample size.
+    pub sample: SampleSpec,
+    /// Factor on every strain per step of the preset.
+    pub strain_rate_scale: f64,
+    /// How k1 enters the run.
+    pub stiffness: StiffnessScaling,
+}
+
+impl DemOedometerModel {
+    /// The protocol job of one parameter set, and the factor that takes the
+    /// simulated stresses to the job's k1 (`None` when anchored: it is only
+    /// known from the curve).
+    fn job(&self, input: &RunInput) -> Result<(ProtocolJob, Option<f64>), ModelError> {
+        let p = preset(&self.preset).ok_or_else(|| {
+            ModelError::Failed(format!(
+                "model.preset: unknown preset {:?}; expected one of {PRESET_NAMES:?}",
+                self.preset
+            ))
+        })?;
+        let mut model = p.model;
+        for (name, value) in &input.parameters {
+            model
+                .set(name, *value)
+                .map_err(|e| ModelError::Failed(e.to_string()))?;
+        }
+        let factor = match self.stiffness {
+            StiffnessScaling::Simulated => Some(1.0),
+            StiffnessScaling::Rescaled { reference_k1 } => {
+                let k1 = input.parameters.get(K1).copied().ok_or_else(|| {
+                    ModelError::Failed(
+                        "parameter k1: missing; the rescaled stiffness mode needs k1 as a free or fixed parameter"
+                            .into(),
+                    )
+                })?;
+                Some(k1 / reference_k1)
+            }
+            StiffnessScaling::Anchored { .. } => None,
+        };
+        if let StiffnessScaling::Rescaled { reference_k1 }
+        | StiffnessScaling::Anchored { reference_k1, .. } = self.stiffness
+        {
+            model
+                .set(K1, reference_k1)
+                .map_err(|e| ModelError::Failed(e.to_string()))?;
+        }
+        let job = ProtocolJob {
+            parameters: model,
+            protocol: p.protocol.with_strain_rate_scaled(self.strain_rate_scale),
+            sample: self.sample,
+            seed: input.seed,
+        };
+        Ok((job, factor))
+    }
+}
+
+/// Half-width of the void-ratio window over which the anchor stress is
+/// averaged: small samples give stresses that scatter from record to record.
+const ANCHOR_WINDOW: f64 = 0.02;
+
+/// Mean σ_zz of the uniaxial records within [`ANCHOR_WINDOW`] of void ratio `e`.
+fn stress_at_void_ratio(records: &[&CurveRecord], e: f64) -> Option<f64> {
+    let near: Vec<f64> = records
+        .iter()
+        .filter(|r| (r.e - e).abs() <= ANCHOR_WINDOW)
+        .map(|r| r.sigma_zz_pa)
+        .collect();
+    (!near.is_empty()).then(|| near.iter().sum::<f64>() / near.len() as f64)
+}
+
+/// The uniaxial stage as a curve with its stresses multiplied by `factor`.
+fn uniaxial_curve(records: &[&CurveRecord], factor: f64) -> Curve {
+    let column = |f: fn(&CurveRecord) -> f64| records.iter().map(|r| f(r)).collect::<Vec<f64>>();
+    Curve {
+        x: records.iter().map(|r| r.sigma_zz_pa * factor).collect(),
+        y: column(|r| r.e),
+        series: BTreeMap::from([
+            ("e_macro".to_string(), column(|r| r.e_macro)),
+            ("e_micro".to_string(), column(|r| r.e_micro)),
+        ]),
+    }
+}
+
+impl Model for DemOedometerModel {
+    fn run(&self, input: &RunInput, ctx: &RunContext) -> Result<RunOutput, ModelError> {
+        let (job, factor) = self.job(input)?;
+        let options = RunOptions {
+            threads: ctx.threads.max(1),
+            output_dir: None,
+        };
+        let cancel = ctx.cancel.clone();
+        let out = run(&job, &options, &mut |_| {
+            if cancel.is_cancelled() {
+                Flow::Cancel
+            } else {
+                Flow::Continue
+            }
+        })
+        .map_err(|e| match e {
+            ProtocolError::Cancelled(_) => ModelError::Cancelled,
+            e => ModelError::Failed(format!("dem_oedometer: {e}")),
+        })?;
+        let records: Vec<&CurveRecord> = out.curve.stage(UNIAXIAL_STAGE).collect();
+        if records.len() < 2 {
+            return Err(ModelError::Failed(format!(
+                "dem_oedometer: the uniaxial stage recorded {} points; expected at least 2",
+                records.len()
+            )));
+        }
+        let curve = match (factor, self.stiffness) {
+            (Some(c), _) => uniaxial_curve(&records, c),
+            (
+                None,
+                StiffnessScaling::Anchored {
+                    reference_k1,
+                    void_ratio,
+                    stress_pa,
+                },
+            ) => {
+                let sigma = stress_at_void_ratio(&records, void_ratio)
+                    .filter(|s| *s > 0.0)
+                    .ok_or_else(|| {
+                        ModelError::Failed(format!(
+                            "dem_oedometer: no positive mean stress within {ANCHOR_WINDOW} of the anchor void ratio \
+                             {void_ratio} on the uniaxial curve (it ran from e = {:.4} to {:.4})",
+                            records[0].e,
+                            records[records.len() - 1].e
+                        ))
+                    })?;
+                let c = stress_pa / sigma;
+                let mut curve = uniaxial_curve(&records, c);
+                curve
+                    .series
+                    .insert(K1.to_string(), vec![reference_k1 * c; records.len()]);
+                curve
+            }
+            (None, _) => unreachable!("only the anchored mode leaves the factor to the curve"),
+        };
+        Ok(RunOutput {
+            curve,
+            particle_steps: Some(out.diagnostics.particle_steps as f64),
+            warnings: out.diagnostics.warnings,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(e: f64, sigma_zz_pa: f64) -> CurveRecord {
+        CurveRecord {
+            stage: UNIAXIAL_STAGE.into(),
+            step: 0,
+            time_s: 0.0,
+            e,
+            e_macro: e / 2.0,
+            e_micro: 0.4,
+            e_micro_gyration: 0.4,
+            sigma_xx_pa: 0.0,
+            sigma_yy_pa: 0.0,
+            sigma_zz_pa,
+            sigma_mean_pa: 0.0,
+            ke_over_ue: 0.0,
+            inertia_number: 0.0,
+            coordination: 0.0,
+        }
+    }
+
+    #[test]
+    fn anchor_stress_is_the_mean_near_the_anchor_void_ratio() {
+        let r = [
+            record(1.0, 1e4),
+            record(0.97, 3e4),
+            record(0.95, 5e4),
+            record(0.90, 9e4),
+        ];
+        let refs: Vec<&CurveRecord> = r.iter().collect();
+        // Only 0.97 and 0.95 lie within 0.02 of 0.96: (3e4 + 5e4)/2, exact.
+        assert_eq!(stress_at_void_ratio(&refs, 0.96), Some(4e4));
+        assert!(stress_at_void_ratio(&refs, 0.5).is_none());
+    }
+
+    #[test]
+    fn the_curve_scales_stresses_only() {
+        let r = [record(1.0, 1e4), record(0.95, 3e4)];
+        let refs: Vec<&CurveRecord> = r.iter().collect();
+        let c = uniaxial_curve(&refs, 2.0);
+        assert_eq!(c.x, vec![2e4, 6e4]);
+        assert_eq!(c.y, vec![1.0, 0.95]);
+        assert_eq!(c.series["e_macro"], vec![0.5, 0.475]);
+    }
+
+    #[test]
+    fn rescaled_mode_needs_k1_and_simulates_the_reference() {
+        let model = DemOedometerModel {
+            preset: "febex-water".into(),
+            sample: SampleSpec::thesis_dual_porosity(),
+            strain_rate_scale: 1.0,
+            stiffness: StiffnessScaling::Rescaled {
+                reference_k1: 100.0,
+            },
+        };
+        let input = |params: &[(&str, f64)]| RunInput {
+            parameters: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+            seed: 1,
+        };
+        let err = model.job(&input(&[("mu", 0.1)])).unwrap_err();
+        assert!(err.to_string().contains("k1"), "{err}");
+        let (job, factor) = model.job(&input(&[("k1", 250.0), ("mu", 0.1)])).unwrap();
+        assert_eq!(factor, Some(2.5));
+        let smectite_dem::sample::parameters::ModelParameters::DualPorosity(p) = job.parameters
+        else {
+            panic!("febex-water is dual porosity")
+        };
+        assert_eq!((p.k1_n_per_m, p.mu), (100.0, 0.1));
+    }
+
+    #[test]
+    fn unknown_presets_and_parameters_are_named() {
+        let mut model = DemOedometerModel {
+            preset: "febex".into(),
+            sample: SampleSpec::thesis_dual_porosity(),
+            strain_rate_scale: 1.0,
+            stiffness: StiffnessScaling::Simulated,
+        };
+        let input = RunInput {
+            parameters: BTreeMap::from([("zeta".to_string(), 1.0)]),
+            seed: 1,
+        };
+        assert!(
+            model
+                .job(&input)
+                .unwrap_err()
+                .to_string()
+                .contains("febex-water")
+        );
+        model.preset = "febex-water".into();
+        assert!(model.job(&input).unwrap_err().to_string().contains("zeta"));
+    }
+}
