@@ -479,22 +479,16 @@ impl<L: ContactModel> Simulation<L> {
                         }
                     },
                 );
-                let (incidence, outputs, torques) = (&self.incidence, &*outputs, &self.torques);
-                let chunks: Vec<_> = contact_force
-                    .chunks_mut(PARTICLE_CHUNK)
-                    .zip(contact_torque.chunks_mut(PARTICLE_CHUNK))
-                    .enumerate()
-                    .collect();
-                map_chunks(Some(pool), chunks, |(c, (f, t))| {
-                    for k in 0..f.len() {
-                        (f[k], t[k]) = incidence.gather(c * PARTICLE_CHUNK + k, outputs, torques);
-                    }
-                });
             }
         }
         p.force = contact_force;
         p.torque = contact_torque;
 
+        // With slots, each particle first gathers its contact sums.
+        let gather =
+            self.pool
+                .is_some()
+                .then_some((&self.incidence, &self.state.outputs, &self.torques));
         let (inv_mass, inv_inertia) = (&self.inv_mass, &self.inv_inertia);
         let (external, mass) = (&p.external_force, &p.mass);
         let (gravity, damping, half) = (
@@ -505,7 +499,7 @@ impl<L: ContactModel> Simulation<L> {
         let chunks: Vec<_> = p
             .force
             .chunks_mut(PARTICLE_CHUNK)
-            .zip(p.torque.chunks(PARTICLE_CHUNK))
+            .zip(p.torque.chunks_mut(PARTICLE_CHUNK))
             .zip(p.velocity.chunks_mut(PARTICLE_CHUNK))
             .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
             .enumerate()
@@ -514,6 +508,9 @@ impl<L: ContactModel> Simulation<L> {
             let start = c * PARTICLE_CHUNK;
             for k in 0..f.len() {
                 let g = start + k;
+                if let Some((incidence, outputs, torques)) = gather {
+                    (f[k], t[k]) = incidence.gather(g, outputs, torques);
+                }
                 let free = inv_mass[g] != 0.0;
                 f[k] = if free {
                     f[k] + external[g] + gravity * mass[g]
