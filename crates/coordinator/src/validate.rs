@@ -156,16 +156,23 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
                 }
             }
         }
-        // The DEM parameter names depend on the preset and are checked where
-        // the preset is built (the worker); here only the run's size.
         ModelSpec::DemOedometer {
             preset,
             clusters,
             strain_rate_scale,
             ..
         } => {
-            if preset.trim().is_empty() {
-                return Err(ApiError::invalid("model.preset: expected a preset name"));
+            use smectite_dem::protocol::presets::{PRESET_NAMES, preset as dem_preset};
+            let Some(mut p) = dem_preset(preset) else {
+                return Err(ApiError::invalid(format!(
+                    "model.preset: {preset:?} is unknown; expected one of {PRESET_NAMES:?}"
+                )));
+            };
+            // Setting each name on the preset's parameters is the DEM's own check.
+            for name in known {
+                p.model
+                    .set(name, 1.0)
+                    .map_err(|e| ApiError::invalid(format!("parameters: {e}")))?;
             }
             if *clusters == 0 {
                 return Err(ApiError::invalid("model.clusters: expected at least 1"));

@@ -153,3 +153,37 @@ async fn a_server_without_tokens_refuses_to_start_unless_insecure() {
         StatusCode::OK
     );
 }
+
+#[tokio::test]
+async fn dem_campaigns_are_checked_against_the_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let mut spec = campaign(4, 1, 1);
+    spec["model"] = json!({"kind": "dem_oedometer", "preset": "febex-water", "clusters": 8, "particles_per_cluster": 10});
+    spec["fixed"] = json!({"rk_c": 0.05});
+    let (s, v) = call(
+        &c,
+        "POST",
+        "/api/v1/campaigns",
+        Some(USER),
+        Some(spec.clone()),
+    )
+    .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    spec["fixed"] = json!({"stickiness": 1.0});
+    let (s, v) = call(
+        &c,
+        "POST",
+        "/api/v1/campaigns",
+        Some(USER),
+        Some(spec.clone()),
+    )
+    .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(error_of(&v).contains("stickiness"), "{v}");
+    spec["fixed"] = json!({});
+    spec["model"]["preset"] = json!("granite");
+    let (s, v) = call(&c, "POST", "/api/v1/campaigns", Some(USER), Some(spec)).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(error_of(&v).contains("granite"), "{v}");
+}
