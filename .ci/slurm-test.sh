@@ -165,6 +165,7 @@ cat >"$work/synthetic.json" <<EOF
   "lease_seconds": 30
 }
 EOF
+started=$SECONDS
 c1=$(create_campaign "$work/synthetic.json") || fail "POST /campaigns (synthetic) was refused"
 log "campaign $c1 (synthetic) created"
 
@@ -179,7 +180,19 @@ wait_until 180 campaign_stopped "$c1" ||
     fail "campaign $c1 still running after 180 s: $(get "/campaigns/$c1" | jq -c .jobs_total)"
 status=$(campaign_status "$c1")
 [[ $status == converged ]] || fail "campaign $c1 ended as $status, expected converged: $(get "/campaigns/$c1" | jq -r .stop_reason)"
-log "campaign $c1 converged: $(get "/campaigns/$c1" | jq -c '{iteration, jobs_total}')"
+log "campaign $c1 converged in $((SECONDS - started)) s: $(get "/campaigns/$c1" | jq -c '{iteration, jobs_total}')"
+# The exact posterior of this two-parameter problem (uniform prior, known 1 %
+# noise, the other parameters at their true values), from a 300 x 300 grid
+# over k1 in [1000, 2000], mu in [0.15, 0.45] (more than 6 std each way):
+# k1 1573 +- 67, mu 0.296 +- 0.021 (the noise pulls mu below its true 0.35).
+# Each posterior mean must be within one exact std of the exact mean: a
+# converged filter on 48 samples lands well inside, while curves scored
+# against the wrong x or a filter stuck elsewhere do not.
+posterior=$(get "/campaigns/$c1/posterior") || fail "GET /campaigns/$c1/posterior failed"
+log "posterior: $(jq -c '{names, mean, std}' <<<"$posterior")"
+jq -e '[.names, .mean] | transpose | map({(.[0]): .[1]}) | add
+       | ((.k1 - 1573) | fabs) <= 67 and ((.mu - 0.296) | fabs) <= 0.021' <<<"$posterior" >/dev/null ||
+    fail "campaign $c1: posterior mean not within one std of the exact posterior (k1 1573 +- 67, mu 0.296 +- 0.021)"
 
 # Every job must be done, its accepted result posted by a worker that an
 # array task of $2 started (the labels the worker registered with). The REST
@@ -237,6 +250,7 @@ cat >"$work/slow.json" <<EOF
   "lease_seconds": 6
 }
 EOF
+started=$SECONDS
 c2=$(create_campaign "$work/slow.json") || fail "POST /campaigns (command) was refused"
 log "campaign $c2 (slow command) created"
 submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c2" --token-file "$SMECTITE_CONFIG_DIR/user-token" --slots 1 --max-tasks 3 \
@@ -276,7 +290,7 @@ failures=$(jq '[.[] | .failures] | add' <<<"$samples")
 ((expired >= 1)) || fail "campaign $c2: expected the killed worker's lease to expire, none did"
 ((failures == 0)) || fail "campaign $c2: $failures simulation failure(s) counted; a scancel must hand the lease back, not fail the job: $(jq -c '[.[] | select(.failures > 0) | {job_id, last_error}]' <<<"$samples")"
 check_slurm_workers "$c2" "$array2" >/dev/null
-log "campaign $c2: every job completed by a task of array $array2; $rerun re-run, $expired expired lease(s)"
+log "campaign $c2: every job completed in $((SECONDS - started)) s by a task of array $array2; $rerun re-run, $expired expired lease(s)"
 
 passed=1
-log "PASS"
+log "PASS in $SECONDS s"
