@@ -48,7 +48,7 @@ async fn concurrent_workers_never_share_a_job() {
     for t in tasks {
         t.await.unwrap();
     }
-    let leases = leases.lock().unwrap();
+    let leases = std::mem::take(&mut *leases.lock().unwrap());
     assert_eq!(leases.len(), JOBS);
     assert!(
         leases.values().all(|holders| holders.len() == 1),
