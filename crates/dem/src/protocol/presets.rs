@@ -33,14 +33,20 @@ pub struct Preset {
 
 /// The preset called `name` (one of [`PRESET_NAMES`]).
 pub fn preset(name: &str) -> Option<Preset> {
-    let dual = |p: DualPorosityParameters| Preset {
+    let dual = |p: DualPorosityParameters, path: VoidRatioPath| Preset {
         model: ModelParameters::DualPorosity(p),
-        protocol: dual_porosity_protocol(),
+        protocol: dual_porosity_protocol_along(path),
         sample: SampleSpec::thesis_dual_porosity(),
     };
     match name {
-        "febex-water" => Some(dual(DualPorosityParameters::thesis_water())),
-        "febex-nacl" => Some(dual(DualPorosityParameters::thesis_nacl())),
+        "febex-water" => Some(dual(
+            DualPorosityParameters::thesis_water(),
+            VoidRatioPath::WATER,
+        )),
+        "febex-nacl" => Some(dual(
+            DualPorosityParameters::thesis_nacl(),
+            VoidRatioPath::NACL,
+        )),
         "single-porosity" => Some(Preset {
             model: ModelParameters::SinglePorosity(SinglePorosityParameters::thesis()),
             protocol: single_porosity_protocol(),
@@ -89,17 +95,51 @@ fn deposition(e_next: f64) -> Stage {
     )
 }
 
-/// Thesis §4.3: deposition, isotropic compression to e = 0.96, compaction to
-/// 20 times that mean stress, relaxation to e = 1.02, uniaxial compression to e = 0.85.
+/// Void ratios that end the isotropic, relaxation and uniaxial stages.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoidRatioPath {
+    /// End of the first isotropic compression (the first oedometer point).
+    pub isotropic: f64,
+    /// End of the relaxation.
+    pub relaxed: f64,
+    /// End of the uniaxial compression (the last oedometer point).
+    pub uniaxial: f64,
+}
+
+impl VoidRatioPath {
+    /// Thesis §4.3 (distilled water): 0.96, 1.02, 0.85.
+    pub const WATER: Self = Self {
+        isotropic: 0.96,
+        relaxed: 1.02,
+        uniaxial: 0.85,
+    };
+    /// 5.5 M NaCl: the thesis gives no stage targets, so the path spans its
+    /// data (e = 0.72 at 500 kPa to 0.60 at 2000 kPa) with the water path's
+    /// relaxation offset (+0.06). An assumption, stated here.
+    pub const NACL: Self = Self {
+        isotropic: 0.72,
+        relaxed: 0.78,
+        uniaxial: 0.60,
+    };
+}
+
+/// Thesis §4.3 (distilled water): deposition, isotropic compression to
+/// e = 0.96, compaction to 20 times that mean stress, relaxation to
+/// e = 1.02, uniaxial compression to e = 0.85.
 pub fn dual_porosity_protocol() -> Protocol {
+    dual_porosity_protocol_along(VoidRatioPath::WATER)
+}
+
+/// The §4.3 protocol with the stage void ratios of `path`.
+pub fn dual_porosity_protocol_along(path: VoidRatioPath) -> Protocol {
     let rate = THESIS_STRAIN_PER_STEP;
     Protocol {
         stages: vec![
-            deposition(0.96),
+            deposition(path.isotropic),
             stage(
                 "isotropic",
                 isotropic(-rate),
-                vec![StopCondition::VoidRatioAtMost(0.96)],
+                vec![StopCondition::VoidRatioAtMost(path.isotropic)],
                 true,
             ),
             stage(
@@ -114,13 +154,13 @@ pub fn dual_porosity_protocol() -> Protocol {
             stage(
                 "relaxation",
                 isotropic(rate),
-                vec![StopCondition::VoidRatioAtLeast(1.02)],
+                vec![StopCondition::VoidRatioAtLeast(path.relaxed)],
                 true,
             ),
             stage(
                 UNIAXIAL_STAGE,
                 uniaxial(-rate),
-                vec![StopCondition::VoidRatioAtMost(0.85)],
+                vec![StopCondition::VoidRatioAtMost(path.uniaxial)],
                 true,
             ),
         ],
@@ -169,6 +209,12 @@ mod tests {
             );
         }
         assert!(preset("febex").is_none());
+        // The saline path spans the NaCl data (0.72 → 0.60).
+        let nacl = preset("febex-nacl").unwrap().protocol;
+        assert_eq!(
+            nacl.stages[4].until,
+            vec![StopCondition::VoidRatioAtMost(0.60)]
+        );
     }
 
     #[test]
