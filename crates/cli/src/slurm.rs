@@ -43,7 +43,8 @@ struct SubmitArgs {
     #[arg(long, env = "SMECTITE_COORDINATOR")]
     coordinator: String,
     /// File holding the user-scope token, used when SMECTITE_USER_TOKEN is
-    /// not set [default: ~/.config/smectite/user-token].
+    /// not set [default: $SMECTITE_CONFIG_DIR/user-token, else
+    /// ~/.config/smectite/user-token].
     #[arg(long)]
     token_file: Option<PathBuf>,
     /// Jobs each worker runs at once.
@@ -188,7 +189,12 @@ fn user_token(token_file: Option<&Path>) -> anyhow::Result<String> {
     read_private_token(&path)
 }
 
+/// `user-token` in `SMECTITE_CONFIG_DIR`, else in `~/.config/smectite`, where
+/// `deploy/slurm/coordinator.sh` writes it.
 fn default_token_file() -> anyhow::Result<PathBuf> {
+    if let Some(dir) = std::env::var_os("SMECTITE_CONFIG_DIR").filter(|d| !d.is_empty()) {
+        return Ok(PathBuf::from(dir).join("user-token"));
+    }
     let home = std::env::var_os("HOME")
         .context("SMECTITE_USER_TOKEN is not set and neither is HOME: pass --token-file")?;
     Ok(PathBuf::from(home).join(".config/smectite/user-token"))
@@ -421,6 +427,76 @@ mod tests {
             Some("my.sbatch".into())
         );
         assert!(!p.describe(&[]).contains("< worker-array.sbatch"));
+    }
+
+    /// A loopback HTTP server answering one request: `GET /api/v1/campaigns/3`
+    /// with `Bearer good` gets `campaign`, anything else a 401 error body.
+    fn one_request_server(campaign: serde_json::Value) -> String {
+        use std::io::BufRead;
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let url = format!("http://{}/", listener.local_addr().unwrap());
+        std::thread::spawn(move || {
+            let (mut stream, _) = listener.accept().unwrap();
+            let mut reader = std::io::BufReader::new(stream.try_clone().unwrap());
+            let mut head = String::new();
+            loop {
+                let mut line = String::new();
+                reader.read_line(&mut line).unwrap();
+                if line.trim().is_empty() {
+                    break;
+                }
+                head.push_str(&line.to_ascii_lowercase());
+            }
+            let allowed = head.starts_with("get /api/v1/campaigns/3 ")
+                && head.contains("authorization: bearer good");
+            let (status, body) = if allowed {
+                ("200 OK", campaign.to_string())
+            } else {
+                (
+                    "401 Unauthorized",
+                    r#"{"error":"authorization: expected a user-scope bearer token"}"#.into(),
+                )
+            };
+            write!(
+                stream,
+                "HTTP/1.1 {status}\r\ncontent-type: application/json\r\n\
+                 content-length: {}\r\nconnection: close\r\n\r\n{body}",
+                body.len()
+            )
+            .unwrap();
+        });
+        url
+    }
+
+    fn campaign_json() -> serde_json::Value {
+        let counts =
+            |queued| serde_json::json!({"queued": queued, "leased": 2, "done": 0, "failed": 0});
+        serde_json::json!({
+            "id": 3, "name": "c", "status": "running", "iteration": 0,
+            "jobs": counts(12), "jobs_total": counts(12),
+            "stop_reason": null, "eta_s": null, "created_at": 0.0,
+            "spec": {
+                "name": "c", "model": {"kind": "synthetic"},
+                "parameters": [{"name": "k1", "lo": 100.0, "hi": 5000.0}],
+                "target": {"x": [1.0], "y": [0.5]}, "seed": 1
+            }
+        })
+    }
+
+    #[test]
+    fn the_campaign_is_read_with_the_user_token() {
+        let url = one_request_server(campaign_json());
+        let campaign = fetch_campaign(&url, "good", 3).unwrap();
+        assert_eq!((campaign.id, campaign.jobs.queued), (3, 12));
+        assert_eq!(array_size(campaign.jobs.queued, 4, 100), Some(3));
+    }
+
+    #[test]
+    fn a_refused_request_reports_the_coordinators_message() {
+        let url = one_request_server(campaign_json());
+        let err = fetch_campaign(&url, "bad", 3).unwrap_err().to_string();
+        assert!(err.contains("401"), "{err}");
+        assert!(err.contains("expected a user-scope bearer token"), "{err}");
     }
 
     #[test]
