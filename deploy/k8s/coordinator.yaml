@@ -60,9 +60,13 @@ spec:
             capabilities: {drop: [ALL]}
           volumeMounts:
             - {name: db, mountPath: /data}
+            # SQLite's temporary files (the root file system is read-only).
+            - {name: tmp, mountPath: /tmp}
       volumes:
         - name: db
           persistentVolumeClaim: {claimName: smectite-db}
+        - name: tmp
+          emptyDir: {}
 ---
 apiVersion: v1
 kind: Service
