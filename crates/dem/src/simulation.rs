@@ -135,6 +135,7 @@ impl<L: ContactModel> Simulation<L> {
             state,
         };
         sim.refresh_derived();
+        sim.refresh_pair_data();
         Ok(sim)
     }
 
@@ -181,6 +182,8 @@ impl<L: ContactModel> Simulation<L> {
 
     /// The particles, for editing between steps (any field, also adding
     /// particles at the end); the neighbour list is rebuilt at the next step.
+    /// Contact histories are keyed by index: to remove particles, build a new
+    /// simulation.
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.stale = true;
         &mut self.state.particles
@@ -559,7 +562,7 @@ impl<L: ContactModel> Simulation<L> {
         self.constants = pair_constants(pairs, &p.radius, &self.inv_mass, &p.species, &p.cluster);
     }
 
-    /// Inverse masses and inertias (0 for fixed particles) and the pair data.
+    /// Inverse masses and inertias (0 for fixed particles).
     fn refresh_derived(&mut self) {
         let p = &self.state.particles;
         self.inv_mass = (0..p.len())
@@ -568,7 +571,6 @@ impl<L: ContactModel> Simulation<L> {
         self.inv_inertia = (0..p.len())
             .map(|k| if p.fixed[k] { 0.0 } else { 1.0 / p.inertia[k] })
             .collect();
-        self.refresh_pair_data();
     }
 
     /// The error for a run whose positions became non-finite.
