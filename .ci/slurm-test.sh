@@ -76,6 +76,8 @@ cleanup() {
     fi
 }
 trap cleanup EXIT
+# Interrupted (Ctrl-C, an outer timeout): still clean up.
+trap 'fail "interrupted"' INT TERM
 
 # A TCP port nothing listens on, from a range well above the usual services.
 free_port() {
