@@ -45,6 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         peers::STRAIN_PER_STEP,
     );
     let mut sim = peers::simulation(&packing, args.threads)?;
+    drop(packing);
     let chunk = if args.thermo == 0 {
         args.steps
     } else {

@@ -9,8 +9,8 @@ use crate::Vec3;
 use crate::contact::ContactHistory;
 use crate::domain::Domain;
 use crate::error::DemError;
+use crate::parallel::{PARTICLE_CHUNK, map_chunks};
 use grid::Grid;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// A listed pair: P = `p` < I = `i`; the separation x_P − x_I is
@@ -125,11 +125,15 @@ impl NeighbourList {
         } else {
             let cell = grid::choose_cell_size(radius, skin, extent);
             let grid = Grid::build(position, lower, extent, cell, lengths.is_some());
-            let search = |i: usize| search_partners(i, position, radius, skin, &grid, lengths);
-            let lists: Vec<Vec<Pair>> = match pool {
-                Some(pool) => pool.install(|| (0..n).into_par_iter().map(search).collect()),
-                None => (0..n).map(search).collect(),
-            };
+            // One list per block of particles: few allocations, little slack.
+            let blocks: Vec<usize> = (0..n).step_by(PARTICLE_CHUNK).collect();
+            let lists = map_chunks(pool, blocks, |start| {
+                let mut found = Vec::new();
+                for i in start..(start + PARTICLE_CHUNK).min(n) {
+                    search_partners(i, position, radius, skin, &grid, lengths, &mut found);
+                }
+                found
+            });
             lists.concat()
         };
         new_pairs.sort_unstable();
@@ -150,8 +154,8 @@ impl NeighbourList {
     }
 }
 
-/// The pairs particle i owns: partners j ordered below it by (radius, index)
-/// within r_i + r_j + skin, as (P, I) with the image that makes them nearest.
+/// Appends the pairs particle i owns: partners j ordered below it by (radius,
+/// index) within r_i + r_j + skin, as (P, I) with the image that makes them nearest.
 fn search_partners(
     i: usize,
     position: &[Vec3],
@@ -159,9 +163,9 @@ fn search_partners(
     skin: f64,
     grid: &Grid,
     lengths: Option<Vec3>,
-) -> Vec<Pair> {
+    found: &mut Vec<Pair>,
+) {
     let (xi, ri) = (position[i], radius[i]);
-    let mut found = Vec::new();
     grid.for_each_near(&xi, 2.0 * ri + skin, |j| {
         let rj = radius[j];
         if !(rj < ri || (rj == ri && j < i)) {
@@ -187,7 +191,6 @@ fn search_partners(
             });
         }
     });
-    found
 }
 
 /// Per-pair values for `new` pairs: the old value where the pair was listed before, else the default.
