@@ -97,7 +97,18 @@ pub fn run(
     timeout: Duration,
     cancel: &CancellationToken,
 ) -> Result<Finished, ProcessError> {
-    let mut child = Command::new(program)
+    let mut command = Command::new(program);
+    #[cfg(target_os = "linux")]
+    // SAFETY: the closure runs between fork and exec and only calls prctl(2),
+    // which is async-signal-safe. It makes the kernel kill the program if the
+    // worker dies (SIGKILL, node failure), so no simulation outlives its lease.
+    unsafe {
+        command.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            Ok(())
+        });
+    }
+    let mut child = command
         .args(args)
         .current_dir(dir)
         .envs(env.iter().map(|(k, v)| (k, v)))

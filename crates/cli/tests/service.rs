@@ -1,0 +1,336 @@
+//! The service end to end (issue 5): real `smectite serve` and `smectite
+//! worker` processes on 127.0.0.1, a temporary database each.
+
+mod support;
+
+use std::time::Duration;
+
+use serde_json::{Value, json};
+use support::*;
+
+/// A Prometheus sample's value from /metrics (no labels).
+fn metric(api: &Api, name: &str) -> f64 {
+    let (status, text) = api.get_raw("/metrics").expect("GET /metrics");
+    assert_eq!(status, 200);
+    text.lines()
+        .find_map(|l| l.strip_prefix(name).and_then(|rest| rest.strip_prefix(' ')))
+        .unwrap_or_else(|| panic!("metric {name} in:\n{text}"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+/// Every job of every iteration done exactly once: one accepted result per
+/// job in the database, none failed.
+fn assert_one_result_per_job(api: &Api, campaign: &Value, jobs: usize) {
+    let total = &campaign["jobs_total"];
+    assert_eq!(total["done"].as_u64(), Some(jobs as u64), "{campaign}");
+    assert_eq!(total["failed"].as_u64(), Some(0), "{campaign}");
+    assert_eq!(metric(api, "smectite_results_total"), jobs as f64);
+}
+
+#[test]
+fn two_workers_run_a_campaign_whose_posterior_replays_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let api = server.api();
+    let spec = synthetic_campaign(20, 3, 2024, 30.0);
+    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let mut workers: Vec<Worker> = (0..2)
+        .map(|i| {
+            Worker::start(
+                &server.url(),
+                dir.path(),
+                &format!("w{i}"),
+                &WorkerOpts::default(),
+            )
+        })
+        .collect();
+
+    let campaign = wait_finished(&api, id, Duration::from_secs(120));
+    assert!(
+        matches!(campaign["status"].as_str(), Some("finished" | "converged")),
+        "{campaign}"
+    );
+    let iterations = check_replay(&api, id, &spec);
+    assert_one_result_per_job(&api, &campaign, 20 * iterations);
+
+    // Both processes took part, and together they did every job once.
+    let summaries: Vec<Value> = workers
+        .iter_mut()
+        .map(|w| w.terminate(Duration::from_secs(20)))
+        .collect();
+    let completed: u64 = summaries
+        .iter()
+        .map(|s| s["completed"].as_u64().unwrap())
+        .sum();
+    assert_eq!(completed, 20 * iterations as u64, "{summaries:?}");
+    for s in &summaries {
+        assert!(
+            s["completed"].as_u64().unwrap() > 0,
+            "each worker ran jobs: {s}"
+        );
+        assert_eq!(s["stop"], "shutdown");
+    }
+}
+
+#[test]
+fn a_worker_killed_mid_job_loses_its_lease_to_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let api = server.api();
+    // 1.5 s runs under a 2 s lease: the heartbeat keeps a live worker's lease.
+    let spec = line_campaign(dir.path(), 4, 1, 1.5, 2.0);
+    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let one_slot = WorkerOpts {
+        slots: 1,
+        ..WorkerOpts::default()
+    };
+    let victim = Worker::start(&server.url(), dir.path(), "victim", &one_slot);
+    wait_for("the victim to lease a job", Duration::from_secs(20), || {
+        let c = api.get(&format!("/api/v1/campaigns/{id}"));
+        (c["jobs"]["leased"].as_u64() == Some(1)).then_some(())
+    });
+    victim.proc.signal(libc::SIGKILL);
+    drop(victim);
+
+    let mut rescuer = Worker::start(&server.url(), dir.path(), "rescuer", &WorkerOpts::default());
+    let campaign = wait_finished(&api, id, Duration::from_secs(60));
+    assert_one_result_per_job(&api, &campaign, 4);
+    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
+    let expired: Vec<&Value> = samples
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["lease_expiries"].as_u64() > Some(0))
+        .collect();
+    assert_eq!(
+        expired.len(),
+        1,
+        "exactly the victim's job expired: {samples}"
+    );
+    assert_eq!(
+        expired[0]["failures"].as_u64(),
+        Some(0),
+        "an expiry is not a simulation failure"
+    );
+    assert_eq!(expired[0]["state"], "done");
+    let summary = rescuer.terminate(Duration::from_secs(20));
+    assert_eq!(summary["completed"].as_u64(), Some(4), "{summary}");
+    assert_eq!(metric(&api, "smectite_stale_results_total"), 0.0);
+}
+
+#[test]
+fn a_coordinator_killed_mid_iteration_restarts_and_the_campaign_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let mut server = Server::start(dir.path(), port);
+    let api = server.api();
+    let spec = line_campaign(dir.path(), 10, 2, 0.3, 30.0);
+    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let mut workers: Vec<Worker> = (0..2)
+        .map(|i| {
+            Worker::start(
+                &server.url(),
+                dir.path(),
+                &format!("w{i}"),
+                &WorkerOpts::default(),
+            )
+        })
+        .collect();
+    wait_for(
+        "some results of iteration 0",
+        Duration::from_secs(30),
+        || {
+            let c = api.get(&format!("/api/v1/campaigns/{id}"));
+            let done = c["jobs_total"]["done"].as_u64().unwrap();
+            (done >= 3).then_some(())
+        },
+    );
+    server.proc.signal(libc::SIGKILL);
+    assert!(server.proc.wait(Duration::from_secs(10)).is_some());
+    drop(server);
+    // Workers keep running (and retrying) while it is away.
+    std::thread::sleep(Duration::from_secs(2));
+    for w in &mut workers {
+        assert!(
+            w.proc.child.try_wait().unwrap().is_none(),
+            "a worker died with the coordinator"
+        );
+    }
+
+    let server = Server::start(dir.path(), port);
+    let api = server.api();
+    let campaign = wait_finished(&api, id, Duration::from_secs(90));
+    let iterations = check_replay(&api, id, &spec);
+    assert_one_result_per_job(&api, &campaign, 10 * iterations);
+    let summaries: Vec<Value> = workers
+        .iter_mut()
+        .map(|w| w.terminate(Duration::from_secs(20)))
+        .collect();
+    for s in &summaries {
+        assert_eq!(
+            s["unreported"].as_u64(),
+            Some(0),
+            "no outcome was lost: {s}"
+        );
+    }
+}
+
+#[test]
+fn sigterm_hands_running_leases_back_and_exits_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let api = server.api();
+    let id = api.post(
+        "/api/v1/campaigns",
+        &line_campaign(dir.path(), 2, 1, 30.0, 60.0),
+    )["id"]
+        .as_i64()
+        .unwrap();
+    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
+    wait_for("both jobs leased", Duration::from_secs(20), || {
+        let c = api.get(&format!("/api/v1/campaigns/{id}"));
+        (c["jobs"]["leased"].as_u64() == Some(2)).then_some(())
+    });
+    let summary = worker.terminate(Duration::from_secs(20));
+    assert_eq!(summary["released"].as_u64(), Some(2), "{summary}");
+    let c = api.get(&format!("/api/v1/campaigns/{id}"));
+    assert_eq!(
+        c["jobs"]["queued"].as_u64(),
+        Some(2),
+        "released jobs are queued again: {c}"
+    );
+    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
+    for s in samples.as_array().unwrap() {
+        assert_eq!(
+            s["failures"].as_u64(),
+            Some(0),
+            "a release is not a failure: {s}"
+        );
+    }
+}
+
+#[test]
+fn an_idle_worker_exits_by_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let opts = WorkerOpts {
+        idle_timeout_s: 1.0,
+        ..WorkerOpts::default()
+    };
+    let mut worker = Worker::start(&server.url(), dir.path(), "idle", &opts);
+    let status = worker
+        .proc
+        .wait(Duration::from_secs(20))
+        .expect("the idle worker exits");
+    assert!(status.success(), "{}", worker.proc.log_text());
+    assert_eq!(worker.summary()["stop"], "idle");
+}
+
+/// A failed check: the status and that the message names `needle`.
+fn assert_rejected(what: &str, (status, body): (u16, String), expected: u16, needle: &str) {
+    assert_eq!(status, expected, "{what}: {body}");
+    let msg = serde_json::from_str::<Value>(&body)
+        .ok()
+        .and_then(|v| v["error"].as_str().map(str::to_string))
+        .unwrap_or_else(|| panic!("{what}: error body is not {{\"error\": ...}}: {body}"));
+    assert!(
+        msg.to_lowercase().contains(&needle.to_lowercase()),
+        "{what}: {msg:?} should name {needle:?}"
+    );
+}
+
+#[test]
+fn bad_requests_get_a_4xx_naming_the_problem_and_the_server_keeps_serving() {
+    let dir = tempfile::tempdir().unwrap();
+    // A small body limit, so the oversized body fits the loopback socket buffers
+    // and the client reads the 413 instead of a broken pipe.
+    let mut server = Server::start_with(dir.path(), free_port(), &["--body-limit-bytes", "65536"]);
+    let api = server.api();
+    let path = "/api/v1/campaigns";
+    let good = synthetic_campaign(8, 1, 1, 30.0);
+    let with = |edit: &dyn Fn(&mut Value)| {
+        let mut v = good.clone();
+        edit(&mut v);
+        v.to_string()
+    };
+
+    assert_rejected(
+        "malformed JSON",
+        api.post_raw(path, "{\"name\": "),
+        400,
+        "json",
+    );
+    assert_rejected(
+        "wrong type",
+        api.post_raw(path, with(&|v| v["seed"] = json!("seven"))),
+        422,
+        "seed",
+    );
+    assert_rejected(
+        "lo >= hi",
+        api.post_raw(path, with(&|v| v["parameters"][0]["lo"] = json!(6000.0))),
+        422,
+        "k1",
+    );
+    assert_rejected(
+        "unknown parameter",
+        api.post_raw(
+            path,
+            with(&|v| v["parameters"][0]["name"] = json!("k_unknown")),
+        ),
+        422,
+        "k_unknown",
+    );
+    assert_rejected(
+        "empty target",
+        api.post_raw(path, with(&|v| v["target"] = json!({"x": [], "y": []}))),
+        422,
+        "target",
+    );
+    let huge = format!("{{\"name\": \"{}\"}}", "x".repeat(100_000));
+    assert_rejected("huge body", api.post_raw(path, huge), 413, "bytes");
+
+    let anonymous = Api::new(&server.url(), "");
+    assert_rejected(
+        "missing token",
+        anonymous.post_raw(path, good.to_string()),
+        401,
+        "token",
+    );
+    let wrong = Api::new(&server.url(), "not-the-token");
+    assert_rejected(
+        "wrong token",
+        wrong.post_raw(path, good.to_string()),
+        401,
+        "token",
+    );
+    let worker_scope = Api::new(&server.url(), WORKER_TOKEN);
+    assert_rejected(
+        "worker token on a user endpoint",
+        worker_scope.post_raw(path, good.to_string()),
+        403,
+        "user token",
+    );
+    assert_rejected(
+        "user token on a worker endpoint",
+        api.post_raw(
+            "/api/v1/leases",
+            json!({"worker_id": 1, "max_jobs": 1}).to_string(),
+        ),
+        403,
+        "worker token",
+    );
+
+    // Still serving: a good campaign goes in and can be read back.
+    let id = api.post(path, &good)["id"].as_i64().unwrap();
+    assert_eq!(
+        api.get(&format!("/api/v1/campaigns/{id}"))["status"],
+        "running"
+    );
+    assert!(
+        server.proc.wait(Duration::ZERO).is_none(),
+        "the coordinator is still up"
+    );
+}
