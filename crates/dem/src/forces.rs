@@ -39,33 +39,32 @@ pub(crate) struct PairConstants {
     pub image: u8,
 }
 
-/// The constants of every pair, from particle data and inverse masses (0 = fixed).
+/// The constants of every pair into `out`, from particle data and inverse masses (0 = fixed).
 pub(crate) fn pair_constants(
     pairs: &[Pair],
     radius: &[f64],
     inv_mass: &[f64],
     species: &[u16],
     cluster: &[u32],
-) -> Vec<PairConstants> {
-    pairs
-        .iter()
-        .map(|pair| {
-            let (p, i) = (pair.p as usize, pair.i as usize);
-            let (rp, ri) = (radius[p], radius[i]);
-            let inv = inv_mass[p] + inv_mass[i];
-            PairConstants {
-                radius: [rp, ri],
-                r_eff: rp * ri / (rp + ri),
-                m_eff: if inv == 0.0 { 0.0 } else { 1.0 / inv },
-                class: PairClass {
-                    species_p: species[p],
-                    species_i: species[i],
-                    same_cluster: cluster[p] == cluster[i] && cluster[p] != NO_CLUSTER,
-                },
-                image: image_index(pair.image) as u8,
-            }
-        })
-        .collect()
+    out: &mut Vec<PairConstants>,
+) {
+    out.clear();
+    out.extend(pairs.iter().map(|pair| {
+        let (p, i) = (pair.p as usize, pair.i as usize);
+        let (rp, ri) = (radius[p], radius[i]);
+        let inv = inv_mass[p] + inv_mass[i];
+        PairConstants {
+            radius: [rp, ri],
+            r_eff: rp * ri / (rp + ri),
+            m_eff: if inv == 0.0 { 0.0 } else { 1.0 / inv },
+            class: PairClass {
+                species_p: species[p],
+                species_i: species[i],
+                same_cluster: cluster[p] == cluster[i] && cluster[p] != NO_CLUSTER,
+            },
+            image: image_index(pair.image) as u8,
+        }
+    }));
 }
 
 /// Read-only particle data the pair kernel needs.
@@ -183,9 +182,11 @@ pub(crate) struct Incidence {
 }
 
 impl Incidence {
-    /// The incidence of `pairs` over `n` particles.
-    pub(crate) fn new(pairs: &[Pair], n: usize) -> Self {
-        let mut start = vec![0u32; n + 1];
+    /// Becomes the incidence of `pairs` over `n` particles, reusing its buffers.
+    pub(crate) fn rebuild(&mut self, pairs: &[Pair], n: usize) {
+        let start = &mut self.start;
+        start.clear();
+        start.resize(n + 1, 0);
         for pair in pairs {
             start[pair.p as usize + 1] += 1;
             start[pair.i as usize + 1] += 1;
@@ -193,15 +194,17 @@ impl Incidence {
         for k in 0..n {
             start[k + 1] += start[k];
         }
-        let mut fill = start.clone();
-        let mut entries = vec![0u32; start[n] as usize];
-        for (k, pair) in pairs.iter().enumerate() {
-            for (particle, role) in [(pair.p as usize, 0u32), (pair.i as usize, 1u32)] {
-                entries[fill[particle] as usize] = (k as u32) << 1 | role;
-                fill[particle] += 1;
+        self.entries.clear();
+        self.entries.resize(start[n] as usize, 0);
+        // Fill each particle's range from its end, walking the pairs backwards,
+        // so that the entries end up in increasing pair order.
+        let mut end: Vec<u32> = start[1..].to_vec();
+        for (k, pair) in pairs.iter().enumerate().rev() {
+            for (particle, role) in [(pair.i as usize, 1u32), (pair.p as usize, 0u32)] {
+                end[particle] -= 1;
+                self.entries[end[particle] as usize] = (k as u32) << 1 | role;
             }
         }
-        Self { start, entries }
     }
 
     /// Sum of the contact forces and torques on `particle`, in the order of

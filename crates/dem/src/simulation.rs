@@ -10,7 +10,7 @@ use crate::forces::{
     pair_force,
 };
 use crate::law::ContactModel;
-use crate::neighbour::{NeighbourList, carry_over};
+use crate::neighbour::{NeighbourList, Scratch, carry_over};
 use crate::parallel::{PAIR_CHUNK, PARTICLE_CHUNK, map_chunks};
 use crate::particles::Particles;
 use crate::settings::Settings;
@@ -49,6 +49,10 @@ pub struct Simulation<L = ContactLaws> {
     inv_inertia: Vec<f64>,
     /// Particles were edited: refresh derived data and rebuild the list.
     stale: bool,
+    /// Buffers reused by list rebuilds.
+    scratch: Scratch,
+    /// The pair results' second buffer, reused by list rebuilds.
+    spare_outputs: Vec<PairOutput>,
 }
 
 /// An affine remap x_a ← c_a + (x_a − c_a) f_a of the axes with `f_a ≠ 1`.
@@ -132,6 +136,8 @@ impl<L: ContactModel> Simulation<L> {
             inv_mass: Vec::new(),
             inv_inertia: Vec::new(),
             stale: false,
+            scratch: Scratch::default(),
+            spare_outputs: Vec::new(),
             state,
         };
         sim.refresh_derived();
@@ -537,18 +543,21 @@ impl<L: ContactModel> Simulation<L> {
     /// Rebuilds the neighbour list (keeping histories) and its incidence.
     fn rebuild(&mut self) -> Result<(), DemError> {
         let p = &mut self.state.particles;
-        let old_pairs = self.state.neighbours.rebuild(
+        self.state.neighbours.rebuild(
             &mut p.position,
             &p.radius,
             &self.state.domain,
             self.state.settings.skin,
             self.pool.as_ref(),
+            &mut self.scratch,
         )?;
-        self.state.outputs = carry_over(
-            &old_pairs,
+        carry_over(
+            &self.scratch.old_pairs,
             &self.state.outputs,
             self.state.neighbours.pairs(),
+            &mut self.spare_outputs,
         );
+        std::mem::swap(&mut self.state.outputs, &mut self.spare_outputs);
         self.refresh_pair_data();
         self.stale = false;
         Ok(())
@@ -558,8 +567,15 @@ impl<L: ContactModel> Simulation<L> {
     fn refresh_pair_data(&mut self) {
         let p = &self.state.particles;
         let pairs = self.state.neighbours.pairs();
-        self.incidence = Incidence::new(pairs, p.len());
-        self.constants = pair_constants(pairs, &p.radius, &self.inv_mass, &p.species, &p.cluster);
+        self.incidence.rebuild(pairs, p.len());
+        pair_constants(
+            pairs,
+            &p.radius,
+            &self.inv_mass,
+            &p.species,
+            &p.cluster,
+            &mut self.constants,
+        );
     }
 
     /// Inverse masses and inertias (0 for fixed particles).

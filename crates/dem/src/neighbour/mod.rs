@@ -25,6 +25,16 @@ pub struct Pair {
     pub image: [i8; 3],
 }
 
+/// Buffers a rebuild writes into, kept between rebuilds so that the large
+/// per-pair arrays are reused instead of reallocated (fragmentation of the
+/// heap otherwise grows the resident memory with every rebuild).
+#[derive(Debug, Default)]
+pub(crate) struct Scratch {
+    /// After a rebuild: the pairs of the previous list.
+    pub old_pairs: Vec<Pair>,
+    history: Vec<ContactHistory>,
+}
+
 /// The half neighbour list and the contact histories of its pairs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct NeighbourList {
@@ -82,8 +92,8 @@ impl NeighbourList {
     }
 
     /// Rebuilds the list for the current positions (wrapped into the box
-    /// first), keeping the history of every pair that stays listed; returns
-    /// the old pairs so that the caller can carry its own per-pair data over.
+    /// first), keeping the history of every pair that stays listed; leaves
+    /// the old pairs in `scratch.old_pairs` for the caller's per-pair data.
     pub(crate) fn rebuild(
         &mut self,
         position: &mut [Vec3],
@@ -91,7 +101,8 @@ impl NeighbourList {
         domain: &Domain,
         skin: f64,
         pool: Option<&rayon::ThreadPool>,
-    ) -> Result<Vec<Pair>, DemError> {
+        scratch: &mut Scratch,
+    ) -> Result<(), DemError> {
         let n = position.len();
         let max_radius = radius.iter().copied().fold(0.0, f64::max);
         let (lower, extent, lengths) = match domain {
@@ -120,9 +131,9 @@ impl NeighbourList {
                 )
             }
         };
-        let mut new_pairs = if n == 0 {
-            Vec::new()
-        } else {
+        let new_pairs = &mut scratch.old_pairs;
+        new_pairs.clear();
+        if n > 0 {
             let cell = grid::choose_cell_size(radius, skin, extent);
             let grid = Grid::build(position, lower, extent, cell, lengths.is_some());
             // One list per block of particles: few allocations, little slack.
@@ -134,23 +145,24 @@ impl NeighbourList {
                 }
                 found
             });
-            lists.concat()
-        };
+            lists.iter().for_each(|l| new_pairs.extend_from_slice(l));
+        }
         new_pairs.sort_unstable();
-        self.history = carry_over(&self.pairs, &self.history, &new_pairs);
-        let old_pairs = std::mem::replace(&mut self.pairs, new_pairs);
-        self.reference = match lengths {
-            Some(l) => position
-                .iter()
-                .map(|x| (x - lower).component_div(&l))
-                .collect(),
-            None => position.to_vec(),
-        };
+        carry_over(&self.pairs, &self.history, new_pairs, &mut scratch.history);
+        std::mem::swap(&mut self.history, &mut scratch.history);
+        std::mem::swap(&mut self.pairs, new_pairs);
+        self.reference.clear();
+        match lengths {
+            Some(l) => self
+                .reference
+                .extend(position.iter().map(|x| (x - lower).component_div(&l))),
+            None => self.reference.extend_from_slice(position),
+        }
         self.build_lengths = lengths.unwrap_or(Vec3::repeat(1.0));
         self.skin = skin;
         self.max_radius = max_radius;
         self.builds += 1;
-        Ok(old_pairs)
+        Ok(())
     }
 }
 
@@ -193,13 +205,15 @@ fn search_partners(
     });
 }
 
-/// Per-pair values for `new` pairs: the old value where the pair was listed before, else the default.
+/// Per-pair values for `new` pairs into `out`: the old value where the pair
+/// was listed before, else the default.
 pub(crate) fn carry_over<T: Copy + Default>(
     old: &[Pair],
     old_values: &[T],
     new: &[Pair],
-) -> Vec<T> {
-    let mut out = Vec::with_capacity(new.len());
+    out: &mut Vec<T>,
+) {
+    out.clear();
     let mut k = 0;
     for pair in new {
         while k < old.len() && (old[k].p, old[k].i) < (pair.p, pair.i) {
@@ -208,7 +222,6 @@ pub(crate) fn carry_over<T: Copy + Default>(
         let kept = k < old.len() && (old[k].p, old[k].i) == (pair.p, pair.i);
         out.push(if kept { old_values[k] } else { T::default() });
     }
-    out
 }
 
 /// Component-wise minimum and maximum of the positions.
