@@ -1,7 +1,7 @@
 //! Terminal progress of a campaign: one bar per iteration (jobs done,
 //! running, queued, ETA), and the ESS and posterior as each iteration closes.
 
-use crate::campaign::{Client, format_seconds, posterior_text};
+use crate::campaign::{Client, format_seconds, posterior_text, status_line};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use smectite_api::{CampaignStatus, CampaignView};
 use std::time::Duration;
@@ -18,6 +18,7 @@ pub async fn follow(client: &Client, id: i64) -> anyhow::Result<CampaignView> {
     .expect("a valid template")
     .progress_chars("=> ");
     let mut current: Option<(i64, ProgressBar)> = None;
+    let mut last_state = None;
     let mut reported = client
         .iterations(id)
         .await?
@@ -56,13 +57,20 @@ pub async fn follow(client: &Client, id: i64) -> anyhow::Result<CampaignView> {
                 j.leased, j.queued
             ));
         }
+        // Without a terminal the bars are hidden: plain lines say it instead.
+        let say = |text: &str| bars.suspend(|| eprintln!("{text}"));
+        let state = (view.iteration, view.jobs.done + view.jobs.failed);
+        if bars.is_hidden() && last_state != Some(state) {
+            say(&status_line(&view));
+            last_state = Some(state);
+        }
         let iterations = client.iterations(id).await?;
         for it in iterations
             .iter()
             .filter_map(|i| i.posterior.as_ref())
             .skip(reported)
         {
-            bars.println(posterior_text(it).trim_end())?;
+            say(posterior_text(it).trim_end());
             reported += 1;
         }
         if view.status != CampaignStatus::Running {

@@ -214,16 +214,20 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     root.present().map_err(plot_error)
 }
 
-/// A parameter as plotted: log10 for log-scale parameters.
-fn axis(data: &CampaignData, j: usize) -> (String, Box<dyn Fn(f64) -> f64>, (f64, f64)) {
+/// A parameter as plotted (log10 for log-scale parameters): its axis name and range.
+fn axis(data: &CampaignData, j: usize) -> (String, (f64, f64)) {
     let p = &data.campaign.spec.parameters[j];
     match p.scale {
-        Scale::Log => (
-            format!("log10 {}", p.name),
-            Box::new(f64::log10),
-            (p.lo.log10(), p.hi.log10()),
-        ),
-        Scale::Linear => (p.name.clone(), Box::new(|v| v), (p.lo, p.hi)),
+        Scale::Log => (format!("log10 {}", p.name), (p.lo.log10(), p.hi.log10())),
+        Scale::Linear => (p.name.clone(), (p.lo, p.hi)),
+    }
+}
+
+/// A value of parameter `j` on its axis.
+fn on_axis(data: &CampaignData, j: usize, v: f64) -> f64 {
+    match data.campaign.spec.parameters[j].scale {
+        Scale::Log => v.log10(),
+        Scale::Linear => v,
     }
 }
 
@@ -260,13 +264,9 @@ fn samples(data: &CampaignData, iteration: usize, path: &Path) -> anyhow::Result
     let mut order: Vec<usize> = (0..it.samples.len()).collect();
     order.sort_by(|a, b| weights[*a].total_cmp(&weights[*b]));
     for (area, &(a, b)) in root.split_evenly((rows, cols)).iter().zip(&pairs) {
-        let (xname, fx, xr) = axis(data, a);
-        let (yname, fy, yr) = if a == b {
-            (
-                "weight".to_string(),
-                Box::new(|v| v) as Box<dyn Fn(f64) -> f64>,
-                (0.0, wmax * 1.05),
-            )
+        let (xname, xr) = axis(data, a);
+        let (yname, yr) = if a == b {
+            ("weight".to_string(), (0.0, wmax * 1.05))
         } else {
             axis(data, b)
         };
@@ -286,11 +286,11 @@ fn samples(data: &CampaignData, iteration: usize, path: &Path) -> anyhow::Result
             .map_err(plot_error)?;
         let dots = order.iter().filter_map(|&i| {
             let s = &it.samples[i];
-            let x = fx(*s.parameters.get(&params[a].name)?);
+            let x = on_axis(data, a, *s.parameters.get(&params[a].name)?);
             let y = if a == b {
                 weights[i]
             } else {
-                fy(*s.parameters.get(&params[b].name)?)
+                on_axis(data, b, *s.parameters.get(&params[b].name)?)
             };
             Some(Circle::new(
                 (x, y),
