@@ -4,6 +4,7 @@
 //!
 //! `cargo run --release -p smectite-coordinator --example lease_throughput [JOBS] [WORKERS]`
 
+use axum::Router;
 use axum::body::Body;
 use axum::http::{Request, header};
 use http_body_util::BodyExt;
@@ -12,13 +13,13 @@ use smectite_coordinator::{Coordinator, ServeConfig};
 use std::time::Instant;
 use tower::ServiceExt;
 
-async fn call(c: &Coordinator, uri: &str, token: &str, body: Value) -> Value {
+async fn call(app: &Router, uri: &str, token: &str, body: Value) -> Value {
     let req = Request::post(uri)
         .header(header::AUTHORIZATION, format!("Bearer {token}"))
         .header(header::CONTENT_TYPE, "application/json")
         .body(Body::from(body.to_string()))
         .unwrap();
-    let resp = c.router().oneshot(req).await.unwrap();
+    let resp = app.clone().oneshot(req).await.unwrap();
     serde_json::from_slice(&resp.into_body().collect().await.unwrap().to_bytes()).unwrap()
 }
 
@@ -35,18 +36,20 @@ async fn main() {
     config.user_token = Some("u".into());
     config.worker_token = Some("w".into());
     let c = Coordinator::open(&config).await.unwrap();
+    // Built once, as `serve` does: building it assembles the OpenAPI document.
+    let app = c.router();
     let campaign = json!({
         "name": "bench", "model": {"kind": "command", "program": "true", "x_column": "x", "y_column": "y"},
         "parameters": [{"name": "a", "lo": 0.0, "hi": 1.0}],
         "target": {"x": [1.0, 2.0], "y": [1.0, 2.0]},
         "filter": {"samples_per_iteration": jobs, "max_iterations": 1}, "seed": 1
     });
-    let created = call(&c, "/api/v1/campaigns", "u", campaign).await;
+    let created = call(&app, "/api/v1/campaigns", "u", campaign).await;
     assert!(created["id"].is_number(), "{created}");
     let start = Instant::now();
     let mut tasks = Vec::new();
     for i in 0..workers {
-        let c = c.clone();
+        let c = app.clone();
         tasks.push(tokio::spawn(async move {
             let reg = call(&c, "/api/v1/workers", "w", json!({"name": format!("w{i}"), "host": "h", "slots": 1})).await;
             let w = reg["worker_id"].as_i64().unwrap();

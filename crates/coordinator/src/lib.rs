@@ -69,7 +69,8 @@ impl Coordinator {
         })
     }
 
-    /// The HTTP API (every route, with authentication and limits).
+    /// The HTTP API (every route, with authentication and limits). Building
+    /// it assembles the OpenAPI document: build once and clone.
     pub fn router(&self) -> axum::Router {
         routes::router(self.state.clone(), self.body_limit_bytes)
     }
