@@ -103,6 +103,15 @@ fn default_lease_seconds() -> f64 {
     300.0
 }
 
+/// `POST /api/v1/campaigns/{id}/extend`: more iterations for a stopped
+/// campaign, proposed from its stored posterior.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExtendCampaign {
+    /// Iterations to add (at least 1).
+    pub iterations: u32,
+}
+
 /// Where a campaign stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]

@@ -21,6 +21,21 @@ pub(crate) fn plan_start(spec: &CreateCampaign) -> Result<(String, Vec<NewJob>),
     ))
 }
 
+/// The state and jobs that extend a stopped campaign by `iterations`.
+pub(crate) fn plan_extend(
+    spec: &CreateCampaign,
+    final_state_json: &str,
+    next_iteration: i64,
+    iterations: u32,
+) -> Result<(String, Vec<NewJob>), String> {
+    let state: FilterState = serde_json::from_str(final_state_json)
+        .map_err(|e| format!("stored filter state unreadable: {e}"))?;
+    let (state, proposals) =
+        smectite_calib::extend(&state, iterations as usize).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string(&state).map_err(|e| e.to_string())?;
+    Ok((json, jobs_for(spec, next_iteration, &proposals)))
+}
+
 /// One job per proposal: free values by parameter order merged with the
 /// fixed ones, and the derived seed.
 fn jobs_for(spec: &CreateCampaign, iteration: i64, proposals: &[Vec<f64>]) -> Vec<NewJob> {

@@ -375,4 +375,15 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
     assert!(its.iter().all(|it| it["posterior"].is_object()));
     let (_, m) = call(&c, "GET", "/metrics", None, None).await;
     assert!(m.as_str().unwrap().contains("smectite_results_total 8\n"));
+
+    // A stopped campaign extends from its stored posterior; a running one does not.
+    let uri = format!("/api/v1/campaigns/{id}/extend");
+    let (s, v) = call(&c, "POST", &uri, Some(USER), Some(json!({"iterations": 1}))).await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(
+        (&v["status"], &v["iteration"], &v["jobs"]["queued"]),
+        (&json!("running"), &json!(2), &json!(4))
+    );
+    let (s, _) = call(&c, "POST", &uri, Some(USER), Some(json!({"iterations": 1}))).await;
+    assert_eq!(s, StatusCode::CONFLICT);
 }

@@ -18,6 +18,7 @@ const CONTRACT: &[(&str, &str)] = &[
     ("get", "/api/v1/campaigns/{id}"),
     ("post", "/api/v1/campaigns/{id}/cancel"),
     ("post", "/api/v1/campaigns/{id}/resume"),
+    ("post", "/api/v1/campaigns/{id}/extend"),
     ("get", "/api/v1/campaigns/{id}/iterations"),
     ("get", "/api/v1/campaigns/{id}/iterations/{n}/samples"),
     ("get", "/api/v1/campaigns/{id}/posterior"),

@@ -191,6 +191,59 @@ impl Store {
         Ok(true)
     }
 
+    /// Reopens a converged or finished campaign: `propose` gets the spec,
+    /// the final filter state and the new iteration's number, and returns the next state (JSON) and jobs,
+    /// which become a new iteration, in one transaction.
+    pub async fn extend_campaign<F>(
+        &self,
+        campaign_id: i64,
+        now: f64,
+        propose: F,
+    ) -> Result<(), StoreError>
+    where
+        F: FnOnce(&CreateCampaign, &str, i64) -> Result<(String, Vec<NewJob>), String>,
+    {
+        let mut tx = self.writer.begin().await?;
+        let status = status_of(&mut tx, campaign_id).await?;
+        if !matches!(status, CampaignStatus::Converged | CampaignStatus::Finished) {
+            return Err(StoreError::Conflict(format!(
+                "campaign {campaign_id} is {}; only a converged or finished campaign can be extended",
+                status.as_str()
+            )));
+        }
+        let (iteration, spec_json): (i64, String) =
+            sqlx::query_as("SELECT iteration, spec_json FROM campaigns WHERE id = ?")
+                .bind(campaign_id)
+                .fetch_one(&mut *tx)
+                .await?;
+        let final_state: Option<String> = sqlx::query_scalar(
+            "SELECT final_state_json FROM iterations WHERE campaign_id = ? AND iteration = ?",
+        )
+        .bind(campaign_id)
+        .bind(iteration)
+        .fetch_one(&mut *tx)
+        .await?;
+        let final_state = final_state.ok_or_else(|| {
+            StoreError::Conflict(format!(
+                "campaign {campaign_id} has no final filter state to extend"
+            ))
+        })?;
+        let spec: CreateCampaign = serde_json::from_str(&spec_json)?;
+        let (state_json, jobs) =
+            propose(&spec, &final_state, iteration + 1).map_err(StoreError::Conflict)?;
+        insert_iteration(&mut tx, campaign_id, iteration + 1, &state_json, &jobs, now).await?;
+        sqlx::query(
+            "UPDATE campaigns SET iteration = ?, status = 'running', stop_reason = NULL, updated_at = ? WHERE id = ?",
+        )
+        .bind(iteration + 1)
+        .bind(now)
+        .bind(campaign_id)
+        .execute(&mut *tx)
+        .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
     /// A campaign's iterations, in order.
     pub async fn iterations(&self, campaign_id: i64) -> Result<Vec<IterationRow>, StoreError> {
         let rows = sqlx::query(

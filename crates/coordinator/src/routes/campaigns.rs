@@ -85,6 +85,28 @@ pub(crate) async fn resume(
     Ok(axum::Json(view(&s, load(&s, id).await?).await?))
 }
 
+/// Add iterations to a converged or finished campaign, proposed from its
+/// stored posterior.
+#[utoipa::path(post, path = "/api/v1/campaigns/{id}/extend", tag = "campaigns", request_body = ExtendCampaign,
+    params(("id" = i64, Path, description = "the campaign")), security(("bearer" = [])),
+    responses((status = 200, body = CampaignView), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "not stopped"), (status = 422, body = ErrorBody)))]
+pub(crate) async fn extend(
+    State(s): State<AppState>,
+    Path(id): Path<i64>,
+    Json(r): Json<ExtendCampaign>,
+) -> Result<axum::Json<CampaignView>, ApiError> {
+    if r.iterations == 0 {
+        return Err(ApiError::invalid("iterations: expected at least 1"));
+    }
+    s.store
+        .extend_campaign(id, s.clock.now(), |spec, state, next| {
+            scheduler::plan_extend(spec, state, next, r.iterations)
+        })
+        .await?;
+    Ok(axum::Json(view(&s, load(&s, id).await?).await?))
+}
+
 pub(crate) async fn load(s: &AppState, id: i64) -> Result<CampaignRow, ApiError> {
     s.store
         .campaign(id)

@@ -27,6 +27,7 @@ pub(crate) fn split(state: AppState) -> (Router, OpenApi) {
         .routes(routes!(campaigns::get))
         .routes(routes!(campaigns::cancel))
         .routes(routes!(campaigns::resume))
+        .routes(routes!(campaigns::extend))
         .routes(routes!(reads::iterations))
         .routes(routes!(reads::samples))
         .routes(routes!(reads::posterior))
