@@ -334,3 +334,126 @@ fn bad_requests_get_a_4xx_naming_the_problem_and_the_server_keeps_serving() {
         "the coordinator is still up"
     );
 }
+
+#[test]
+fn heartbeats_keep_a_run_longer_than_its_lease_and_finish_policy_completes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let api = server.api();
+    // 3 s runs under a 1 s lease: only the heartbeats (every lease/3) keep them.
+    let spec = line_campaign(dir.path(), 2, 1, 3.0, 1.0);
+    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let finish = WorkerOpts {
+        on_sigterm: "finish",
+        ..WorkerOpts::default()
+    };
+    let mut worker = Worker::start(&server.url(), dir.path(), "w", &finish);
+    wait_for("both jobs leased", Duration::from_secs(20), || {
+        let c = api.get(&format!("/api/v1/campaigns/{id}"));
+        (c["jobs"]["leased"].as_u64() == Some(2)).then_some(())
+    });
+    let summary = worker.terminate(Duration::from_secs(30));
+    assert_eq!(summary["completed"].as_u64(), Some(2), "{summary}");
+    let campaign = wait_finished(&api, id, Duration::from_secs(20));
+    assert_one_result_per_job(&api, &campaign, 2);
+    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
+    for s in samples.as_array().unwrap() {
+        assert_eq!(
+            s["lease_expiries"].as_u64(),
+            Some(0),
+            "the lease never lapsed: {s}"
+        );
+    }
+}
+
+#[test]
+fn failing_runs_are_reported_with_stderr_and_the_campaign_goes_on_without_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let api = server.api();
+    let mut spec = line_campaign(dir.path(), 12, 2, 0.0, 30.0);
+    spec["model"] = sleepy_line_model(dir.path(), 0.0, Some(0.15));
+    spec["max_attempts"] = serde_json::json!(2);
+    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
+    let campaign = wait_finished(&api, id, Duration::from_secs(60));
+    assert!(
+        matches!(campaign["status"].as_str(), Some("finished" | "converged")),
+        "{campaign}"
+    );
+    // The filter saw the failed runs as missing and still replays exactly.
+    check_replay(&api, id, &spec);
+
+    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
+    let mut failed = 0;
+    for s in samples.as_array().unwrap() {
+        let k = s["parameters"]["k"].as_f64().unwrap();
+        if k > 0.15 {
+            failed += 1;
+            assert_eq!(s["state"], "failed", "{s}");
+            assert_eq!(
+                s["failures"].as_u64(),
+                Some(2),
+                "retried up to max_attempts: {s}"
+            );
+            let error = s["last_error"].as_str().unwrap();
+            assert!(
+                error.contains("exit status: 3") && error.contains("is above"),
+                "{error}"
+            );
+        } else {
+            assert_eq!(s["state"], "done", "{s}");
+        }
+    }
+    assert!(
+        failed > 0,
+        "the uniform first design has samples above 0.15 of [0, 0.2]"
+    );
+    let summary = worker.terminate(Duration::from_secs(20));
+    assert_eq!(summary["failed"].as_u64(), Some(2 * failed), "{summary}");
+}
+
+#[test]
+fn a_worker_stops_taking_work_at_its_maximum_run_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let mut worker = smectite();
+    worker
+        .args([
+            "worker",
+            "--coordinator",
+            &server.url(),
+            "--max-run-time",
+            "1",
+        ])
+        .args(["--poll-interval", "0.1"])
+        .env("SMECTITE_WORKER_TOKEN", WORKER_TOKEN);
+    let out = worker.output().expect("run the worker");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: Value = serde_json::from_slice(&out.stdout).expect("summary");
+    assert_eq!(summary["stop"], "max_run_time");
+}
+
+/// The worker expands `{{`/`}}` to literal braces and fills `{threads}`
+/// (crates/worker/src/model/command/template.rs), so an awk or JSON argument
+/// can be passed inline; the coordinator's submit-time check must accept what
+/// the worker runs.
+#[test]
+#[ignore = "coordinator bug: its placeholder check rejects {{ }} escapes and {threads}"]
+fn command_templates_with_escaped_braces_and_threads_are_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let mut spec = line_campaign(dir.path(), 4, 1, 0.0, 30.0);
+    spec["model"]["args"] = json!([
+        "{k}",
+        "{out}",
+        "--threads={threads}",
+        "--config={{\"k\": {k}}}"
+    ]);
+    let (status, body) = server.api().post_raw("/api/v1/campaigns", spec.to_string());
+    assert_eq!(status, 201, "{body}");
+}

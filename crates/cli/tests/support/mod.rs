@@ -324,15 +324,19 @@ pub fn synthetic_campaign(
 
 /// A `command` model: a script (written into `dir`) that sleeps `sleep_s`,
 /// then writes the line e = 1 - k ln(sigma / 1e5) at three stresses: a
-/// one-parameter model whose best k is known from the target.
-pub fn sleepy_line_model(dir: &Path, sleep_s: f64) -> Value {
+/// one-parameter model whose best k is known from the target. With
+/// `fail_above`, a k above it makes the script print why on stderr and exit 3.
+pub fn sleepy_line_model(dir: &Path, sleep_s: f64, fail_above: Option<f64>) -> Value {
     use std::os::unix::fs::PermissionsExt;
-    let script = dir.join("line-model.sh");
+    let limit = fail_above.unwrap_or(f64::MAX);
     let body = format!(
         "#!/bin/sh\n# usage: line-model.sh K OUT\nsleep {sleep_s}\n\
-         awk -v k=\"$1\" 'BEGIN {{ print \"sigma_zz_pa,e\"; \
+         awk -v k=\"$1\" 'BEGIN {{ \
+         if (k > {limit:e}) {{ print \"k = \" k \" is above {limit:e}\" > \"/dev/stderr\"; exit 3 }} \
+         print \"sigma_zz_pa,e\"; \
          for (i = 1; i <= 3; i++) {{ s = 1e5 * 2 ^ i; print s \",\" 1 - k * log(s / 1e5) }} }}' > \"$2\"\n"
     );
+    let script = dir.join(format!("line-model-{}.sh", limit.to_bits()));
     std::fs::write(&script, body).expect("write the model script");
     std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
     json!({
@@ -357,7 +361,7 @@ pub fn line_campaign(
     let y: Vec<f64> = x.iter().map(|s| 1.0 - 0.05 * (s / 1e5).ln()).collect();
     json!({
         "name": "line",
-        "model": sleepy_line_model(dir, sleep_s),
+        "model": sleepy_line_model(dir, sleep_s, None),
         "parameters": [{"name": "k", "lo": 0.0, "hi": 0.2}],
         "target": {"x": x, "y": y},
         "filter": {"samples_per_iteration": samples, "max_iterations": iterations},
