@@ -179,7 +179,7 @@ pub async fn run(
                     worker_id = register(&config, &client, &mut backoff).await?;
                     env = Arc::new(JobEnv {
                         worker_id,
-                        ..clone_env(&env)
+                        ..(*env).clone()
                     });
                 }
                 Err(e) if e.is_retryable() => {
@@ -243,16 +243,4 @@ pub async fn run(
     summary.worker_id = worker_id;
     tracing::info!("worker stopped: {summary:?}");
     Ok(summary)
-}
-
-fn clone_env(env: &JobEnv) -> JobEnv {
-    JobEnv {
-        client: env.client.clone(),
-        worker_id: env.worker_id,
-        threads: env.threads,
-        heartbeat_fraction: env.heartbeat_fraction,
-        report_patience: env.report_patience,
-        shutdown_grace: env.shutdown_grace,
-        backoff: env.backoff,
-    }
 }

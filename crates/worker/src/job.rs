@@ -17,7 +17,7 @@ use crate::retry::with_patience;
 const MIN_HEARTBEAT: Duration = Duration::from_millis(50);
 
 /// What the worker's job tasks share.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct JobEnv {
     /// The coordinator.
     pub client: Client,
