@@ -22,7 +22,10 @@ pub struct Embedded {
     /// The user-scope token.
     pub user_token: String,
     worker_token: String,
-    stop: watch::Sender<bool>,
+    /// Stops the server; sent only once the workers have handed back their leases.
+    stop_server: watch::Sender<bool>,
+    /// Stops the workers.
+    stop_workers: watch::Sender<bool>,
     server: JoinHandle<std::io::Result<()>>,
     workers: Vec<JoinHandle<Result<smectite_worker::RunSummary, smectite_worker::WorkerError>>>,
 }
@@ -59,13 +62,14 @@ impl Embedded {
             .await
             .context("binding a loopback port")?;
         let url = format!("http://{}", listener.local_addr()?);
-        let (stop, rx) = watch::channel(false);
+        let (stop_server, rx) = watch::channel(false);
         let server = tokio::spawn(serve(coordinator, listener, stopped(rx)));
         Ok(Self {
             url,
             user_token,
             worker_token,
-            stop,
+            stop_server,
+            stop_workers: watch::channel(false).0,
             server,
             workers: Vec::new(),
         })
@@ -85,13 +89,13 @@ impl Embedded {
         config.on_shutdown = ShutdownPolicy::Release;
         self.workers.push(tokio::spawn(smectite_worker::run(
             config,
-            stopped(self.stop.subscribe()),
+            stopped(self.stop_workers.subscribe()),
         )));
     }
 
     /// Stops the workers (their leases go back to the queue), then the server.
     pub async fn shutdown(self) -> anyhow::Result<()> {
-        let _ = self.stop.send(true);
+        let _ = self.stop_workers.send(true);
         for w in self.workers {
             match w.await {
                 Ok(Ok(_)) => {}
@@ -99,6 +103,7 @@ impl Embedded {
                 Err(e) => tracing::warn!("local worker task: {e}"),
             }
         }
+        let _ = self.stop_server.send(true);
         self.server
             .await
             .context("the coordinator task")?
