@@ -146,13 +146,21 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
                     "model.x_column, model.y_column: expected column names",
                 ));
             }
+            if let Some(clash) = RESERVED.iter().find(|r| known.contains(*r)) {
+                return Err(ApiError::invalid(format!(
+                    "parameters: {clash:?} clashes with a reserved placeholder {RESERVED:?}; rename it"
+                )));
+            }
             for (i, arg) in args.iter().enumerate() {
-                for name in placeholders(arg) {
-                    if name != "seed" && name != "out" && !known.contains(name) {
-                        return Err(ApiError::invalid(format!(
-                            "model.args[{i}]: unknown placeholder {{{name}}}; expected a parameter name, {{seed}} or {{out}}"
-                        )));
-                    }
+                let names = placeholders(arg)
+                    .map_err(|e| ApiError::invalid(format!("model.args[{i}] ({arg:?}): {e}")))?;
+                if let Some(name) = names
+                    .iter()
+                    .find(|n| !RESERVED.contains(&n.as_str()) && !known.contains(n.as_str()))
+                {
+                    return Err(ApiError::invalid(format!(
+                        "model.args[{i}]: unknown placeholder {{{name}}}; expected a parameter name or one of {RESERVED:?}"
+                    )));
                 }
             }
         }
@@ -187,11 +195,39 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
     Ok(())
 }
 
-/// The `{name}` placeholders of an argument template.
-fn placeholders(arg: &str) -> impl Iterator<Item = &str> {
-    arg.split('{')
-        .skip(1)
-        .filter_map(|rest| rest.split_once('}').map(|(name, _)| name))
+/// Placeholders every command template may use besides parameter names.
+const RESERVED: [&str; 3] = ["seed", "out", "threads"];
+
+/// The `{name}` placeholders of an argument template, with the worker's
+/// syntax: `{{` and `}}` are literal braces, any other lone brace is an error.
+fn placeholders(arg: &str) -> Result<Vec<String>, String> {
+    let unbalanced = || "unbalanced brace; write {{ or }} for a literal brace".to_string();
+    let mut names = Vec::new();
+    let mut chars = arg.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '{' if chars.peek() == Some(&'{') => {
+                chars.next();
+            }
+            '}' if chars.peek() == Some(&'}') => {
+                chars.next();
+            }
+            '}' => return Err(unbalanced()),
+            '{' => {
+                let mut name = String::new();
+                loop {
+                    match chars.next() {
+                        Some('}') => break,
+                        Some('{') | None => return Err(unbalanced()),
+                        Some(ch) => name.push(ch),
+                    }
+                }
+                names.push(name);
+            }
+            _ => {}
+        }
+    }
+    Ok(names)
 }
 
 #[cfg(test)]
@@ -200,8 +236,14 @@ mod tests {
 
     #[test]
     fn placeholders_are_found_inside_arguments() {
-        let found: Vec<&str> = placeholders("--k1={k1},{seed}").collect();
-        assert_eq!(found, ["k1", "seed"]);
-        assert_eq!(placeholders("plain").count(), 0);
+        assert_eq!(placeholders("--k1={k1},{seed}").unwrap(), ["k1", "seed"]);
+        assert!(placeholders("plain").unwrap().is_empty());
+        assert_eq!(
+            placeholders("--config={{\"k\": {k}}}").unwrap(),
+            ["k"],
+            "doubled braces are literal"
+        );
+        assert!(placeholders("{k").is_err());
+        assert!(placeholders("k}").is_err());
     }
 }
