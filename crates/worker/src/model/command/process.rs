@@ -125,6 +125,9 @@ pub fn run(
     let started = Instant::now();
     let outcome = loop {
         match child.try_wait() {
+            Ok(Some(status)) if killed_by_shutdown(&status, cancel) => {
+                break Err(Some(ProcessError::Cancelled));
+            }
             Ok(Some(status)) => break Ok(status),
             Ok(None) => {}
             Err(_) => break Err(None),
@@ -151,6 +154,22 @@ pub fn run(
             stderr,
         }),
     }
+}
+
+/// A scheduler's SIGTERM (scancel, preemption) reaches the program and the
+/// worker at once: a run killed by a signal while the worker is shutting down
+/// was cancelled, not a failed simulation. Waits briefly for the worker's own
+/// signal handler to raise the cancellation.
+fn killed_by_shutdown(status: &ExitStatus, cancel: &CancellationToken) -> bool {
+    use std::os::unix::process::ExitStatusExt;
+    if status.signal().is_none() {
+        return false;
+    }
+    let grace = Instant::now();
+    while !cancel.is_cancelled() && grace.elapsed() < Duration::from_secs(2) {
+        thread::sleep(POLL);
+    }
+    cancel.is_cancelled()
 }
 
 #[cfg(test)]
