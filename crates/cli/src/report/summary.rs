@@ -53,22 +53,25 @@ pub struct Summary {
     pub errors: Vec<PointError>,
 }
 
-/// Void ratio at `stress` on `curve`, linear in ln σ between the first
-/// bracketing pair of points; None outside the simulated range.
+/// Void ratio at `stress` on `curve`, as the filter scores it: the points
+/// sorted by stress, linear in ln σ; None outside the simulated range.
 pub fn void_ratio_at(curve: &Curve, stress: f64) -> Option<f64> {
-    let t = stress.ln();
-    curve
+    let mut pts: Vec<(f64, f64)> = curve
         .x
-        .windows(2)
-        .zip(curve.y.windows(2))
-        .find_map(|(x, y)| {
-            let (a, b) = (
-                x[0].max(f64::MIN_POSITIVE).ln(),
-                x[1].max(f64::MIN_POSITIVE).ln(),
-            );
-            (a.min(b) <= t && t <= a.max(b) && a != b)
-                .then(|| y[0] + (y[1] - y[0]) * (t - a) / (b - a))
-        })
+        .iter()
+        .zip(&curve.y)
+        .filter(|(x, _)| **x > 0.0)
+        .map(|(x, y)| (x.ln(), *y))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let t = stress.ln();
+    let k = pts.partition_point(|p| p.0 < t);
+    let (a, b) = (pts.get(k.checked_sub(1)?)?, pts.get(k)?);
+    Some(if b.0 > a.0 {
+        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+    } else {
+        b.1
+    })
 }
 
 /// The smallest value whose cumulative weight reaches `q` (weights summing to 1).
