@@ -45,8 +45,10 @@ impl ServeArgs {
         config.user_token = self.user_token.clone();
         config.worker_token = self.worker_token.clone();
         if let Some(path) = &self.token_file {
-            let text = std::fs::read_to_string(path).with_context(|| format!("--token-file {}", path.display()))?;
-            let file: TokenFile = toml::from_str(&text).with_context(|| format!("--token-file {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--token-file {}", path.display()))?;
+            let file: TokenFile = toml::from_str(&text)
+                .with_context(|| format!("--token-file {}", path.display()))?;
             config.user_token = config.user_token.or(file.user_token);
             config.worker_token = config.worker_token.or(file.worker_token);
         }
@@ -60,7 +62,9 @@ impl ServeArgs {
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
         .init();
     let config = args.config()?;
     if config.insecure_dev {
@@ -83,7 +87,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
 
 async fn shutdown_signal() {
     use tokio::signal::unix::{SignalKind, signal};
-    let (Ok(mut term), Ok(mut int)) = (signal(SignalKind::terminate()), signal(SignalKind::interrupt())) else {
+    let (Ok(mut term), Ok(mut int)) = (
+        signal(SignalKind::terminate()),
+        signal(SignalKind::interrupt()),
+    ) else {
         tracing::error!("could not install signal handlers; stop with SIGKILL");
         return std::future::pending().await;
     };

@@ -81,7 +81,7 @@ fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
         None => p.protocol,
     };
     if args.rate_scale != 1.0 {
-        if !(args.rate_scale > 0.0) {
+        if args.rate_scale.is_nan() || args.rate_scale <= 0.0 {
             bail!(
                 "--rate-scale {}: expected a positive factor",
                 args.rate_scale

@@ -443,7 +443,6 @@ fn a_worker_stops_taking_work_at_its_maximum_run_time() {
 /// can be passed inline; the coordinator's submit-time check must accept what
 /// the worker runs.
 #[test]
-#[ignore = "coordinator bug: its placeholder check rejects {{ }} escapes and {threads}"]
 fn command_templates_with_escaped_braces_and_threads_are_accepted() {
     let dir = tempfile::tempdir().unwrap();
     let server = Server::start(dir.path(), free_port());
