@@ -7,11 +7,13 @@
 mod campaigns;
 mod model;
 mod reads;
+mod template;
 mod workers;
 
 pub use campaigns::*;
 pub use model::*;
 pub use reads::*;
+pub use template::*;
 pub use workers::*;
 
 use serde::{Deserialize, Serialize};

@@ -3,7 +3,10 @@
 
 use crate::ApiError;
 use crate::settings::{filter_settings, parameters, target};
-use smectite_api::{CreateCampaign, ModelSpec, Scale};
+use smectite_api::{
+    CreateCampaign, ModelSpec, RESERVED_PLACEHOLDERS, Scale, TemplatePart, UnbalancedBrace,
+    parse_template,
+};
 use std::collections::BTreeSet;
 
 /// Bounds that keep one submission from exhausting the coordinator.
@@ -146,20 +149,28 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
                     "model.x_column, model.y_column: expected column names",
                 ));
             }
-            if let Some(clash) = RESERVED.iter().find(|r| known.contains(*r)) {
+            if let Some(clash) = RESERVED_PLACEHOLDERS.iter().find(|r| known.contains(*r)) {
                 return Err(ApiError::invalid(format!(
-                    "parameters: {clash:?} clashes with a reserved placeholder {RESERVED:?}; rename it"
+                    "parameters: {clash:?} clashes with a reserved placeholder {RESERVED_PLACEHOLDERS:?}; rename it"
                 )));
             }
             for (i, arg) in args.iter().enumerate() {
-                let names = placeholders(arg)
-                    .map_err(|e| ApiError::invalid(format!("model.args[{i}] ({arg:?}): {e}")))?;
-                if let Some(name) = names
-                    .iter()
-                    .find(|n| !RESERVED.contains(&n.as_str()) && !known.contains(n.as_str()))
-                {
+                let parts = parse_template(arg).map_err(|UnbalancedBrace| {
+                    ApiError::invalid(format!(
+                        "model.args[{i}] ({arg:?}): unbalanced brace; write {{{{ or }}}} for a literal brace"
+                    ))
+                })?;
+                if let Some(name) = parts.iter().find_map(|part| match part {
+                    TemplatePart::Placeholder(n)
+                        if !RESERVED_PLACEHOLDERS.contains(&n.as_str())
+                            && !known.contains(n.as_str()) =>
+                    {
+                        Some(n)
+                    }
+                    _ => None,
+                }) {
                     return Err(ApiError::invalid(format!(
-                        "model.args[{i}]: unknown placeholder {{{name}}}; expected a parameter name or one of {RESERVED:?}"
+                        "model.args[{i}]: unknown placeholder {{{name}}}; expected a parameter name or one of {RESERVED_PLACEHOLDERS:?}"
                     )));
                 }
             }
@@ -193,57 +204,4 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
         }
     }
     Ok(())
-}
-
-/// Placeholders every command template may use besides parameter names.
-const RESERVED: [&str; 3] = ["seed", "out", "threads"];
-
-/// The `{name}` placeholders of an argument template, with the worker's
-/// syntax: `{{` and `}}` are literal braces, any other lone brace is an error.
-fn placeholders(arg: &str) -> Result<Vec<String>, String> {
-    let unbalanced = || "unbalanced brace; write {{ or }} for a literal brace".to_string();
-    let mut names = Vec::new();
-    let mut chars = arg.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '{' if chars.peek() == Some(&'{') => {
-                chars.next();
-            }
-            '}' if chars.peek() == Some(&'}') => {
-                chars.next();
-            }
-            '}' => return Err(unbalanced()),
-            '{' => {
-                let mut name = String::new();
-                loop {
-                    match chars.next() {
-                        Some('}') => break,
-                        Some('{') | None => return Err(unbalanced()),
-                        Some(ch) => name.push(ch),
-                    }
-                }
-                names.push(name);
-            }
-            _ => {}
-        }
-    }
-    Ok(names)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::placeholders;
-
-    #[test]
-    fn placeholders_are_found_inside_arguments() {
-        assert_eq!(placeholders("--k1={k1},{seed}").unwrap(), ["k1", "seed"]);
-        assert!(placeholders("plain").unwrap().is_empty());
-        assert_eq!(
-            placeholders("--config={{\"k\": {k}}}").unwrap(),
-            ["k"],
-            "doubled braces are literal"
-        );
-        assert!(placeholders("{k").is_err());
-        assert!(placeholders("k}").is_err());
-    }
 }

@@ -9,6 +9,7 @@
 
 use std::collections::BTreeMap;
 
+use smectite_api::{RESERVED_PLACEHOLDERS, TemplatePart, UnbalancedBrace, parse_template};
 use thiserror::Error;
 
 /// A problem in a template argument; names the argument and what was expected.
@@ -39,9 +40,6 @@ pub enum TemplateError {
     Reserved(String),
 }
 
-/// Reserved placeholder names, filled by the worker rather than the campaign.
-pub const RESERVED: [&str; 3] = ["seed", "out", "threads"];
-
 /// The values placeholders expand to.
 #[derive(Debug, Clone)]
 pub struct Values {
@@ -58,7 +56,7 @@ impl Values {
     ) -> Result<Self, TemplateError> {
         let mut map = BTreeMap::new();
         for (name, value) in parameters {
-            if RESERVED.contains(&name.as_str()) {
+            if RESERVED_PLACEHOLDERS.contains(&name.as_str()) {
                 return Err(TemplateError::Reserved(name.clone()));
             }
             // `{}` on f64 is Rust's shortest round-trip form: no digits lost.
@@ -80,41 +78,23 @@ impl Values {
 
     /// Expand one argument; `arg` is its index, for error messages.
     fn expand(&self, arg: usize, text: &str) -> Result<String, TemplateError> {
-        let unbalanced = || TemplateError::Unbalanced {
+        let parts = parse_template(text).map_err(|UnbalancedBrace| TemplateError::Unbalanced {
             arg,
             text: text.to_string(),
-        };
+        })?;
         let mut out = String::with_capacity(text.len());
-        let mut chars = text.chars().peekable();
-        while let Some(c) = chars.next() {
-            match c {
-                '{' if chars.peek() == Some(&'{') => {
-                    chars.next();
-                    out.push('{');
-                }
-                '}' if chars.peek() == Some(&'}') => {
-                    chars.next();
-                    out.push('}');
-                }
-                '}' => return Err(unbalanced()),
-                '{' => {
-                    let mut name = String::new();
-                    loop {
-                        match chars.next() {
-                            Some('}') => break,
-                            Some('{') | None => return Err(unbalanced()),
-                            Some(ch) => name.push(ch),
-                        }
-                    }
+        for part in parts {
+            match part {
+                TemplatePart::Literal(literal) => out.push_str(&literal),
+                TemplatePart::Placeholder(name) => {
                     let value = self.map.get(&name).ok_or_else(|| TemplateError::Unknown {
                         arg,
                         text: text.to_string(),
-                        name: name.clone(),
                         known: self.map.keys().cloned().collect::<Vec<_>>().join(", "),
+                        name,
                     })?;
                     out.push_str(value);
                 }
-                other => out.push(other),
             }
         }
         Ok(out)
