@@ -5,6 +5,8 @@
 use super::load::CampaignData;
 use super::summary::Summary;
 use anyhow::{Context, anyhow};
+use plotters::coord::combinators::LogCoord;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use smectite_api::{Curve, Scale};
 use std::path::{Path, PathBuf};
@@ -126,23 +128,7 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
             .label(format!("most probable (job {})", summary.best_job))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
     }
-    chart
-        .draw_series(
-            data_kpa
-                .iter()
-                .zip(&target.y)
-                .map(|(x, y)| Circle::new((*x, *y), 5, BLACK.filled())),
-        )
-        .map_err(plot_error)?
-        .label("measured")
-        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
+    finish_stress_plot(chart, &root, &data_kpa, &target.y, "measured")
 }
 
 fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::Result<()> {
@@ -195,15 +181,27 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
+    finish_stress_plot(chart, &root, &data_kpa, &target.y, "measured e")
+}
+
+/// The common end of the σ–e figures: the measured points, the legend, and
+/// the file written.
+fn finish_stress_plot<'a>(
+    mut chart: ChartContext<'a, SVGBackend<'a>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>,
+    root: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+    data_kpa: &[f64],
+    measured: &[f64],
+    label: &str,
+) -> anyhow::Result<()> {
     chart
         .draw_series(
             data_kpa
                 .iter()
-                .zip(&target.y)
+                .zip(measured)
                 .map(|(x, y)| Circle::new((*x, *y), 5, BLACK.filled())),
         )
         .map_err(plot_error)?
-        .label("measured e")
+        .label(label)
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
     chart
         .configure_series_labels()
