@@ -36,6 +36,11 @@ pub struct CurveRecord {
     pub inertia_number: f64,
     /// Mean number of contacts per particle.
     pub coordination: f64,
+    /// Intra-cluster penetration depth max δ0 in force at this record (the
+    /// pore-fluid chemistry; 0 for the single-porosity model, which has no
+    /// intra-cluster law). Curves written before the column existed read as 0.
+    #[serde(default)]
+    pub delta0: f64,
 }
 
 /// A whole recorded run.
@@ -47,6 +52,11 @@ pub struct Curve {
 
 /// Name of the oedometric stage, the one compared with experiments.
 pub const UNIAXIAL_STAGE: &str = "uniaxial";
+
+/// Name of a chemical-loading stage (thesis ch. 5): δ0 ramps while the stress
+/// is held. A cycle has two such stages, there and back, both with this name;
+/// the curve's `delta0` column tells them apart.
+pub const CHEMICAL_STAGE: &str = "chemical";
 
 impl Curve {
     /// The samples of one stage.
@@ -119,6 +129,7 @@ mod tests {
             ke_over_ue: 1e-6,
             inertia_number: 1e-4,
             coordination: 5.5,
+            delta0: 0.123,
         }
     }
 
@@ -146,6 +157,7 @@ mod tests {
             "ke_over_ue",
             "inertia_number",
             "coordination",
+            "delta0",
         ] {
             assert!(header.contains(&column), "missing column {column}");
         }
@@ -165,5 +177,24 @@ mod tests {
         let e = curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 150.0).unwrap();
         assert!((e - 0.95).abs() < 1e-12);
         assert_eq!(curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 400.0), None);
+    }
+
+    #[test]
+    fn csv_without_the_delta0_column_reads_with_delta0_zero() {
+        let curve = Curve {
+            records: vec![record(UNIAXIAL_STAGE, 20, 0.9, 200.0)],
+        };
+        let mut bytes = Vec::new();
+        curve.write_csv(&mut bytes).unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        // Drop the last column, as written before `delta0` existed.
+        let old: String = text
+            .lines()
+            .map(|line| format!("{}\n", &line[..line.rfind(',').unwrap()]))
+            .collect();
+        assert!(old.lines().next().unwrap().ends_with(",coordination"));
+        let back = Curve::read_csv(old.as_bytes()).unwrap();
+        assert_eq!(back.records[0].delta0, 0.0);
+        assert_eq!(back.records[0].e, 0.9);
     }
 }

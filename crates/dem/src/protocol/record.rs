@@ -10,7 +10,7 @@
 
 use super::curve::CurveRecord;
 use crate::cluster::geometry::{ClusterShape, unwrap};
-use crate::contact::ContactLaws;
+use crate::contact::{ContactLaws, NormalLaw};
 use crate::sample::assemble::Sample;
 use crate::{Simulation, Vec3};
 
@@ -37,6 +37,15 @@ fn aggregate_volumes(
         gyration += shape.gyration_volume(&sample.templates[sample.template_of[k]].shape);
     }
     (eq31, gyration)
+}
+
+/// The penetration depth max δ0 of the intra-cluster law in force (species
+/// 0, the models' only one); 0 when that law is not hysteretic (single porosity).
+pub fn intra_cluster_delta0(laws: &ContactLaws) -> f64 {
+    match laws.law(0, 0, true).normal {
+        NormalLaw::Hysteretic(law) => law.params().penetration_depth_max,
+        NormalLaw::Linear(_) => 0.0,
+    }
 }
 
 /// The record of the current step, labelled with `stage`.
@@ -68,5 +77,6 @@ pub fn record(sim: &Simulation<ContactLaws>, sample: &Sample, stage: &str) -> Cu
         ke_over_ue: m.energy_ratio,
         inertia_number: b.inertia_number,
         coordination: m.coordination_number,
+        delta0: intra_cluster_delta0(sim.laws()),
     }
 }

@@ -196,6 +196,7 @@ mod tests {
             ke_over_ue: 0.0,
             inertia_number: 0.0,
             coordination: 0.0,
+            delta0: 0.0,
         }
     }
 
