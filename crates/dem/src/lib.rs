@@ -1,6 +1,7 @@
 //! The soft-sphere DEM engine: particles, contact laws, a deforming periodic
 //! box, neighbour search, integration and measures. SI units throughout.
 
+pub mod analysis;
 pub mod cluster;
 pub mod contact;
 pub mod domain;
