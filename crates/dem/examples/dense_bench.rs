@@ -65,13 +65,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let m = sim.measures();
     let b = m.periodic.as_ref().expect("periodic box");
-    println!("final sigma_xx: {:.6e} Pa", b.contact_stress[(0, 0)]);
-    println!("final sigma_yy: {:.6e} Pa", b.contact_stress[(1, 1)]);
-    println!("final sigma_zz: {:.6e} Pa", b.contact_stress[(2, 2)]);
+    println!("final sigma_xx: {:e} Pa", b.contact_stress[(0, 0)]);
+    println!("final sigma_yy: {:e} Pa", b.contact_stress[(1, 1)]);
+    println!("final sigma_zz: {:e} Pa", b.contact_stress[(2, 2)]);
     println!(
         "final mean coordination number: {:.4}",
         m.coordination_number
     );
+    println!("final elastic energy: {:e} J", m.elastic_energy);
     println!("neighbour-list builds: {}", sim.neighbours().builds());
     println!("loop time: {seconds:.3} s");
     println!(

@@ -15,8 +15,12 @@ use serde::{Deserialize, Serialize};
 pub(crate) struct PairOutput {
     /// Force on P (−force on I) [N].
     pub force: Vec3,
-    /// Elastic energy stored in the contact [J].
-    pub elastic_energy: f64,
+    /// Signed normal force the law returned, positive when repulsive [N]:
+    /// with the history it gives the contact's elastic energy when measured.
+    /// Restart files written before it existed read as 0, so a measure taken
+    /// before their first step counts only the normal springs' energy.
+    #[serde(default)]
+    pub normal_force: f64,
     /// The pair overlapped (δ > 0).
     pub in_contact: bool,
 }
@@ -85,9 +89,25 @@ impl PairInputs<'_> {
         self.branch_through(pair, image_index(pair.image))
     }
 
-    #[inline]
+    #[inline(always)]
     fn branch_through(&self, pair: &Pair, image: usize) -> Vec3 {
         self.position[pair.p as usize] - self.position[pair.i as usize] + self.offsets[image]
+    }
+
+    /// Separation x_P − x_I, its squared length and r_P + r_I: the contact
+    /// test of [`pair_force`], shared so that a measured overlap has its bits.
+    #[inline(always)]
+    fn separation(&self, pair: &Pair, constants: &PairConstants) -> (Vec3, f64, f64) {
+        let d = self.branch_through(pair, constants.image as usize);
+        let [rp, ri] = constants.radius;
+        (d, d.norm_squared(), rp + ri)
+    }
+
+    /// Overlap δ = r_P + r_I − |x_P − x_I| of a listed pair, as [`pair_force`] computes it.
+    #[inline]
+    pub(crate) fn overlap(&self, pair: &Pair, constants: &PairConstants) -> f64 {
+        let (_, dist_sq, sum) = self.separation(pair, constants);
+        sum - dist_sq.sqrt()
     }
 }
 
@@ -115,7 +135,8 @@ fn image_index(image: [i8; 3]) -> usize {
 /// c = x_P − (r_P − δ/2) n), writing `output` and returning the torques;
 /// else clears the pair (a contact that opens is forgotten). A pair that
 /// was not in contact already holds the cleared values, so it is not written.
-#[inline]
+/// Inlined into the pair loops: most pairs are out of contact and leave early.
+#[inline(always)]
 pub(crate) fn pair_force<L: ContactModel>(
     laws: &L,
     input: &PairInputs<'_>,
@@ -125,10 +146,7 @@ pub(crate) fn pair_force<L: ContactModel>(
     output: &mut PairOutput,
 ) -> Option<PairTorques> {
     let (p, i) = (pair.p as usize, pair.i as usize);
-    let d = input.branch_through(pair, constants.image as usize);
-    let [rp, ri] = constants.radius;
-    let sum = rp + ri;
-    let dist_sq = d.norm_squared();
+    let (d, dist_sq, sum) = input.separation(pair, constants);
     if dist_sq >= sum * sum {
         if output.in_contact {
             *history = ContactHistory::default();
@@ -147,6 +165,7 @@ pub(crate) fn pair_force<L: ContactModel>(
     let distance = dist_sq.sqrt();
     let normal = d * (1.0 / distance);
     let overlap = sum - distance;
+    let [rp, ri] = constants.radius;
     let arm_p = rp - 0.5 * overlap;
     let arm_i = ri - 0.5 * overlap;
     let (wp, wi) = (input.angular_velocity[p], input.angular_velocity[i]);
@@ -166,11 +185,29 @@ pub(crate) fn pair_force<L: ContactModel>(
     let out = laws.contact_force(constants.class, &kin, history, input.dt);
     *output = PairOutput {
         force: out.force,
-        elastic_energy: out.elastic_energy,
+        normal_force: out.normal_force,
         in_contact: true,
     };
     let moment = normal.cross(&out.force);
     Some([out.torque - moment * arm_p, -out.torque - moment * arm_i])
+}
+
+/// Elastic energy of a pair at the last evaluation: the law's, from the
+/// overlap, normal force and history that [`pair_force`] left; 0 out of
+/// contact and between two fixed particles (no law acts there).
+pub(crate) fn pair_elastic_energy<L: ContactModel>(
+    laws: &L,
+    input: &PairInputs<'_>,
+    pair: &Pair,
+    constants: &PairConstants,
+    history: &ContactHistory,
+    output: &PairOutput,
+) -> f64 {
+    if !output.in_contact || constants.m_eff == 0.0 {
+        return 0.0;
+    }
+    let overlap = input.overlap(pair, constants);
+    laws.elastic_energy(constants.class, overlap, output.normal_force, history)
 }
 
 /// For each particle, the pairs it belongs to, in increasing pair order:

@@ -19,7 +19,9 @@ pub struct PairClass {
 /// overlap is positive: the engine calls them only then and forgets the
 /// history when the contact opens.
 pub trait ContactModel: Sync {
-    /// The force on P of one contact, updating its history; `dt` is the time step.
+    /// The force on P of one contact, updating its history; `dt` is the time
+    /// step. The engine does not keep the result's `elastic_energy`: it asks
+    /// [`ContactModel::elastic_energy`] when measures are taken.
     fn contact_force(
         &self,
         class: PairClass,
@@ -27,10 +29,21 @@ pub trait ContactModel: Sync {
         history: &mut ContactHistory,
         dt: f64,
     ) -> ContactForce;
+
+    /// The elastic energy of a contact right after the `contact_force` call
+    /// that left `history` and returned `normal_force` at `overlap`: equal to
+    /// that call's `elastic_energy`.
+    fn elastic_energy(
+        &self,
+        class: PairClass,
+        overlap: f64,
+        normal_force: f64,
+        history: &ContactHistory,
+    ) -> f64;
 }
 
 impl ContactModel for ContactLaws {
-    #[inline]
+    #[inline(always)]
     fn contact_force(
         &self,
         class: PairClass,
@@ -40,5 +53,16 @@ impl ContactModel for ContactLaws {
     ) -> ContactForce {
         self.law(class.species_p, class.species_i, class.same_cluster)
             .force(kin, history, dt)
+    }
+
+    fn elastic_energy(
+        &self,
+        class: PairClass,
+        overlap: f64,
+        normal_force: f64,
+        history: &ContactHistory,
+    ) -> f64 {
+        self.law(class.species_p, class.species_i, class.same_cluster)
+            .elastic_energy(overlap, normal_force, history)
     }
 }

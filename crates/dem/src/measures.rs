@@ -2,6 +2,7 @@
 
 use crate::Vec3;
 use crate::contact::ContactHistory;
+use crate::forces::pair_elastic_energy;
 use crate::law::ContactModel;
 use crate::simulation::Simulation;
 use nalgebra::Matrix3;
@@ -73,10 +74,11 @@ impl<L: ContactModel> Simulation<L> {
         let list = &self.state.neighbours;
         list.pairs()
             .iter()
+            .zip(&self.constants)
             .zip(list.history())
             .zip(&self.state.outputs)
             .filter(|(_, out)| out.in_contact)
-            .map(move |((pair, history), out)| {
+            .map(move |(((pair, constants), history), out)| {
                 let branch = input.branch(pair);
                 let (p, i) = (pair.p as usize, pair.i as usize);
                 Contact {
@@ -85,7 +87,9 @@ impl<L: ContactModel> Simulation<L> {
                     overlap: input.radius[p] + input.radius[i] - branch.norm(),
                     branch,
                     force: out.force,
-                    elastic_energy: out.elastic_energy,
+                    elastic_energy: pair_elastic_energy(
+                        &self.laws, &input, pair, constants, history, out,
+                    ),
                     history,
                 }
             })
@@ -96,9 +100,15 @@ impl<L: ContactModel> Simulation<L> {
         let p = &self.state.particles;
         let n = p.len();
         let (mut contacts, mut elastic_energy) = (0usize, 0.0);
-        for out in self.state.outputs.iter().filter(|o| o.in_contact) {
-            contacts += 1;
-            elastic_energy += out.elastic_energy;
+        let input = self.pair_inputs();
+        let list = &self.state.neighbours;
+        let pairs = list.pairs().iter().zip(&self.constants).zip(list.history());
+        for (((pair, constants), history), out) in pairs.zip(&self.state.outputs) {
+            if out.in_contact {
+                contacts += 1;
+                elastic_energy +=
+                    pair_elastic_energy(&self.laws, &input, pair, constants, history, out);
+            }
         }
         let (mut kinetic_energy, mut rotational_energy) = (0.0, 0.0);
         for k in 0..n {

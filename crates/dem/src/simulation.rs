@@ -42,7 +42,7 @@ pub struct Simulation<L = ContactLaws> {
     pool: Option<rayon::ThreadPool>,
     incidence: Incidence,
     /// Per-pair constants, aligned with the list.
-    constants: Vec<PairConstants>,
+    pub(crate) constants: Vec<PairConstants>,
     /// Per-pair torque slots of the parallel force pass.
     torques: Vec<PairTorques>,
     inv_mass: Vec<f64>,
@@ -435,30 +435,28 @@ impl<L: ContactModel> Simulation<L> {
                 contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
                 // Row by row (pairs sorted by P): P's share is summed apart and
                 // added at the row's end, as `Incidence::gather` does.
-                let mut k = 0;
-                while k < pairs.len() {
-                    let a = pairs[k].p as usize;
-                    let (mut row_force, mut row_torque) = (Vec3::zeros(), Vec3::zeros());
-                    while k < pairs.len() && pairs[k].p as usize == a {
-                        let pair = &pairs[k];
-                        if let Some([tp, ti]) = pair_force(
-                            laws,
-                            &input,
-                            pair,
-                            &constants[k],
-                            &mut history[k],
-                            &mut outputs[k],
-                        ) {
-                            let b = pair.i as usize;
-                            row_force += outputs[k].force;
-                            row_torque += tp;
-                            contact_force[b] -= outputs[k].force;
-                            contact_torque[b] += ti;
-                        }
-                        k += 1;
+                let (mut row, mut row_force, mut row_torque) = (0, Vec3::zeros(), Vec3::zeros());
+                let per_pair = pairs.iter().zip(constants).zip(history).zip(outputs);
+                for (((pair, constants), history), output) in per_pair {
+                    let a = pair.p as usize;
+                    if a != row {
+                        contact_force[row] += row_force;
+                        contact_torque[row] += row_torque;
+                        (row, row_force, row_torque) = (a, Vec3::zeros(), Vec3::zeros());
                     }
-                    contact_force[a] += row_force;
-                    contact_torque[a] += row_torque;
+                    if let Some([tp, ti]) =
+                        pair_force(laws, &input, pair, constants, history, output)
+                    {
+                        let b = pair.i as usize;
+                        row_force += output.force;
+                        row_torque += tp;
+                        contact_force[b] -= output.force;
+                        contact_torque[b] += ti;
+                    }
+                }
+                if !pairs.is_empty() {
+                    contact_force[row] += row_force;
+                    contact_torque[row] += row_torque;
                 }
             }
             Some(pool) => {
@@ -474,16 +472,14 @@ impl<L: ContactModel> Simulation<L> {
                     Some(pool),
                     chunks,
                     |((((pairs, constants), history), outputs), torques)| {
-                        for k in 0..pairs.len() {
-                            if let Some(t) = pair_force(
-                                laws,
-                                &input,
-                                &pairs[k],
-                                &constants[k],
-                                &mut history[k],
-                                &mut outputs[k],
-                            ) {
-                                torques[k] = t;
+                        let per_pair = pairs.iter().zip(constants).zip(history).zip(outputs);
+                        for ((((pair, constants), history), output), torque) in
+                            per_pair.zip(torques)
+                        {
+                            if let Some(t) =
+                                pair_force(laws, &input, pair, constants, history, output)
+                            {
+                                *torque = t;
                             }
                         }
                     },

@@ -6,7 +6,7 @@ use crate::Vec3;
 /// static limit it is scaled to the dynamic limit and the spring is reset to
 /// match it, ξ = −(F + c v)/k (MercuryDPM §2.3/2.4, LAMMPS for c = 0).
 /// `stiffness` must be > 0.
-#[inline]
+#[inline(always)]
 pub(crate) fn limited_spring_force(
     spring: &mut Vec3,
     rate: Vec3,

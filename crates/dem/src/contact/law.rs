@@ -90,7 +90,7 @@ impl ContactLaw {
     /// Force on P (and extra torque) for one contact at this step; advances
     /// the contact's history. Zero, with the history untouched, unless the
     /// overlap is > 0 (laws act only in contact, as in MercuryDPM).
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, kin: &PairKinematics, hist: &mut ContactHistory, dt: f64) -> ContactForce {
         let overlap = kin.overlap;
         if overlap <= 0.0 {
@@ -98,15 +98,11 @@ impl ContactLaw {
         }
         let n = kin.normal;
         let v_n = kin.v_rel.dot(&n);
-        let (normal_force, mut elastic_energy) = match &self.normal {
-            NormalLaw::Linear(law) => (
-                law.force(overlap, v_n, kin.m_eff),
-                law.elastic_energy(overlap),
-            ),
-            NormalLaw::Hysteretic(law) => (
-                law.force(overlap, v_n, kin.r_eff, kin.m_eff, &mut hist.max_overlap),
-                law.elastic_energy(overlap),
-            ),
+        let normal_force = match &self.normal {
+            NormalLaw::Linear(law) => law.force(overlap, v_n, kin.m_eff),
+            NormalLaw::Hysteretic(law) => {
+                law.force(overlap, v_n, kin.r_eff, kin.m_eff, &mut hist.max_overlap)
+            }
         };
         let mut force = n * normal_force;
         let mut torque = Vec3::zeros();
@@ -117,7 +113,7 @@ impl ContactLaw {
         if limit > 0.0 {
             if let Some(sliding) = &self.sliding {
                 let v_t = kin.v_rel - n * v_n;
-                let (f_t, energy) = sliding.force(
+                force += sliding.force(
                     kin,
                     v_t,
                     limit,
@@ -125,27 +121,45 @@ impl ContactLaw {
                     self.spring_rotation,
                     dt,
                 );
-                force += f_t;
-                elastic_energy += energy;
             }
             if let Some(rolling) = &self.rolling {
-                let (t_r, energy) = rolling.torque(
+                torque = rolling.torque(
                     kin,
                     limit,
                     &mut hist.rolling_spring,
                     self.spring_rotation,
                     dt,
                 );
-                torque = t_r;
-                elastic_energy += energy;
             }
         }
         ContactForce {
             force,
             torque,
             normal_force,
-            elastic_energy,
+            // The engine drops this; computed apart, it costs nothing there once inlined.
+            elastic_energy: self.elastic_energy(overlap, normal_force, hist),
         }
+    }
+
+    /// The elastic energy of a contact right after the [`ContactLaw::force`]
+    /// call that left `hist` and returned `normal_force` at `overlap`: the
+    /// normal spring's, plus the sliding and rolling springs' if they acted
+    /// (only under a normal force).
+    #[inline]
+    pub fn elastic_energy(&self, overlap: f64, normal_force: f64, hist: &ContactHistory) -> f64 {
+        let mut energy = match &self.normal {
+            NormalLaw::Linear(law) => law.elastic_energy(overlap),
+            NormalLaw::Hysteretic(law) => law.elastic_energy(overlap),
+        };
+        if normal_force.abs() > 0.0 {
+            if let Some(sliding) = &self.sliding {
+                energy += sliding.elastic_energy(&hist.sliding_spring);
+            }
+            if let Some(rolling) = &self.rolling {
+                energy += rolling.elastic_energy(&hist.rolling_spring);
+            }
+        }
+        energy
     }
 
     /// The hysteretic law's penetration depth max φ, changed at run time.

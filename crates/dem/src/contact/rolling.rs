@@ -50,9 +50,8 @@ impl RollingResistance {
     }
 
     /// Torque on P, given the magnitude of the normal force; advances and, at
-    /// the limit, truncates the rolling spring. Returns the torque and the
-    /// energy ½ k_r |ξ_r|² of the spring.
-    #[inline]
+    /// the limit, truncates the rolling spring.
+    #[inline(always)]
     pub(crate) fn torque(
         &self,
         kin: &PairKinematics,
@@ -60,7 +59,7 @@ impl RollingResistance {
         spring: &mut Vec3,
         rotation: SpringRotation,
         dt: f64,
-    ) -> (Vec3, f64) {
+    ) -> Vec3 {
         let p = &self.params;
         let diameter = 2.0 * kin.r_eff;
         let rolling_velocity = kin.normal.cross(&kin.w_rel) * (-diameter);
@@ -73,10 +72,13 @@ impl RollingResistance {
             self.static_friction * normal_force,
             p.friction * normal_force,
         );
-        (
-            kin.normal.cross(&force) * diameter,
-            0.5 * p.stiffness * spring.norm_squared(),
-        )
+        kin.normal.cross(&force) * diameter
+    }
+
+    /// Energy ½ k_r |ξ_r|² of the rolling spring.
+    #[inline]
+    pub(crate) fn elastic_energy(&self, spring: &Vec3) -> f64 {
+        0.5 * self.params.stiffness * spring.norm_squared()
     }
 }
 

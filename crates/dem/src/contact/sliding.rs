@@ -51,8 +51,8 @@ impl SlidingFriction {
 
     /// Tangential force on P for tangential velocity `v_t`, given the
     /// magnitude of the normal force; advances and, on sliding, truncates the
-    /// spring. Returns the force and the energy ½ k_t |ξ|² of the spring.
-    #[inline]
+    /// spring.
+    #[inline(always)]
     pub(crate) fn force(
         &self,
         kin: &PairKinematics,
@@ -61,26 +61,29 @@ impl SlidingFriction {
         spring: &mut Vec3,
         rotation: SpringRotation,
         dt: f64,
-    ) -> (Vec3, f64) {
+    ) -> Vec3 {
         let p = &self.params;
         let c = p.damping.coefficient(kin.m_eff);
         let static_limit = self.static_friction * normal_force;
         let dynamic_limit = p.friction * normal_force;
         if p.stiffness > 0.0 {
             rotation.advance(spring, v_t, kin, dt);
-            let force =
-                limited_spring_force(spring, v_t, p.stiffness, c, static_limit, dynamic_limit);
-            (force, 0.5 * p.stiffness * spring.norm_squared())
+            limited_spring_force(spring, v_t, p.stiffness, c, static_limit, dynamic_limit)
         } else {
             let speed_sq = v_t.norm_squared();
-            let force = if speed_sq * c * c <= static_limit * static_limit {
+            if speed_sq * c * c <= static_limit * static_limit {
                 -v_t * c
             } else {
                 // speed_sq > 0 here, so the division is safe.
                 -v_t * (dynamic_limit / speed_sq.sqrt())
-            };
-            (force, 0.0)
+            }
         }
+    }
+
+    /// Energy ½ k_t |ξ|² of the spring (0 for purely viscous friction, whose spring stays 0).
+    #[inline]
+    pub(crate) fn elastic_energy(&self, spring: &Vec3) -> f64 {
+        0.5 * self.params.stiffness * spring.norm_squared()
     }
 }
 

@@ -24,7 +24,7 @@ pub enum SpringRotation {
 
 impl SpringRotation {
     /// Advances `spring` by `rate` over `dt` for the contact `kin`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn advance(self, spring: &mut Vec3, rate: Vec3, kin: &PairKinematics, dt: f64) {
         let n = kin.normal;
         match self {

@@ -20,6 +20,10 @@ impl ContactModel for NoForce {
     ) -> ContactForce {
         ContactForce::default()
     }
+
+    fn elastic_energy(&self, _: PairClass, _: f64, _: f64, _: &ContactHistory) -> f64 {
+        0.0
+    }
 }
 
 /// An undamped, frictionless linear spring of stiffness `k` for every contact.
