@@ -30,13 +30,15 @@ pub enum ModelSpec {
         y_column: String,
     },
     /// The oedometric DEM protocol of `smectite_dem::protocol` on the
-    /// sample of a thesis preset: x = σ_zz of the uniaxial stage in Pa,
-    /// y = void ratio, series `e_macro` and `e_micro` (and `k1` when
-    /// anchored). Parameters use the calibration names of
+    /// sample of a thesis preset: by default x = σ_zz of the uniaxial stage
+    /// in Pa, y = void ratio (see [`Observable`] for other paths, such as a
+    /// strain–time path through a fluid change), series `e_macro` and
+    /// `e_micro` (and `k1` when anchored). Parameters use the calibration names of
     /// `smectite_dem::sample::parameters` (`k1`, `rk_c`, `rk_t`, `mu`, `D_s`,
     /// `delta0`, ...) and override the preset's values.
     DemOedometer {
-        /// `febex-water`, `febex-nacl` or `single-porosity`.
+        /// `febex-water`, `febex-nacl`, `single-porosity`, or a chemical-loading
+        /// preset of thesis ch. 5 such as `DW_NC_Sa_Mo_1600`.
         preset: String,
         /// Aggregates in the sample (clusters, or spheres for single porosity).
         clusters: usize,
@@ -51,7 +53,99 @@ pub enum ModelSpec {
         /// How k1 enters the run (thesis §4.3 stiffness scaling).
         #[serde(default)]
         stiffness: StiffnessScaling,
+        /// Which path of the run is the curve [default: the uniaxial stage's σ_zz → e].
+        #[serde(default, skip_serializing_if = "Observable::is_default")]
+        observable: Observable,
     },
+}
+
+/// The path of a DEM run that a campaign compares with its target: the
+/// records of the named stages, in run order, as `x → y`. The default is the
+/// oedometric compression curve, σ_zz (Pa) → e of the `uniaxial` stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Observable {
+    /// Stage names whose records form the curve (a stage name the preset
+    /// repeats, such as the two `chemical` stages of a cycle, takes all of them).
+    #[serde(default = "default_stages")]
+    pub stages: Vec<String>,
+    /// The abscissa.
+    #[serde(default)]
+    pub x: ObservableX,
+    /// The ordinate.
+    #[serde(default)]
+    pub y: ObservableY,
+}
+
+/// Abscissa of an [`Observable`]. The filter interpolates in ln x, so the
+/// target's x must be positive and increasing along the chosen stages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ObservableX {
+    /// Vertical stress σ_zz [Pa] (scaled with k1 under stiffness scaling).
+    #[default]
+    SigmaZzPa,
+    /// Simulated time since the first record of the chosen stages [s].
+    TimeS,
+    /// Steps since the first record of the chosen stages.
+    Step,
+    /// The intra-cluster penetration depth max δ0 (the pore fluid).
+    Delta0,
+}
+
+/// Ordinate of an [`Observable`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ObservableY {
+    /// Total void ratio e.
+    #[default]
+    E,
+    /// Volumetric strain since the first record of the chosen stages,
+    /// (e_0 − e)/(1 + e_0), compression positive: the axial strain of a
+    /// laterally confined (oedometric) lab sample.
+    VolumetricStrain,
+}
+
+fn default_stages() -> Vec<String> {
+    vec!["uniaxial".to_string()]
+}
+
+impl Default for Observable {
+    fn default() -> Self {
+        Self {
+            stages: default_stages(),
+            x: ObservableX::default(),
+            y: ObservableY::default(),
+        }
+    }
+}
+
+impl Observable {
+    /// Whether this is the default (left out when serialised).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks the stage names against the stages of the preset's protocol;
+    /// the message names the field (`model.observable.stages[i]`).
+    pub fn validate(&self, protocol_stages: &[&str]) -> Result<(), String> {
+        if self.stages.is_empty() {
+            return Err("model.observable.stages: expected at least one stage name".into());
+        }
+        for (i, name) in self.stages.iter().enumerate() {
+            if !protocol_stages.contains(&name.as_str()) {
+                return Err(format!(
+                    "model.observable.stages[{i}]: {name:?} is not a stage of the preset's protocol; expected one of {protocol_stages:?}"
+                ));
+            }
+            if self.stages[..i].contains(name) {
+                return Err(format!(
+                    "model.observable.stages[{i}]: {name:?} is listed twice"
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// How the loading stiffness k1 enters a DEM run. With linear contacts in
@@ -118,4 +212,56 @@ pub struct Diagnostics {
     /// Warnings such as a quasi-static criterion that was not met.
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_observable_is_left_out_so_existing_campaigns_read_and_write_unchanged() {
+        let old = r#"{"kind":"dem_oedometer","preset":"febex-water","clusters":8,"particles_per_cluster":10}"#;
+        let spec: ModelSpec = serde_json::from_str(old).unwrap();
+        let ModelSpec::DemOedometer { observable, .. } = &spec else {
+            panic!("not a DEM model")
+        };
+        assert_eq!(observable, &Observable::default());
+        assert_eq!(observable.stages, vec!["uniaxial".to_string()]);
+        assert!(!serde_json::to_string(&spec).unwrap().contains("observable"));
+    }
+
+    #[test]
+    fn an_observable_parses_and_is_checked_against_the_protocol_stages() {
+        let o: Observable = serde_json::from_str(
+            r#"{"stages":["chemical","reloading"],"x":"time_s","y":"volumetric_strain"}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            (o.x, o.y),
+            (ObservableX::TimeS, ObservableY::VolumetricStrain)
+        );
+        let stages = ["deposition", "uniaxial", "chemical", "reloading"];
+        assert_eq!(o.validate(&stages), Ok(()));
+        let err = o.validate(&["uniaxial"]).unwrap_err();
+        assert!(
+            err.contains("model.observable.stages[0]") && err.contains("chemical"),
+            "{err}"
+        );
+        let twice = Observable {
+            stages: vec!["chemical".into(), "chemical".into()],
+            ..o.clone()
+        };
+        assert!(twice.validate(&stages).unwrap_err().contains("stages[1]"));
+        let none = Observable {
+            stages: vec![],
+            ..o
+        };
+        assert!(
+            none.validate(&stages)
+                .unwrap_err()
+                .contains("model.observable.stages")
+        );
+        let bad = serde_json::from_str::<Observable>(r#"{"x":"pressure"}"#).unwrap_err();
+        assert!(bad.to_string().contains("pressure"), "{bad}");
+    }
 }

@@ -179,6 +179,8 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
             preset,
             clusters,
             strain_rate_scale,
+            stiffness,
+            observable,
             ..
         } => {
             use smectite_dem::protocol::presets::{PRESET_NAMES, preset as dem_preset};
@@ -200,6 +202,21 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
                 return Err(ApiError::invalid(
                     "model.strain_rate_scale: expected a positive number",
                 ));
+            }
+            let stages: Vec<&str> = p.protocol.stages.iter().map(|s| s.name.as_str()).collect();
+            observable.validate(&stages).map_err(ApiError::invalid)?;
+            // A stress servo holds an absolute stress, which a run at another
+            // stiffness would reach at another void ratio: no scaling then.
+            let servo = p.protocol.stages.iter().flat_map(|s| &s.axes).any(|a| {
+                matches!(
+                    a,
+                    smectite_dem::protocol::spec::AxisDrive::StressServo { .. }
+                )
+            });
+            if servo && *stiffness != smectite_api::StiffnessScaling::Simulated {
+                return Err(ApiError::invalid(format!(
+                    "model.stiffness: preset {preset:?} holds stresses with a servo, so k1 cannot be rescaled; expected mode = \"simulated\""
+                )));
             }
         }
     }

@@ -1,6 +1,8 @@
 //! The `dem_oedometer` model kind: the oedometric protocol of
 //! `smectite_dem::protocol` on a thesis preset's sample, reported as the
-//! uniaxial stage's σ_zz (Pa) → e curve with `e_macro` and `e_micro` series.
+//! campaign's observable (by default the uniaxial stage's σ_zz (Pa) → e
+//! curve; a chemical preset's strain–time path through the fluid change, for
+//! instance) with `e_macro` and `e_micro` series.
 //!
 //! Stiffness scaling (thesis §4.3): under strain-per-step control with a
 //! time step proportional to sqrt(m/k), multiplying every stiffness by c
@@ -10,7 +12,7 @@
 
 use std::collections::BTreeMap;
 
-use smectite_api::{Curve, StiffnessScaling};
+use smectite_api::{Curve, Observable, ObservableX, ObservableY, StiffnessScaling};
 use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
 use smectite_dem::protocol::presets::{PRESET_NAMES, preset};
 use smectite_dem::protocol::{Flow, ProtocolError, ProtocolJob, RunOptions, run};
@@ -32,6 +34,8 @@ pub struct DemOedometerModel {
     pub strain_rate_scale: f64,
     /// How k1 enters the run.
     pub stiffness: StiffnessScaling,
+    /// Which path of the run is the curve.
+    pub observable: Observable,
 }
 
 impl DemOedometerModel {
@@ -100,15 +104,29 @@ fn stress_at_void_ratio(records: &[&CurveRecord], e: f64) -> Option<f64> {
     (!near.is_empty()).then(|| near.iter().sum::<f64>() / near.len() as f64)
 }
 
-/// The uniaxial stage as a curve with its stresses multiplied by `factor`.
-fn uniaxial_curve(records: &[&CurveRecord], factor: f64) -> Curve {
-    let column = |f: fn(&CurveRecord) -> f64| records.iter().map(|r| f(r)).collect::<Vec<f64>>();
+/// The observed path of `records` (the observable's stages, in run order),
+/// stresses multiplied by `factor`; times, steps and strains count from the
+/// first record.
+fn observed_curve(records: &[&CurveRecord], observable: &Observable, factor: f64) -> Curve {
+    let column =
+        |f: &dyn Fn(&CurveRecord) -> f64| records.iter().map(|r| f(r)).collect::<Vec<f64>>();
+    let first = records[0];
+    let x = match observable.x {
+        ObservableX::SigmaZzPa => column(&|r| r.sigma_zz_pa * factor),
+        ObservableX::TimeS => column(&|r| r.time_s - first.time_s),
+        ObservableX::Step => column(&|r| (r.step - first.step) as f64),
+        ObservableX::Delta0 => column(&|r| r.delta0),
+    };
+    let y = match observable.y {
+        ObservableY::E => column(&|r| r.e),
+        ObservableY::VolumetricStrain => column(&|r| (first.e - r.e) / (1.0 + first.e)),
+    };
     Curve {
-        x: records.iter().map(|r| r.sigma_zz_pa * factor).collect(),
-        y: column(|r| r.e),
+        x,
+        y,
         series: BTreeMap::from([
-            ("e_macro".to_string(), column(|r| r.e_macro)),
-            ("e_micro".to_string(), column(|r| r.e_micro)),
+            ("e_macro".to_string(), column(&|r| r.e_macro)),
+            ("e_micro".to_string(), column(&|r| r.e_micro)),
         ]),
     }
 }
@@ -132,15 +150,21 @@ impl Model for DemOedometerModel {
             ProtocolError::Cancelled(_) => ModelError::Cancelled,
             e => ModelError::Failed(format!("dem_oedometer: {e}")),
         })?;
-        let records: Vec<&CurveRecord> = out.curve.stage(UNIAXIAL_STAGE).collect();
-        if records.len() < 2 {
+        let stages = &self.observable.stages;
+        let observed: Vec<&CurveRecord> = out
+            .curve
+            .records
+            .iter()
+            .filter(|r| stages.contains(&r.stage))
+            .collect();
+        if observed.len() < 2 {
             return Err(ModelError::Failed(format!(
-                "dem_oedometer: the uniaxial stage recorded {} points; expected at least 2",
-                records.len()
+                "dem_oedometer: the stages {stages:?} (model.observable.stages) recorded {} points; expected at least 2",
+                observed.len()
             )));
         }
         let curve = match (factor, self.stiffness) {
-            (Some(c), _) => uniaxial_curve(&records, c),
+            (Some(c), _) => observed_curve(&observed, &self.observable, c),
             (
                 None,
                 StiffnessScaling::Anchored {
@@ -149,21 +173,24 @@ impl Model for DemOedometerModel {
                     stress_pa,
                 },
             ) => {
-                let sigma = stress_at_void_ratio(&records, void_ratio)
+                let uniaxial: Vec<&CurveRecord> = out.curve.stage(UNIAXIAL_STAGE).collect();
+                let sigma = stress_at_void_ratio(&uniaxial, void_ratio)
                     .filter(|s| *s > 0.0)
                     .ok_or_else(|| {
+                        let span = uniaxial.first().zip(uniaxial.last()).map_or(
+                            "it recorded nothing".to_string(),
+                            |(a, b)| format!("it ran from e = {:.4} to {:.4}", a.e, b.e),
+                        );
                         ModelError::Failed(format!(
                             "dem_oedometer: no positive mean stress within {ANCHOR_WINDOW} of the anchor void ratio \
-                             {void_ratio} on the uniaxial curve (it ran from e = {:.4} to {:.4})",
-                            records[0].e,
-                            records[records.len() - 1].e
+                             {void_ratio} on the uniaxial curve ({span})"
                         ))
                     })?;
                 let c = stress_pa / sigma;
-                let mut curve = uniaxial_curve(&records, c);
+                let mut curve = observed_curve(&observed, &self.observable, c);
                 curve
                     .series
-                    .insert(K1.to_string(), vec![reference_k1 * c; records.len()]);
+                    .insert(K1.to_string(), vec![reference_k1 * c; observed.len()]);
                 curve
             }
             (None, _) => unreachable!("only the anchored mode leaves the factor to the curve"),
@@ -218,10 +245,43 @@ mod tests {
     fn the_curve_scales_stresses_only() {
         let r = [record(1.0, 1e4), record(0.95, 3e4)];
         let refs: Vec<&CurveRecord> = r.iter().collect();
-        let c = uniaxial_curve(&refs, 2.0);
+        let c = observed_curve(&refs, &Observable::default(), 2.0);
         assert_eq!(c.x, vec![2e4, 6e4]);
         assert_eq!(c.y, vec![1.0, 0.95]);
         assert_eq!(c.series["e_macro"], vec![0.5, 0.475]);
+    }
+
+    #[test]
+    fn a_strain_time_observable_counts_from_the_first_chosen_record() {
+        let mut r = [record(1.0, 1e6), record(0.9, 1e6), record(0.8, 1e6)];
+        for (i, rec) in r.iter_mut().enumerate() {
+            rec.step = 1000 + 10 * i as u64;
+            rec.time_s = 2.0 + i as f64;
+            rec.delta0 = 0.123 * (1.0 + i as f64);
+        }
+        let refs: Vec<&CurveRecord> = r.iter().collect();
+        let observable = |x, y| Observable {
+            stages: vec!["chemical".into()],
+            x,
+            y,
+        };
+        let c = observed_curve(
+            &refs,
+            &observable(ObservableX::TimeS, ObservableY::VolumetricStrain),
+            3.0,
+        );
+        assert_eq!(c.x, vec![0.0, 1.0, 2.0]);
+        // ε_v = (e0 − e)/(1 + e0) with e0 = 1: 0, 0.05, 0.1 (to rounding).
+        for (got, want) in c.y.iter().zip([0.0, 0.05, 0.1]) {
+            assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        }
+        let steps = observed_curve(&refs, &observable(ObservableX::Step, ObservableY::E), 3.0);
+        assert_eq!(
+            (steps.x, steps.y),
+            (vec![0.0, 10.0, 20.0], vec![1.0, 0.9, 0.8])
+        );
+        let d = observed_curve(&refs, &observable(ObservableX::Delta0, ObservableY::E), 3.0);
+        assert_eq!(d.x, vec![0.123, 0.246, 0.123 * 3.0]);
     }
 
     #[test]
@@ -233,6 +293,7 @@ mod tests {
             stiffness: StiffnessScaling::Rescaled {
                 reference_k1: 100.0,
             },
+            observable: Observable::default(),
         };
         let input = |params: &[(&str, f64)]| RunInput {
             parameters: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
@@ -256,6 +317,7 @@ mod tests {
             sample: SampleSpec::thesis_dual_porosity(),
             strain_rate_scale: 1.0,
             stiffness: StiffnessScaling::Simulated,
+            observable: Observable::default(),
         };
         let input = RunInput {
             parameters: BTreeMap::from([("zeta".to_string(), 1.0)]),

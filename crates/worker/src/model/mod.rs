@@ -88,6 +88,7 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             templates,
             strain_rate_scale,
             stiffness,
+            observable,
         } => Box::new(DemOedometerModel {
             preset: preset.clone(),
             sample: smectite_dem::sample::SampleSpec {
@@ -98,6 +99,7 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             },
             strain_rate_scale: *strain_rate_scale,
             stiffness: *stiffness,
+            observable: observable.clone(),
         }),
     }
 }

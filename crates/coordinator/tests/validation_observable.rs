@@ -1,0 +1,45 @@
+//! A `dem_oedometer` campaign's observable is checked against the preset's
+//! protocol at submission; every refusal is a 4xx naming the field.
+
+mod common;
+
+use axum::http::StatusCode;
+use common::*;
+use serde_json::json;
+
+#[tokio::test]
+async fn a_bad_observable_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let mut spec = campaign(4, 1, 1);
+    spec["model"] = json!({"kind": "dem_oedometer", "preset": "febex-water", "clusters": 8,
+        "particles_per_cluster": 10,
+        "observable": {"stages": ["uniaxial"], "x": "step", "y": "volumetric_strain"}});
+    spec["fixed"] = json!({"rk_c": 0.05});
+    let post = |body: serde_json::Value| {
+        let c = c.clone();
+        async move { call(&c, "POST", "/api/v1/campaigns", Some(USER), Some(body)).await }
+    };
+    let (s, v) = post(spec.clone()).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+
+    // febex-water has no chemical stage.
+    spec["model"]["observable"]["stages"] = json!(["uniaxial", "chemical"]);
+    let (s, v) = post(spec.clone()).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    let err = v["error"].as_str().unwrap();
+    assert!(
+        err.contains("model.observable.stages[1]") && err.contains("chemical"),
+        "{v}"
+    );
+
+    // serde names the tagged model, the bad value and the accepted ones.
+    spec["model"]["observable"] = json!({"x": "pressure"});
+    let (s, v) = post(spec).await;
+    assert!(s.is_client_error(), "{s} {v}");
+    let err = v["error"].as_str().unwrap();
+    assert!(
+        err.contains("model") && err.contains("pressure") && err.contains("sigma_zz_pa"),
+        "{v}"
+    );
+}
