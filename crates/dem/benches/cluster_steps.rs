@@ -6,9 +6,9 @@
 //!
 //! If FILE does not exist, a sample is assembled (`--preset`, `--clusters`,
 //! `--particles`, seed 1), taken through the preset's deposition stage and
-//! saved there first. The timed run compresses the box isotropically at the
-//! thesis's 1e-6 per step and takes the measures every `sample_every` steps,
-//! as the protocol does.
+//! saved there first. The timed run strains the box sides (`--strain`, by
+//! default the thesis's isotropic compression at 1e-6 per step) and takes the
+//! measures every `sample_every` steps, as the protocol does.
 
 use clap::Parser;
 use smectite_dem::io::restart::read_state;
@@ -40,6 +40,16 @@ struct Args {
     /// Particles per cluster of a new sample.
     #[arg(long, default_value_t = 50)]
     particles: usize,
+    /// Strain per step of the x, y and z sides (default: the thesis's
+    /// isotropic compression; `1e-6,1e-6,1e-6` is the relaxation,
+    /// `0,0,-1e-6` the uniaxial stage).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true,
+          default_values_t = [-THESIS_STRAIN_PER_STEP; 3])]
+    strain: Vec<f64>,
+    /// Verlet skin over the mean radius (default: the state's skin). The
+    /// skin changes only the cost: every contact is listed whatever it is.
+    #[arg(long)]
+    skin_over_radius: Option<f64>,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -51,19 +61,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sim = Simulation::from_state(read_state(&args.state)?, contact_laws(&p.model)?)?;
     let mut settings = sim.settings().clone();
     settings.threads = args.threads;
+    if let Some(factor) = args.skin_over_radius {
+        let radius = sim.particles().radius.iter().sum::<f64>() / sim.particles().len() as f64;
+        settings.skin = factor * radius;
+    }
     sim.set_settings(settings)?;
-    for axis in 0..3 {
-        sim.set_control(axis, AxisControl::StrainPerStep(-THESIS_STRAIN_PER_STEP))?;
+    if args.strain.len() != 3 {
+        return Err(format!("--strain: expected 3 values x,y,z, got {:?}", args.strain).into());
+    }
+    for (axis, &strain) in args.strain.iter().enumerate() {
+        let control = if strain == 0.0 {
+            AxisControl::Fixed
+        } else {
+            AxisControl::StrainPerStep(strain)
+        };
+        sim.set_control(axis, control)?;
     }
     let n = sim.particles().len();
     let contacts = sim.measures().contacts;
     println!(
-        "cluster_steps: {} ({n} particles, {contacts} contacts, {} pairs), {} steps of isotropic compression, {} thread(s)",
+        "cluster_steps: {} ({n} particles, {contacts} contacts, {} pairs), {} steps at strains {:?} per step, {} thread(s)",
         args.state.display(),
         sim.neighbours().pairs().len(),
         args.steps,
+        args.strain,
         args.threads
     );
+    let builds = sim.neighbours().builds();
     let every = p.protocol.sample_every;
     let mut seconds = 0.0;
     let mut done = 0;
@@ -89,7 +113,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         m.contacts, m.elastic_energy
     );
     println!("sum of sampled elastic energies: {energy:e} J");
-    println!("neighbour-list builds: {}", sim.neighbours().builds());
+    println!(
+        "neighbour-list builds in the run: {} (skin {:e} m)",
+        sim.neighbours().builds() - builds,
+        sim.settings().skin
+    );
     println!("loop time: {seconds:.3} s");
     println!(
         "particle_steps_per_second: {:.4e}",

@@ -383,35 +383,40 @@ impl<L: ContactModel> Simulation<L> {
             .enumerate()
             .collect();
         let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((x, v), w))| {
-            let start = c * PARTICLE_CHUNK;
-            let mut max_sq = 0.0f64;
-            for k in 0..x.len() {
-                let g = start + k;
-                if kick_drift && inv_mass[g] != 0.0 {
-                    v[k] += force[g] * (inv_mass[g] * half);
-                    x[k] += v[k] * dt;
-                    w[k] += torque[g] * (inv_inertia[g] * half);
-                }
-                if let Some(r) = remap {
-                    r.apply(&mut x[k]);
-                }
-                if measure {
-                    // A particle added since the build has no reference: rebuild.
-                    let d = reference.get(g).map_or(f64::INFINITY, |r| {
-                        let disp = match frame {
-                            Frame::Box {
-                                lower,
-                                lengths,
-                                inv,
-                            } => ((x[k] - lower).component_mul(&inv) - r).component_mul(&lengths),
-                            Frame::Open => x[k] - r,
-                        };
-                        disp.norm_squared()
-                    });
-                    max_sq = max_or_nan(max_sq, d);
+            // Every particle is independent: one loop per task over the chunk's slices.
+            let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + x.len();
+            if kick_drift {
+                let per_particle = x.iter_mut().zip(v.iter_mut()).zip(w.iter_mut());
+                let inputs = force[range.clone()].iter().zip(&torque[range.clone()]);
+                let inverses = inv_mass[range.clone()]
+                    .iter()
+                    .zip(&inv_inertia[range.clone()]);
+                for (((x, v), w), ((f, t), (&im, &ii))) in per_particle.zip(inputs.zip(inverses)) {
+                    if im != 0.0 {
+                        *v += f * (im * half);
+                        *x += *v * dt;
+                        *w += t * (ii * half);
+                    }
                 }
             }
-            max_sq
+            if let Some(r) = remap {
+                x.iter_mut().for_each(|x| r.apply(x));
+            }
+            if !measure {
+                return 0.0;
+            }
+            let refs = reference.get(range.start..range.end.min(reference.len()));
+            let refs = refs.unwrap_or(&[]);
+            match frame {
+                Frame::Box {
+                    lower,
+                    lengths,
+                    inv,
+                } => max_displacement_sq(x, refs, |x, r| {
+                    ((x - lower).component_mul(&inv) - r).component_mul(&lengths)
+                }),
+                Frame::Open => max_displacement_sq(x, refs, |x, r| x - r),
+            }
         });
         partial.into_iter().fold(0.0, max_or_nan)
     }
@@ -510,24 +515,30 @@ impl<L: ContactModel> Simulation<L> {
             .enumerate()
             .collect();
         map_chunks(self.pool.as_ref(), chunks, |(c, (((f, t), v), w))| {
-            let start = c * PARTICLE_CHUNK;
-            for k in 0..f.len() {
-                let g = start + k;
-                if let Some((incidence, outputs, torques)) = gather {
-                    (f[k], t[k]) = incidence.gather(g, outputs, torques);
+            let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
+            if let Some((incidence, outputs, torques)) = gather {
+                for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
+                    (*f, *t) = incidence.gather(g, outputs, torques);
                 }
-                let free = inv_mass[g] != 0.0;
-                f[k] = if free {
-                    f[k] + external[g] + gravity * mass[g]
-                } else {
-                    f[k] + external[g]
-                };
+            }
+            let per_particle = f
+                .iter_mut()
+                .zip(t.iter())
+                .zip(v.iter_mut())
+                .zip(w.iter_mut());
+            let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
+            let inputs = external[range.clone()]
+                .iter()
+                .zip(masses.zip(&inv_inertia[range]));
+            for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
+                let free = im != 0.0;
+                *f = if free { *f + e + gravity * m } else { *f + e };
                 if kick && free {
                     if damping != 1.0 {
-                        v[k] *= damping;
+                        *v *= damping;
                     }
-                    v[k] += f[k] * (inv_mass[g] * half);
-                    w[k] += t[k] * (inv_inertia[g] * half);
+                    *v += *f * (im * half);
+                    *w += t * (ii * half);
                 }
             }
         });
@@ -615,6 +626,25 @@ fn pair_inputs<'a>(p: &'a Particles, domain: &Domain, dt: f64) -> PairInputs<'a>
         ),
         dt,
     }
+}
+
+/// The largest squared displacement `displacement(x, reference)` of the
+/// particles `x`; +∞ if some have no reference (added since the list build),
+/// NaN if any is NaN (a diverged run).
+#[inline]
+fn max_displacement_sq(
+    x: &[Vec3],
+    reference: &[Vec3],
+    displacement: impl Fn(&Vec3, &Vec3) -> Vec3,
+) -> f64 {
+    let unlisted = if reference.len() < x.len() {
+        f64::INFINITY
+    } else {
+        0.0
+    };
+    x.iter().zip(reference).fold(unlisted, |max, (x, r)| {
+        max_or_nan(max, displacement(x, r).norm_squared())
+    })
 }
 
 /// The larger of two squared displacements; NaN if either is NaN (a diverged run).
