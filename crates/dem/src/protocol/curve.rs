@@ -107,6 +107,18 @@ impl Curve {
             })
         })
     }
+
+    /// Mean σ_zz of the given stage's samples whose void ratio lies within
+    /// `window` of `e`: the stress at a void ratio, averaged over the
+    /// fluctuations of a small sample (the anchor of the stiffness scaling).
+    pub fn mean_sigma_zz_near_void_ratio(&self, stage: &str, e: f64, window: f64) -> Option<f64> {
+        let near: Vec<f64> = self
+            .stage(stage)
+            .filter(|r| (r.e - e).abs() <= window)
+            .map(|r| r.sigma_zz_pa)
+            .collect();
+        (!near.is_empty()).then(|| near.iter().sum::<f64>() / near.len() as f64)
+    }
 }
 
 #[cfg(test)]
@@ -177,6 +189,25 @@ mod tests {
         let e = curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 150.0).unwrap();
         assert!((e - 0.95).abs() < 1e-12);
         assert_eq!(curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, 400.0), None);
+    }
+
+    #[test]
+    fn stress_near_a_void_ratio_is_the_mean_of_the_stage_samples_there() {
+        let curve = Curve {
+            records: vec![
+                record("isotropic", 1, 0.96, 9.0),
+                record("uniaxial", 2, 1.00, 1.0),
+                record("uniaxial", 3, 0.97, 2.0),
+                record("uniaxial", 4, 0.95, 3.0),
+                record("uniaxial", 5, 0.90, 4.0),
+            ],
+        };
+        let near = curve.mean_sigma_zz_near_void_ratio("uniaxial", 0.96, 0.02);
+        assert_eq!(near, Some(2.5));
+        assert_eq!(
+            curve.mean_sigma_zz_near_void_ratio("uniaxial", 0.5, 0.02),
+            None
+        );
     }
 
     #[test]
