@@ -1,13 +1,20 @@
 //! The thesis's oedometric simulation (§4.3, §4.4) compared with the FEBEX data.
 //!
-//! `cargo run --release -p smectite-dem --example thesis_oedometer -- PRESET CLUSTERS PARTICLES RATE_SCALE THREADS OUT`
+//! `cargo run --release -p smectite-dem --example thesis_oedometer -- PRESET CLUSTERS PARTICLES RATE_SCALE THREADS OUT [NAME=VALUE ...]`
 //! e.g. `febex-water 300 50 1 2 /tmp/oedo` is the thesis size; RATE_SCALE > 1
-//! multiplies every strain per step (a faster, less quasi-static path).
+//! multiplies every strain per step (a faster, less quasi-static path), and
+//! NAME=VALUE overrides a model parameter (`rk_c=1`).
 //! Writes OUT/curve.csv, OUT/curve.json, OUT/diagnostics.json and snapshots, and prints
-//! the uniaxial void ratio at 500, 1000 and 2000 kPa against
-//! `shared/data/febex/oedometer_febex.csv` (the three measured points, no interpolation).
+//! * the uniaxial void ratio at 500, 1000 and 2000 kPa against
+//!   `shared/data/febex/oedometer_febex.csv` (the three measured points), as
+//!   simulated and with the stresses rescaled so that the curve passes
+//!   through the first point (the thesis's σ_ref/σ_res normalisation, §4.3),
+//!   with the k1 that rescaling implies;
+//! * λ and N of the isotropic compression line (isotropic and compaction
+//!   stages, mean stress above 1 kPa) against the thesis's table 4.6.
 
-use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
+use smectite_dem::analysis::line::CompressionLine;
+use smectite_dem::protocol::curve::{Curve, UNIAXIAL_STAGE};
 use smectite_dem::protocol::presets::preset;
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run};
 use std::path::PathBuf;
@@ -15,6 +22,14 @@ use std::path::PathBuf;
 /// Measured (σ_v [kPa], e) of FEBEX bentonite, thesis table 4.1.
 const WATER: [(f64, f64); 3] = [(500.0, 0.96), (1000.0, 0.93), (2000.0, 0.85)];
 const NACL: [(f64, f64); 3] = [(500.0, 0.72), (1000.0, 0.68), (2000.0, 0.60)];
+/// λ and N of the isotropic compression lines, thesis table 4.6.
+const TABLE_4_6_WATER: (f64, f64) = (0.679, 3.210);
+const TABLE_4_6_NACL: (f64, f64) = (0.609, 2.739);
+/// Half-width of the void-ratio window the anchor stress is averaged over
+/// (the worker's anchored mode uses the same).
+const ANCHOR_WINDOW: f64 = 0.02;
+/// Mean stress above which the isotropic stages count as loaded [Pa].
+const LOADED_PA: f64 = 1e3;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -27,8 +42,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scale: f64 = arg(3, "1").parse()?;
     let threads: usize = arg(4, "2").parse()?;
     let out = PathBuf::from(arg(5, "target/thesis_oedometer"));
+    let mut parameters = p.model;
+    for item in args.iter().skip(6) {
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| format!("override `{item}`: expected NAME=VALUE"))?;
+        parameters.set(key, value.parse()?)?;
+    }
     let job = ProtocolJob {
-        parameters: p.model,
+        parameters,
         protocol: p.protocol.with_strain_rate_scaled(scale),
         sample,
         seed: 1,
@@ -92,12 +114,56 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for w in &d.warnings {
         println!("  warning: {w}");
     }
-    let data = if name == "febex-nacl" { NACL } else { WATER };
-    for (kpa, e_data) in data {
-        match result
-            .curve
-            .void_ratio_at_sigma_zz(UNIAXIAL_STAGE, kpa * 1e3)
-        {
+    let saline = name.starts_with("febex-nacl");
+    let data = if saline { NACL } else { WATER };
+    println!("uniaxial stage against the data, as simulated:");
+    compare(&result.curve, &data, 1.0);
+    let (kpa0, e0) = data[0];
+    match result
+        .curve
+        .mean_sigma_zz_near_void_ratio(UNIAXIAL_STAGE, e0, ANCHOR_WINDOW)
+        .filter(|s| *s > 0.0)
+    {
+        Some(sigma_res) => {
+            let factor = kpa0 * 1e3 / sigma_res;
+            let k1 = job.parameters.k1() * factor;
+            println!(
+                "rescaled through ({kpa0} kPa, e = {e0}): σ_res = {sigma_res:.4e} Pa, σ_res/σ_ref = {:.4}, k1 = {k1:.4e} N/m",
+                1.0 / factor
+            );
+            compare(&result.curve, &data, factor);
+        }
+        None => println!("no uniaxial stress near e = {e0}: nothing to rescale"),
+    }
+    let loaded: Vec<(f64, f64)> = result
+        .curve
+        .records
+        .iter()
+        .filter(|r| {
+            (r.stage == "isotropic" || r.stage == "compaction") && r.sigma_mean_pa > LOADED_PA
+        })
+        .map(|r| (r.sigma_mean_pa, r.e))
+        .collect();
+    let (lambda, n) = if saline {
+        TABLE_4_6_NACL
+    } else {
+        TABLE_4_6_WATER
+    };
+    match CompressionLine::fit(&loaded) {
+        Some(line) => println!(
+            "isotropic compression line (mean stress > 1 kPa, {} samples): λ = {:.3}, N = {:.3} (rms {:.3}); table 4.6: λ = {lambda}, N = {n}",
+            line.points, line.slope, line.n, line.rms_residual
+        ),
+        None => println!("isotropic compression line: fewer than two loaded samples"),
+    }
+    Ok(())
+}
+
+/// Prints the uniaxial void ratio at each data stress, the simulated
+/// stresses multiplied by `factor`.
+fn compare(curve: &Curve, data: &[(f64, f64)], factor: f64) {
+    for &(kpa, e_data) in data {
+        match curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, kpa * 1e3 / factor) {
             Some(e) => println!(
                 "  σ_zz = {kpa:>6} kPa: e = {e:.4}, data {e_data}, error {:+.4}",
                 e - e_data
@@ -107,5 +173,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
         }
     }
-    Ok(())
 }

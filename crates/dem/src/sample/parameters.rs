@@ -68,6 +68,14 @@ pub struct UnknownParameter {
 }
 
 impl ModelParameters {
+    /// The loading stiffness k1 [N/m] (intra-cluster for dual porosity).
+    pub fn k1(&self) -> f64 {
+        match self {
+            ModelParameters::DualPorosity(p) => p.k1_n_per_m,
+            ModelParameters::SinglePorosity(p) => p.k1_n_per_m,
+        }
+    }
+
     /// Sets one parameter by its calibration name: `k1`, `rk_c`, `rk_t`, `mu`,
     /// `D_s`, `delta0` (dual porosity only), `r` [m], `density`, `restitution`.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
@@ -212,6 +220,7 @@ mod tests {
         let mut m = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
         m.set("delta0", 0.251).unwrap();
         m.set("k1", 400.0).unwrap();
+        assert_eq!(m.k1(), 400.0);
         let ModelParameters::DualPorosity(p) = m else {
             unreachable!()
         };
