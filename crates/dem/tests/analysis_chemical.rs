@@ -115,9 +115,11 @@ fn single_salinisation_gives_both_lines_the_changes_and_the_casagrande_stress() 
     let e_before = b.last().e;
     let em_before = b.last().e_micro;
     b.chemical(NACL, -0.2, -0.13);
-    // Reloading: κ = 0.05 up to 3200 kPa, then λ = 0.4 to 20 MPa. The kink
-    // (log ratio 0.301) lies between the lowest quarter (0.274) and the upper
-    // half (0.548) of the branch's range log10(20000/1600) = 1.097.
+    // Reloading: κ = 0.05 up to 3200 kPa, then λ = 0.4 to 20 MPa in 40
+    // records, geometric in σ. The kink (log10 2 = 0.301 above 1600 kPa) lies
+    // between the first quarter of the records (records 1–10, up to
+    // 10/40 · log10(20000/1600) = 0.274) and their later half (records 21–40,
+    // from 0.576).
     b.path("reloading", 20000.0, 40, 0.05, 3200.0, 0.4);
     let a = analyse(&b.curve).unwrap();
 

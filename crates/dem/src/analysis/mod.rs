@@ -4,9 +4,10 @@
 //!
 //! Definitions (σ is the vertical effective stress σ_zz; lines in e–log10 σ
 //! with σ0 = 1 kPa, see [`line`]):
-//! - NCL before: least squares over the upper half (in log σ) of the last
-//!   loading branch before the first chemical step: λ0 and N0 (the upper half
-//!   leaves out the elastic reloading after the relaxation stage);
+//! - NCL before: least squares over the later half (by records, i.e. by
+//!   strain) of the last loading branch before the first chemical step: λ0
+//!   and N0 (the later half leaves out the elastic reloading after the
+//!   relaxation stage);
 //! - NCL after: the same over the first loading branch after the last
 //!   chemical step: λ and N, the values the thesis tabulates (its cycles end
 //!   in the preparation fluid with λ close to that fluid's, its single changes
@@ -17,7 +18,7 @@
 //! - σ0': mean σ_zz over the chemical records (the servo holds it);
 //! - σC': where the loading after the change rejoins a virgin line, by the
 //!   Casagrande construction: the intersection of the reloading line (least
-//!   squares over the lowest quarter, in log σ, of that branch) with the NCL
+//!   squares over the first quarter of that branch's records) with the NCL
 //!   after. A reloading line at least 90 % as steep as the NCL is already on
 //!   it, so σC' is the branch's first stress; an intersection beyond the
 //!   branch means the loading never rejoined (none). The thesis's table row
@@ -29,12 +30,12 @@ pub mod table;
 
 use crate::protocol::curve::{Curve, CurveRecord};
 use branches::{Direction, FluidChange, Piece, pieces};
-use line::{CompressionLine, log_stress};
+use line::CompressionLine;
 use std::ops::Range;
 
-/// Fraction of a loading branch's log-stress range, from the top, fitted as its NCL.
+/// Fraction of a loading branch's records, from its end, fitted as its NCL.
 pub const NCL_UPPER_FRACTION: f64 = 0.5;
-/// Fraction of the branch after the change, from the bottom, fitted as the reloading line.
+/// Fraction of the branch after the change, from its start, fitted as the reloading line.
 pub const RELOADING_LOWER_FRACTION: f64 = 0.25;
 /// A reloading line this fraction as steep as the NCL counts as on it.
 const ON_VIRGIN_LINE: f64 = 0.9;
@@ -115,21 +116,18 @@ pub enum AnalysisError {
     NoChemicalStage,
 }
 
-/// (σ_zz, e) of the records whose log σ lies in `[lo, hi]` of the range's
-/// fraction bounds (0 = the lowest stress of the range, 1 = the highest).
+/// (σ_zz, e) of the positive-stress records in the fraction `[lo, hi]` of
+/// `range` by record order (0 = its first record, 1 = its last). Records are
+/// equally spaced in strain, so this is a strain window; on a clean
+/// compression line it is also a log σ window, and unlike one it is not
+/// stretched by the stress spikes of a small sample.
 fn window(records: &[CurveRecord], range: &Range<usize>, lo: f64, hi: f64) -> Vec<(f64, f64)> {
-    let positive = || {
-        records[range.clone()]
-            .iter()
-            .filter(|r| r.sigma_zz_pa > 0.0)
-    };
-    let (min, max) = positive()
-        .map(|r| log_stress(r.sigma_zz_pa))
-        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-    let (from, to) = (min + lo * (max - min), min + hi * (max - min));
-    positive()
-        .filter(|r| (from..=to).contains(&log_stress(r.sigma_zz_pa)))
-        .map(|r| (r.sigma_zz_pa, r.e))
+    let last = (range.len().max(2) - 1) as f64;
+    records[range.clone()]
+        .iter()
+        .enumerate()
+        .filter(|(i, r)| (lo..=hi).contains(&(*i as f64 / last)) && r.sigma_zz_pa > 0.0)
+        .map(|(_, r)| (r.sigma_zz_pa, r.e))
         .collect()
 }
 
