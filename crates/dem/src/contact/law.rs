@@ -196,3 +196,61 @@ impl ContactLaw {
             .map(collision::recommended_time_step)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{Damping, HystereticParams};
+
+    /// A contact along z with a sliding velocity along x.
+    fn kinematics(overlap: f64) -> PairKinematics {
+        PairKinematics {
+            overlap,
+            normal: Vec3::z(),
+            distance: 2e-3 - overlap,
+            v_rel: Vec3::new(1e-3, 0.0, 0.0),
+            v_centres: Vec3::new(1e-3, 0.0, 0.0),
+            w_rel: Vec3::zeros(),
+            r_eff: 5e-4,
+            m_eff: 1e-6,
+        }
+    }
+
+    /// The energy the engine measures after a force call is the one the call
+    /// reported, also when the normal force is exactly 0 (kc = 0, undamped,
+    /// unloaded below δ0) and the loaded friction spring does not count.
+    #[test]
+    fn measured_energy_is_the_force_calls_energy() {
+        let normal = HystereticNormal::new(HystereticParams {
+            k1: 1e3,
+            k2_max: 5e3,
+            kc: 0.0,
+            penetration_depth_max: 0.1,
+            damping: Damping::NONE,
+            constant_unloading_stiffness: false,
+        })
+        .unwrap();
+        let law = ContactLaw::new(normal)
+            .with_sliding(SlidingFriction::new(500.0, Damping::NONE, 0.5).unwrap());
+        let mut hist = ContactHistory::default();
+        let dt = 1e-3;
+        // Loaded: δ = 1e-4 < δ* = 2.5e-4, so δmax = 1e-4 and δ0 ≈ 6.2e-5.
+        let loaded = law.force(&kinematics(1e-4), &mut hist, dt);
+        assert!(loaded.normal_force > 0.0);
+        assert!(hist.sliding_spring.norm() > 0.0, "the spring was loaded");
+        let measured = law.elastic_energy(1e-4, loaded.normal_force, &hist);
+        assert_eq!(measured.to_bits(), loaded.elastic_energy.to_bits());
+        assert!(measured > 0.5 * 1e3 * 1e-8, "the spring's energy counts");
+        // Unloaded below δ0: the adhesive branch gives exactly −kc δ = 0.
+        let spring = hist.sliding_spring;
+        let unloaded = law.force(&kinematics(3e-5), &mut hist, dt);
+        assert_eq!(unloaded.normal_force, 0.0);
+        assert_eq!(
+            hist.sliding_spring, spring,
+            "no friction without a normal force"
+        );
+        let measured = law.elastic_energy(3e-5, unloaded.normal_force, &hist);
+        assert_eq!(measured.to_bits(), unloaded.elastic_energy.to_bits());
+        assert_eq!(measured, 0.5 * 1e3 * 3e-5 * 3e-5, "only the normal spring");
+    }
+}
