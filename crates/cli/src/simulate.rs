@@ -5,7 +5,7 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use smectite_dem::protocol::presets::{PRESET_NAMES, preset};
+use smectite_dem::protocol::presets::lookup;
 use smectite_dem::protocol::spec::Protocol;
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run as run_protocol};
 use smectite_dem::sample::parameters::ModelParameters;
@@ -15,7 +15,9 @@ use std::time::Instant;
 /// Arguments of `smectite simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// Preset: febex-water, febex-nacl or single-porosity (its model, protocol and sample).
+    /// Preset: febex-water, febex-nacl, single-porosity, or a chemical-loading
+    /// test of thesis ch. 5 named {DW|NaCl}_{NC|OC}_{Sa|Des}_{Mo|Cy}_{kPa}, e.g.
+    /// DW_NC_Sa_Mo_1600 (its model, protocol and sample).
     #[arg(long, default_value = "febex-water")]
     preset: String,
     /// A protocol file (TOML) replacing the preset's protocol.
@@ -33,7 +35,7 @@ pub struct SimulateArgs {
     /// Particles per cluster.
     #[arg(long)]
     particles_per_cluster: Option<usize>,
-    /// Multiply every strain per step (and divide the step limits) by this factor.
+    /// Multiply every loading rate (strain per step, servo rate, chemical α) by this factor and divide the step limits by it.
     #[arg(long, default_value_t = 1.0)]
     rate_scale: f64,
     /// Seed of the sample.
@@ -48,13 +50,7 @@ pub struct SimulateArgs {
 }
 
 fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
-    let p = preset(&args.preset).with_context(|| {
-        format!(
-            "--preset {}: expected one of {}",
-            args.preset,
-            PRESET_NAMES.join(", ")
-        )
-    })?;
+    let p = lookup(&args.preset).context("--preset")?;
     let mut parameters = p.model;
     if let Some(path) = &args.params {
         let text = std::fs::read_to_string(path)
@@ -147,12 +143,13 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             };
             let r = p.record;
             bar.set_message(format!(
-                "step {} e {:.4} (e_M {:.3}, e_m {:.3}) σzz {:.3e} Pa, K/U {:.1e}, stage ETA {eta}, {:.0} s",
+                "step {} e {:.4} (e_M {:.3}, e_m {:.3}) σzz {:.3e} Pa, δ0 {:.4}, K/U {:.1e}, stage ETA {eta}, {:.0} s",
                 r.step,
                 r.e,
                 r.e_macro,
                 r.e_micro,
                 r.sigma_zz_pa,
+                r.delta0,
                 r.ke_over_ue,
                 started.elapsed().as_secs_f64()
             ));

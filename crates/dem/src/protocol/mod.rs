@@ -1,6 +1,7 @@
 //! The oedometric protocol of thesis §4.2–4.3: stages as data, presets, and
 //! the recorded curve.
 
+pub mod chemical;
 pub mod curve;
 pub mod presets;
 pub mod record;

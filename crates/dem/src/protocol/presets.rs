@@ -1,5 +1,6 @@
 //! The thesis's protocols (§4.2, §4.3) and models as named presets.
 
+use super::chemical::{CHEMICAL_NAME_GRAMMAR, ChemicalNameError, ChemicalTest};
 use super::curve::UNIAXIAL_STAGE;
 use super::spec::{AxisDrive, Protocol, Stage, StopCondition, StressMeasure};
 use crate::sample::SampleSpec;
@@ -17,7 +18,8 @@ pub const JAMMING_STRESS_PA: f64 = 1e3;
 /// Step limit of every stage; far above what the thesis's path needs.
 const MAX_STAGE_STEPS: u64 = 5_000_000;
 
-/// The names accepted by [`preset`].
+/// The mechanical presets' names; [`preset`] also accepts every name of the
+/// chemical-loading grammar [`CHEMICAL_NAME_GRAMMAR`].
 pub const PRESET_NAMES: [&str; 3] = ["febex-water", "febex-nacl", "single-porosity"];
 
 /// A model, its protocol and the default sample of one thesis simulation.
@@ -31,8 +33,38 @@ pub struct Preset {
     pub sample: SampleSpec,
 }
 
-/// The preset called `name` (one of [`PRESET_NAMES`]).
+/// The preset called `name` (one of [`PRESET_NAMES`] or a chemical-loading name).
 pub fn preset(name: &str) -> Option<Preset> {
+    lookup(name).ok()
+}
+
+/// Why [`lookup`] found no preset.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PresetError {
+    /// Neither a mechanical preset nor a chemical-loading name.
+    #[error(
+        "unknown preset `{0}`: expected one of {names} or a chemical-loading name {CHEMICAL_NAME_GRAMMAR}",
+        names = PRESET_NAMES.join(", ")
+    )]
+    Unknown(String),
+    /// A chemical-loading name outside the grammar.
+    #[error(transparent)]
+    Chemical(#[from] ChemicalNameError),
+}
+
+/// The preset called `name`; a name with underscores must follow the
+/// chemical-loading grammar, and the error says where it does not.
+pub fn lookup(name: &str) -> Result<Preset, PresetError> {
+    if let Some(p) = mechanical_preset(name) {
+        return Ok(p);
+    }
+    if name.contains('_') {
+        return Ok(name.parse::<ChemicalTest>()?.preset());
+    }
+    Err(PresetError::Unknown(name.into()))
+}
+
+fn mechanical_preset(name: &str) -> Option<Preset> {
     let dual = |p: DualPorosityParameters, path: VoidRatioPath| Preset {
         model: ModelParameters::DualPorosity(p),
         protocol: dual_porosity_protocol_along(path),
@@ -60,7 +92,7 @@ fn isotropic(rate: f64) -> [AxisDrive; 3] {
     [AxisDrive::StrainPerStep(rate); 3]
 }
 
-fn uniaxial(rate: f64) -> [AxisDrive; 3] {
+pub(super) fn uniaxial(rate: f64) -> [AxisDrive; 3] {
     [
         AxisDrive::Fixed,
         AxisDrive::Fixed,
@@ -68,13 +100,19 @@ fn uniaxial(rate: f64) -> [AxisDrive; 3] {
     ]
 }
 
-fn stage(name: &str, axes: [AxisDrive; 3], until: Vec<StopCondition>, quasi_static: bool) -> Stage {
+pub(super) fn stage(
+    name: &str,
+    axes: [AxisDrive; 3],
+    until: Vec<StopCondition>,
+    quasi_static: bool,
+) -> Stage {
     Stage {
         name: name.into(),
         axes,
         until,
         max_steps: MAX_STAGE_STEPS,
         quasi_static,
+        chemical: None,
     }
 }
 

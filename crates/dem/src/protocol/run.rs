@@ -3,8 +3,10 @@
 //! This is the library entry point of the `dem_oedometer` model kind.
 
 use super::curve::{Curve, CurveRecord};
-use super::record::record;
-use super::spec::{AxisDrive, Protocol, SpecError, Stage, StopCondition, StressMeasure};
+use super::record::{intra_cluster_delta0, record};
+use super::spec::{
+    AxisDrive, ChemicalRamp, Protocol, SpecError, Stage, StopCondition, StressMeasure,
+};
 use crate::contact::{ContactLaws, LawError};
 use crate::sample::SampleSpec;
 use crate::sample::assemble::{SampleError, assemble, seed_bonds};
@@ -126,7 +128,7 @@ pub enum ProtocolError {
     Engine(#[from] DemError),
     /// A stage reached its step limit with no stop condition met.
     #[error(
-        "stage `{stage}` ran its max_steps = {max_steps} without meeting a stop condition (last e = {e:.4}, mean stress = {sigma_mean_pa:.4e} Pa)"
+        "stage `{stage}` ran its max_steps = {max_steps} without meeting a stop condition (last e = {e:.4}, σ_zz = {sigma_zz_pa:.4e} Pa, mean stress = {sigma_mean_pa:.4e} Pa; targets: {targets})"
     )]
     StageLimit {
         /// The stage.
@@ -135,8 +137,36 @@ pub enum ProtocolError {
         max_steps: u64,
         /// Void ratio at the limit.
         e: f64,
+        /// σ_zz at the limit.
+        sigma_zz_pa: f64,
         /// Mean stress at the limit.
         sigma_mean_pa: f64,
+        /// The stop conditions, relative stresses resolved to pascals.
+        targets: String,
+    },
+    /// A stress-holding axis started from a stress it cannot hold.
+    #[error(
+        "stage `{stage}`: axes[{axis}] holds the stress reached before the stage, {stress_pa:.4e} Pa; expected a compressive (positive) stress"
+    )]
+    HoldStress {
+        /// The stage.
+        stage: String,
+        /// The axis (0, 1, 2 for x, y, z).
+        axis: usize,
+        /// Its normal stress at the stage's start.
+        stress_pa: f64,
+    },
+    /// A chemical ramp cannot start from the intra-cluster law in force.
+    #[error(
+        "stage `{stage}`: chemical ramp from δ0 = {from} to {to}: expected a positive starting δ0 of a hysteretic intra-cluster law (the dual-porosity model)"
+    )]
+    Ramp {
+        /// The stage.
+        stage: String,
+        /// δ0 at the stage's start.
+        from: f64,
+        /// The target.
+        to: f64,
     },
     /// The progress callback asked to stop.
     #[error("run cancelled at stage `{0}`")]
@@ -169,8 +199,15 @@ fn stress_of(record: &CurveRecord, measure: StressMeasure) -> f64 {
     }
 }
 
-/// Whether `cond` holds for `now`, given the stage's first record `start` and its step count.
-fn holds(cond: &StopCondition, start: &CurveRecord, now: &CurveRecord, steps: u64) -> bool {
+/// Whether `cond` holds for `now`, given the stage's first record `start`,
+/// its step count and the steps its chemical ramp has been at its target.
+fn holds(
+    cond: &StopCondition,
+    start: &CurveRecord,
+    now: &CurveRecord,
+    steps: u64,
+    settled_steps: Option<u64>,
+) -> bool {
     match *cond {
         StopCondition::VoidRatioAtMost(e) => now.e <= e,
         StopCondition::VoidRatioAtLeast(e) => now.e >= e,
@@ -178,8 +215,36 @@ fn holds(cond: &StopCondition, start: &CurveRecord, now: &CurveRecord, steps: u6
         StopCondition::StressFactorAtLeast { measure, factor } => {
             stress_of(now, measure) >= factor * stress_of(start, measure).max(0.0)
         }
+        StopCondition::StressFactorAtMost { measure, factor } => {
+            stress_of(now, measure) <= factor * stress_of(start, measure)
+        }
         StopCondition::Steps(n) => steps >= n,
         StopCondition::KineticOverElasticAtMost(r) => now.ke_over_ue <= r,
+        StopCondition::Delta0ReachedAndKineticOverElasticAtMost(r) => {
+            settled_steps.is_some() && now.ke_over_ue <= r
+        }
+        StopCondition::Delta0ReachedForSteps(n) => settled_steps.is_some_and(|s| s >= n),
+    }
+}
+
+/// The condition as a target, relative stresses resolved against `start`.
+fn describe(cond: &StopCondition, start: &CurveRecord) -> String {
+    match *cond {
+        StopCondition::StressFactorAtLeast { measure, factor } => {
+            let s0 = stress_of(start, measure);
+            format!(
+                "{measure:?} stress ≥ {factor} × {s0:.4e} = {:.4e} Pa",
+                factor * s0
+            )
+        }
+        StopCondition::StressFactorAtMost { measure, factor } => {
+            let s0 = stress_of(start, measure);
+            format!(
+                "{measure:?} stress ≤ {factor} × {s0:.4e} = {:.4e} Pa",
+                factor * s0
+            )
+        }
+        other => format!("{other:?}"),
     }
 }
 
@@ -189,8 +254,9 @@ fn fraction(
     start: &CurveRecord,
     now: &CurveRecord,
     steps: u64,
-    max_steps: u64,
+    stage: &Stage,
 ) -> f64 {
+    let (max_steps, ramp) = (stage.max_steps, stage.chemical);
     let linear = |from: f64, to: f64, at: f64| {
         if to != from {
             (at - from) / (to - from)
@@ -212,22 +278,118 @@ fn fraction(
         StopCondition::StressAtLeast { measure, pa } => {
             log(stress_of(start, measure), pa, stress_of(now, measure))
         }
-        StopCondition::StressFactorAtLeast { measure, factor } => {
+        StopCondition::StressFactorAtLeast { measure, factor }
+        | StopCondition::StressFactorAtMost { measure, factor } => {
             let s0 = stress_of(start, measure);
             log(s0, factor * s0, stress_of(now, measure))
         }
         StopCondition::Steps(n) => steps as f64 / n as f64,
         StopCondition::KineticOverElasticAtMost(_) => steps as f64 / max_steps as f64,
+        StopCondition::Delta0ReachedAndKineticOverElasticAtMost(_)
+        | StopCondition::Delta0ReachedForSteps(_) => match ramp {
+            Some(r) => log(start.delta0, r.target_delta0, now.delta0),
+            None => 0.0,
+        },
     };
     f.clamp(0.0, 1.0)
 }
 
-fn control(drive: AxisDrive) -> AxisControl {
-    match drive {
+fn axis_stress(record: &CurveRecord, axis: usize) -> f64 {
+    [record.sigma_xx_pa, record.sigma_yy_pa, record.sigma_zz_pa][axis]
+}
+
+/// The engine's control of `axis` for `drive`, given the records before the
+/// stage (`start` if there are none) and the time step (a held stress
+/// becomes a servo on its mean).
+fn control(
+    drive: AxisDrive,
+    axis: usize,
+    (before, start): (&[CurveRecord], &CurveRecord),
+    dt: f64,
+    stage: &str,
+) -> Result<AxisControl, ProtocolError> {
+    Ok(match drive {
         AxisDrive::Fixed => AxisControl::Fixed,
         AxisDrive::StrainPerStep(e) => AxisControl::StrainPerStep(e),
         AxisDrive::StressServo { target_pa, gain } => AxisControl::StressServo { target_pa, gain },
+        AxisDrive::HoldStress {
+            strain_per_step,
+            records,
+        } => {
+            let window = &before[before.len().saturating_sub(records)..];
+            let target_pa = if window.is_empty() {
+                axis_stress(start, axis)
+            } else {
+                window.iter().map(|r| axis_stress(r, axis)).sum::<f64>() / window.len() as f64
+            };
+            if target_pa.is_nan() || target_pa <= 0.0 {
+                return Err(ProtocolError::HoldStress {
+                    stage: stage.into(),
+                    axis,
+                    stress_pa: target_pa,
+                });
+            }
+            // The engine's servo strains by gain·(σ − σ̄)·dt per step.
+            AxisControl::StressServo {
+                target_pa,
+                gain: strain_per_step / (target_pa * dt),
+            }
+        }
+    })
+}
+
+/// Sets δ0 of every intra-cluster law. In place, without the copy that
+/// `ContactLaws::set_intra_cluster_penetration_depth_max` makes to stay
+/// unchanged on an error: this runs every step, and [`check_ramp`] has
+/// checked the laws and both ends of the ramp.
+fn set_intra_cluster_delta0(laws: &mut ContactLaws, delta0: f64) -> Result<(), LawError> {
+    for (_, intra, law) in laws.iter_mut() {
+        if intra {
+            law.set_penetration_depth_max(delta0)?;
+        }
     }
+    Ok(())
+}
+
+/// Checks that `ramp` can run on `laws`: hysteretic intra-cluster laws (the
+/// target is accepted by all of them) and a positive δ0 to grow or shrink.
+fn check_ramp(laws: &ContactLaws, ramp: &ChemicalRamp, stage: &str) -> Result<(), ProtocolError> {
+    let from = intra_cluster_delta0(laws);
+    let mut trial = laws.clone();
+    if from.is_nan()
+        || from <= 0.0
+        || trial
+            .set_intra_cluster_penetration_depth_max(ramp.target_delta0)
+            .is_err()
+    {
+        return Err(ProtocolError::Ramp {
+            stage: stage.into(),
+            from,
+            to: ramp.target_delta0,
+        });
+    }
+    Ok(())
+}
+
+/// Runs `steps` steps, moving δ0 one ramp step before each; returns δ0.
+fn advance(
+    sim: &mut Simulation<ContactLaws>,
+    ramp: Option<&ChemicalRamp>,
+    mut delta0: f64,
+    steps: u64,
+) -> Result<f64, ProtocolError> {
+    let Some(ramp) = ramp else {
+        sim.run(steps)?;
+        return Ok(delta0);
+    };
+    for _ in 0..steps {
+        if delta0 != ramp.target_delta0 {
+            delta0 = ramp.next(delta0);
+            set_intra_cluster_delta0(sim.laws_mut(), delta0)?;
+        }
+        sim.step()?;
+    }
+    Ok(delta0)
 }
 
 fn io_error(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> ProtocolError + '_ {
@@ -307,16 +469,31 @@ fn run_stage(
     progress: &mut dyn FnMut(&Progress) -> Flow,
 ) -> Result<StageSummary, ProtocolError> {
     let stage_started = Instant::now();
-    for (axis, drive) in stage.axes.iter().enumerate() {
-        sim.set_control(axis, control(*drive))?;
-    }
     let start = record(sim, sample, &stage.name);
+    let dt = sim.settings().dt;
+    for (axis, drive) in stage.axes.iter().enumerate() {
+        let history = (curve.records.as_slice(), &start);
+        sim.set_control(axis, control(*drive, axis, history, dt, &stage.name)?)?;
+    }
+    if let Some(ramp) = &stage.chemical {
+        check_ramp(sim.laws(), ramp, &stage.name)?;
+    }
+    let mut delta0 = start.delta0;
+    // Steps of the stage when its ramp reached the target (at a record).
+    let mut reached_at = None;
     let (mut max_ke_over_ue, mut max_inertia_number) = (0.0f64, 0.0f64);
     let mut steps = 0;
     loop {
         let chunk = protocol.sample_every.min(stage.max_steps - steps);
-        sim.run(chunk)?;
+        delta0 = advance(sim, stage.chemical.as_ref(), delta0, chunk)?;
         steps += chunk;
+        if stage
+            .chemical
+            .is_some_and(|ramp| delta0 == ramp.target_delta0)
+        {
+            reached_at.get_or_insert(steps);
+        }
+        let settled_steps = reached_at.map(|at| steps - at);
         let now = record(sim, sample, &stage.name);
         // The limits concern a loaded packing: a gas or a box opened past
         // the last contact has no elastic energy to compare with.
@@ -327,12 +504,12 @@ fn run_stage(
         let stopped_by = stage
             .until
             .iter()
-            .find(|c| holds(c, &start, &now, steps))
+            .find(|c| holds(c, &start, &now, steps, settled_steps))
             .copied();
         let stage_fraction = stage
             .until
             .iter()
-            .map(|c| fraction(c, &start, &now, steps, stage.max_steps))
+            .map(|c| fraction(c, &start, &now, steps, stage))
             .fold(0.0, f64::max);
         let flow = progress(&Progress {
             stage_index: index,
@@ -341,7 +518,7 @@ fn run_stage(
             stage_fraction,
             stage_wall_s: stage_started.elapsed().as_secs_f64(),
         });
-        let (e, sigma_mean_pa) = (now.e, now.sigma_mean_pa);
+        let (e, sigma_zz_pa, sigma_mean_pa) = (now.e, now.sigma_zz_pa, now.sigma_mean_pa);
         curve.records.push(now);
         if flow == Flow::Cancel {
             return Err(ProtocolError::Cancelled(stage.name.clone()));
@@ -361,7 +538,14 @@ fn run_stage(
                 stage: stage.name.clone(),
                 max_steps: stage.max_steps,
                 e,
+                sigma_zz_pa,
                 sigma_mean_pa,
+                targets: stage
+                    .until
+                    .iter()
+                    .map(|c| describe(c, &start))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             });
         }
     }

@@ -19,6 +19,53 @@ pub enum AxisDrive {
         /// Strain rate per unit stress error [1/(Pa s)].
         gain: f64,
     },
+    /// Servo holding the axis's normal stress reached before the stage, σ̄
+    /// (not known before the run): the mean over the last `records` curve
+    /// records, since one record of a small sample can be far off. The
+    /// strain per step is `strain_per_step · (σ − σ̄)/σ̄`, so the box expands
+    /// under too much compression. A relative error, unlike the thesis's
+    /// absolute β(σ − σ̄) (β = 1e-7 in unstated units), makes the gain
+    /// independent of the stiffness scale (stresses ∝ k) and keeps the box
+    /// speed at the mechanical stages' strain rate while the error is below one.
+    HoldStress {
+        /// Strain per step at a relative stress error of one.
+        strain_per_step: f64,
+        /// Records before the stage averaged for σ̄ (at least 1).
+        records: usize,
+    },
+}
+
+/// The thesis's rate of change of δ0 per step (ch. 5).
+pub const THESIS_DELTA0_RATE: f64 = 1e-6;
+
+fn thesis_delta0_rate() -> f64 {
+    THESIS_DELTA0_RATE
+}
+
+/// A chemical change (thesis ch. 5): the penetration depth max δ0 of the
+/// intra-cluster law changes geometrically every step,
+/// δ_{n+1} = (1 ± α) δ_n, towards `target_delta0`, where it stops.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChemicalRamp {
+    /// δ0 of the new pore fluid (0.123 distilled water, 0.251 5.5 M NaCl).
+    pub target_delta0: f64,
+    /// Relative change α of δ0 per step.
+    #[serde(default = "thesis_delta0_rate")]
+    pub alpha: f64,
+}
+
+impl ChemicalRamp {
+    /// δ0 of the next step from that of this one: one factor (1 ± α)
+    /// towards the target, clamped at it.
+    #[inline]
+    pub fn next(&self, delta0: f64) -> f64 {
+        if delta0 < self.target_delta0 {
+            (delta0 * (1.0 + self.alpha)).min(self.target_delta0)
+        } else {
+            (delta0 * (1.0 - self.alpha)).max(self.target_delta0)
+        }
+    }
 }
 
 /// Which scalar of the stress tensor a stop condition looks at (compressive positive).
@@ -57,10 +104,24 @@ pub enum StopCondition {
         /// Multiple of the stage's initial stress.
         factor: f64,
     },
+    /// The stress measure has fallen to `factor` times its value at the start of the stage.
+    StressFactorAtMost {
+        /// Which stress.
+        measure: StressMeasure,
+        /// Multiple of the stage's initial stress.
+        factor: f64,
+    },
     /// This many steps of the stage have run.
     Steps(u64),
     /// Kinetic over elastic energy has dropped to this value (and some contacts carry load).
     KineticOverElasticAtMost(f64),
+    /// The stage's chemical ramp has reached its target δ0 and K/U has then
+    /// dropped to this value: the end of a chemical change (thesis ch. 5).
+    Delta0ReachedAndKineticOverElasticAtMost(f64),
+    /// The stage's chemical ramp has been at its target δ0 for this many
+    /// steps (checked at records): a settling time for samples whose K/U
+    /// stays above the limit. Scaled with the rates, like `max_steps`.
+    Delta0ReachedForSteps(u64),
 }
 
 /// One stage of a protocol.
@@ -77,6 +138,9 @@ pub struct Stage {
     /// Whether the quasi-static limits apply (off for a gas being compacted).
     #[serde(default = "default_true")]
     pub quasi_static: bool,
+    /// A change of pore fluid during the stage (none if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chemical: Option<ChemicalRamp>,
 }
 
 fn default_true() -> bool {
@@ -151,17 +215,32 @@ impl Protocol {
         Ok(())
     }
 
-    /// A copy with every strain per step multiplied by `factor` and the step
+    /// A copy with every loading rate (strain per step, the servo's
+    /// strain per step, the chemical α) multiplied by `factor` and the step
     /// limits divided by it, for short runs of the same loading path.
     pub fn with_strain_rate_scaled(&self, factor: f64) -> Protocol {
         let mut scaled = self.clone();
         for stage in &mut scaled.stages {
             for axis in &mut stage.axes {
-                if let AxisDrive::StrainPerStep(rate) = axis {
-                    *rate *= factor;
+                match axis {
+                    AxisDrive::StrainPerStep(rate)
+                    | AxisDrive::HoldStress {
+                        strain_per_step: rate,
+                        ..
+                    } => *rate *= factor,
+                    AxisDrive::Fixed | AxisDrive::StressServo { .. } => {}
                 }
             }
-            stage.max_steps = ((stage.max_steps as f64 / factor).ceil() as u64).max(1);
+            if let Some(ramp) = &mut stage.chemical {
+                ramp.alpha *= factor;
+            }
+            let steps = |n: u64| ((n as f64 / factor).ceil() as u64).max(1);
+            stage.max_steps = steps(stage.max_steps);
+            for cond in &mut stage.until {
+                if let StopCondition::Delta0ReachedForSteps(n) = cond {
+                    *n = steps(*n);
+                }
+            }
         }
         scaled
     }
@@ -204,6 +283,41 @@ impl Stage {
                         ));
                     }
                 }
+                AxisDrive::HoldStress {
+                    strain_per_step,
+                    records,
+                } => {
+                    if !(strain_per_step > 0.0 && strain_per_step < 0.01) {
+                        return Err(invalid(
+                            format!("{field}.hold_stress.strain_per_step"),
+                            "a strain per step in (0, 0.01)",
+                            strain_per_step,
+                        ));
+                    }
+                    if records == 0 {
+                        return Err(invalid(
+                            format!("{field}.hold_stress.records"),
+                            "at least 1",
+                            0,
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some(ramp) = &self.chemical {
+            if !(ramp.target_delta0 > 0.0 && ramp.target_delta0 <= 1.0) {
+                return Err(invalid(
+                    format!("{at}.chemical.target_delta0"),
+                    "a penetration depth max in (0, 1]",
+                    ramp.target_delta0,
+                ));
+            }
+            if !(ramp.alpha > 0.0 && ramp.alpha <= 0.01) {
+                return Err(invalid(
+                    format!("{at}.chemical.alpha"),
+                    "a relative change per step in (0, 0.01]",
+                    ramp.alpha,
+                ));
             }
         }
         for (c, cond) in self.until.iter().enumerate() {
@@ -213,11 +327,26 @@ impl Stage {
                     e.is_finite() && e > 0.0
                 }
                 StopCondition::StressAtLeast { pa, .. } => pa.is_finite(),
-                StopCondition::StressFactorAtLeast { factor, .. } => {
+                StopCondition::StressFactorAtLeast { factor, .. }
+                | StopCondition::StressFactorAtMost { factor, .. } => {
                     factor.is_finite() && factor > 0.0
                 }
                 StopCondition::Steps(n) => n > 0,
                 StopCondition::KineticOverElasticAtMost(r) => r.is_finite() && r > 0.0,
+                StopCondition::Delta0ReachedAndKineticOverElasticAtMost(_)
+                | StopCondition::Delta0ReachedForSteps(_)
+                    if self.chemical.is_none() =>
+                {
+                    return Err(invalid(
+                        field,
+                        "a stage with a `chemical` ramp for a δ0 target",
+                        "a stage without one",
+                    ));
+                }
+                StopCondition::Delta0ReachedAndKineticOverElasticAtMost(r) => {
+                    r.is_finite() && r > 0.0
+                }
+                StopCondition::Delta0ReachedForSteps(_) => true,
             };
             if !ok {
                 return Err(invalid(
