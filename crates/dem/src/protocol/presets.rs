@@ -20,7 +20,13 @@ const MAX_STAGE_STEPS: u64 = 5_000_000;
 
 /// The mechanical presets' names; [`preset`] also accepts every name of the
 /// chemical-loading grammar [`CHEMICAL_NAME_GRAMMAR`].
-pub const PRESET_NAMES: [&str; 3] = ["febex-water", "febex-nacl", "single-porosity"];
+pub const PRESET_NAMES: [&str; 5] = [
+    "febex-water",
+    "febex-nacl",
+    "febex-water-nc",
+    "febex-nacl-nc",
+    "single-porosity",
+];
 
 /// A model, its protocol and the default sample of one thesis simulation.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,6 +85,17 @@ fn mechanical_preset(name: &str) -> Option<Preset> {
             DualPorosityParameters::thesis_nacl(),
             VoidRatioPath::NACL,
         )),
+        "febex-water-nc" | "febex-nacl-nc" => {
+            let (p, path) = if name == "febex-water-nc" {
+                (DualPorosityParameters::thesis_water(), VoidRatioPath::WATER)
+            } else {
+                (DualPorosityParameters::thesis_nacl(), VoidRatioPath::NACL)
+            };
+            Some(Preset {
+                protocol: normally_consolidated_protocol_along(path),
+                ..dual(p, path)
+            })
+        }
         "single-porosity" => Some(Preset {
             model: ModelParameters::SinglePorosity(SinglePorosityParameters::thesis()),
             protocol: single_porosity_protocol(),
@@ -207,6 +224,36 @@ pub fn dual_porosity_protocol_along(path: VoidRatioPath) -> Protocol {
     }
 }
 
+/// The §4.3 path without its compaction and relaxation: deposition,
+/// isotropic compression to the relaxed void ratio of `path`, then uniaxial
+/// compression. The thesis's relaxation unloads our samples completely (the
+/// stress is gone by e ≈ 0.6, with an unloading index κ ≈ 0.05 near the
+/// thesis's 0.076), so its uniaxial stage reloads a loose packing from zero;
+/// this normally consolidated path keeps the packing loaded from the start
+/// of the uniaxial stage, which gives the curve a calibration can fit.
+pub fn normally_consolidated_protocol_along(path: VoidRatioPath) -> Protocol {
+    let rate = THESIS_STRAIN_PER_STEP;
+    Protocol {
+        stages: vec![
+            deposition(path.relaxed),
+            stage(
+                "isotropic",
+                isotropic(-rate),
+                vec![StopCondition::VoidRatioAtMost(path.relaxed)],
+                true,
+            ),
+            stage(
+                UNIAXIAL_STAGE,
+                uniaxial(-rate),
+                vec![StopCondition::VoidRatioAtMost(path.uniaxial)],
+                true,
+            ),
+        ],
+        sample_every: 1000,
+        limits: Default::default(),
+    }
+}
+
 /// Thesis §4.2: deposition, isotropic compression to e = e_M = 0.35, uniaxial compression to 0.28.
 pub fn single_porosity_protocol() -> Protocol {
     let rate = THESIS_STRAIN_PER_STEP;
@@ -253,6 +300,26 @@ mod tests {
             nacl.stages[4].until,
             vec![StopCondition::VoidRatioAtMost(0.60)]
         );
+    }
+
+    #[test]
+    fn normally_consolidated_presets_skip_compaction_and_relaxation() {
+        // Same model as the thesis presets; the isotropic stage ends at the
+        // relaxed void ratio and the uniaxial stage follows it directly.
+        for (name, thesis, path) in [
+            ("febex-water-nc", "febex-water", VoidRatioPath::WATER),
+            ("febex-nacl-nc", "febex-nacl", VoidRatioPath::NACL),
+        ] {
+            let (nc, full) = (preset(name).unwrap(), preset(thesis).unwrap());
+            assert_eq!(nc.model, full.model);
+            let names: Vec<&str> = nc.protocol.stages.iter().map(|s| s.name.as_str()).collect();
+            assert_eq!(names, ["deposition", "isotropic", UNIAXIAL_STAGE]);
+            assert_eq!(
+                nc.protocol.stages[1].until,
+                vec![StopCondition::VoidRatioAtMost(path.relaxed)]
+            );
+            assert_eq!(nc.protocol.stages[2].until, full.protocol.stages[4].until);
+        }
     }
 
     #[test]
