@@ -85,7 +85,9 @@ pub enum ObservableX {
     /// Vertical stress σ_zz [Pa] (scaled with k1 under stiffness scaling).
     #[default]
     SigmaZzPa,
-    /// Simulated time since the first record of the chosen stages [s].
+    /// Simulated time since the first record of the chosen stages [s]
+    /// (under stiffness scaling, at the job's k1: the time step goes as
+    /// sqrt(m/k) while the steps stay the same).
     TimeS,
     /// Steps since the first record of the chosen stages.
     Step,

@@ -179,7 +179,6 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
             preset,
             clusters,
             strain_rate_scale,
-            stiffness,
             observable,
             ..
         } => {
@@ -205,19 +204,6 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
             }
             let stages: Vec<&str> = p.protocol.stages.iter().map(|s| s.name.as_str()).collect();
             observable.validate(&stages).map_err(ApiError::invalid)?;
-            // A stress servo holds an absolute stress, which a run at another
-            // stiffness would reach at another void ratio: no scaling then.
-            let servo = p.protocol.stages.iter().flat_map(|s| &s.axes).any(|a| {
-                matches!(
-                    a,
-                    smectite_dem::protocol::spec::AxisDrive::StressServo { .. }
-                )
-            });
-            if servo && *stiffness != smectite_api::StiffnessScaling::Simulated {
-                return Err(ApiError::invalid(format!(
-                    "model.stiffness: preset {preset:?} holds stresses with a servo, so k1 cannot be rescaled; expected mode = \"simulated\""
-                )));
-            }
         }
     }
     Ok(())

@@ -94,26 +94,18 @@ impl DemOedometerModel {
 /// averaged: small samples give stresses that scatter from record to record.
 const ANCHOR_WINDOW: f64 = 0.02;
 
-/// Mean σ_zz of the uniaxial records within [`ANCHOR_WINDOW`] of void ratio `e`.
-fn stress_at_void_ratio(records: &[&CurveRecord], e: f64) -> Option<f64> {
-    let near: Vec<f64> = records
-        .iter()
-        .filter(|r| (r.e - e).abs() <= ANCHOR_WINDOW)
-        .map(|r| r.sigma_zz_pa)
-        .collect();
-    (!near.is_empty()).then(|| near.iter().sum::<f64>() / near.len() as f64)
-}
-
 /// The observed path of `records` (the observable's stages, in run order),
-/// stresses multiplied by `factor`; times, steps and strains count from the
-/// first record.
+/// stresses multiplied by the stiffness factor `factor` (times divided by its
+/// square root); times, steps and strains count from the first record.
 fn observed_curve(records: &[&CurveRecord], observable: &Observable, factor: f64) -> Curve {
     let column =
         |f: &dyn Fn(&CurveRecord) -> f64| records.iter().map(|r| f(r)).collect::<Vec<f64>>();
     let first = records[0];
     let x = match observable.x {
         ObservableX::SigmaZzPa => column(&|r| r.sigma_zz_pa * factor),
-        ObservableX::TimeS => column(&|r| r.time_s - first.time_s),
+        // The time step scales as sqrt(m/k) while the trajectory per step
+        // stays the same, so time at c·k is time at k over sqrt(c).
+        ObservableX::TimeS => column(&|r| (r.time_s - first.time_s) / factor.sqrt()),
         ObservableX::Step => column(&|r| (r.step - first.step) as f64),
         ObservableX::Delta0 => column(&|r| r.delta0),
     };
@@ -174,7 +166,9 @@ impl Model for DemOedometerModel {
                 },
             ) => {
                 let uniaxial: Vec<&CurveRecord> = out.curve.stage(UNIAXIAL_STAGE).collect();
-                let sigma = stress_at_void_ratio(&uniaxial, void_ratio)
+                let sigma = out
+                    .curve
+                    .mean_sigma_zz_near_void_ratio(UNIAXIAL_STAGE, void_ratio, ANCHOR_WINDOW)
                     .filter(|s| *s > 0.0)
                     .ok_or_else(|| {
                         let span = uniaxial.first().zip(uniaxial.last()).map_or(
@@ -228,20 +222,6 @@ mod tests {
     }
 
     #[test]
-    fn anchor_stress_is_the_mean_near_the_anchor_void_ratio() {
-        let r = [
-            record(1.0, 1e4),
-            record(0.97, 3e4),
-            record(0.95, 5e4),
-            record(0.90, 9e4),
-        ];
-        let refs: Vec<&CurveRecord> = r.iter().collect();
-        // Only 0.97 and 0.95 lie within 0.02 of 0.96: (3e4 + 5e4)/2, exact.
-        assert_eq!(stress_at_void_ratio(&refs, 0.96), Some(4e4));
-        assert!(stress_at_void_ratio(&refs, 0.5).is_none());
-    }
-
-    #[test]
     fn the_curve_scales_stresses_only() {
         let r = [record(1.0, 1e4), record(0.95, 3e4)];
         let refs: Vec<&CurveRecord> = r.iter().collect();
@@ -270,7 +250,8 @@ mod tests {
             &observable(ObservableX::TimeS, ObservableY::VolumetricStrain),
             3.0,
         );
-        assert_eq!(c.x, vec![0.0, 1.0, 2.0]);
+        // At 3 times the stiffness the same steps take 1/sqrt(3) of the time.
+        assert_eq!(c.x, vec![0.0, 1.0 / 3f64.sqrt(), 2.0 / 3f64.sqrt()]);
         // ε_v = (e0 − e)/(1 + e0) with e0 = 1: 0, 0.05, 0.1 (to rounding).
         for (got, want) in c.y.iter().zip([0.0, 0.05, 0.1]) {
             assert!((got - want).abs() < 1e-15, "{got} vs {want}");
