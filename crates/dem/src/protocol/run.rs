@@ -156,6 +156,18 @@ pub enum ProtocolError {
         /// Its normal stress at the stage's start.
         stress_pa: f64,
     },
+    /// A stop condition relative to the stage's starting stress has no compressive stress to scale.
+    #[error(
+        "stage `{stage}`: a stop condition is relative to the {measure:?} stress at the stage's start, {stress_pa:.4e} Pa; expected a compressive (positive) stress"
+    )]
+    Reference {
+        /// The stage.
+        stage: String,
+        /// The stress measure.
+        measure: StressMeasure,
+        /// Its value at the stage's start.
+        stress_pa: f64,
+    },
     /// A chemical ramp cannot start from the intra-cluster law in force.
     #[error(
         "stage `{stage}`: chemical ramp from δ0 = {from} to {to}: expected a positive starting δ0 of a hysteretic intra-cluster law (the dual-porosity model)"
@@ -213,7 +225,7 @@ fn holds(
         StopCondition::VoidRatioAtLeast(e) => now.e >= e,
         StopCondition::StressAtLeast { measure, pa } => stress_of(now, measure) >= pa,
         StopCondition::StressFactorAtLeast { measure, factor } => {
-            stress_of(now, measure) >= factor * stress_of(start, measure).max(0.0)
+            stress_of(now, measure) >= factor * stress_of(start, measure)
         }
         StopCondition::StressFactorAtMost { measure, factor } => {
             stress_of(now, measure) <= factor * stress_of(start, measure)
@@ -477,6 +489,20 @@ fn run_stage(
     }
     if let Some(ramp) = &stage.chemical {
         check_ramp(sim.laws(), ramp, &stage.name)?;
+    }
+    for cond in &stage.until {
+        if let StopCondition::StressFactorAtLeast { measure, .. }
+        | StopCondition::StressFactorAtMost { measure, .. } = *cond
+        {
+            let stress_pa = stress_of(&start, measure);
+            if stress_pa.is_nan() || stress_pa <= 0.0 {
+                return Err(ProtocolError::Reference {
+                    stage: stage.name.clone(),
+                    measure,
+                    stress_pa,
+                });
+            }
+        }
     }
     let mut delta0 = start.delta0;
     // Steps of the stage when its ramp reached the target (at a record).

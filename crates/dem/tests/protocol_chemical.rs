@@ -1,0 +1,257 @@
+//! Chemical loading (thesis ch. 5) on a small sample: 16 clusters of 10
+//! particles, every rate ×10 (strain per step, the servo's rate and the δ0
+//! ramp's α alike, so the ramp still takes as many strain increments as the
+//! servo needs to follow it, and the path is the preset's).
+//!
+//! A small sample's stresses scatter by ~50 % from record to record and its
+//! held-stress stage creeps (the servo keeps compressing a packing whose
+//! loading stress was partly dynamic), so the fluid's effect is measured
+//! against a control run: the same job whose chemical stages keep δ0 of the
+//! starting fluid, for the same steps. Both share every step before the first
+//! chemical stage bit for bit, so the differences are the chemistry's.
+
+use smectite_dem::protocol::curve::{CHEMICAL_STAGE, CurveRecord, UNIAXIAL_STAGE};
+use smectite_dem::protocol::presets::preset;
+use smectite_dem::protocol::spec::{AxisDrive, StopCondition};
+use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, RunOutput, run};
+use std::sync::OnceLock;
+
+const CYCLE: &str = "DW_NC_Sa_Cy_1100";
+const DW_DELTA0: f64 = 0.123;
+const NACL_DELTA0: f64 = 0.251;
+
+fn small_job(name: &str) -> ProtocolJob {
+    let p = preset(name).unwrap();
+    let mut sample = p.sample;
+    sample.clusters = 16;
+    sample.particles_per_cluster = 10;
+    sample.templates = 3;
+    ProtocolJob {
+        parameters: p.model,
+        protocol: p.protocol.with_strain_rate_scaled(10.0),
+        sample,
+        seed: 5,
+    }
+}
+
+fn run_job(job: &ProtocolJob) -> RunOutput {
+    run(job, &RunOptions::default(), &mut |_| Flow::Continue).unwrap()
+}
+
+/// The cycle as its preset runs it.
+fn cycle() -> &'static RunOutput {
+    static OUT: OnceLock<RunOutput> = OnceLock::new();
+    OUT.get_or_init(|| run_job(&small_job(CYCLE)))
+}
+
+/// The cycle's job with δ0 kept at distilled water's, each chemical stage
+/// running as many steps as the cycle's did.
+fn control() -> &'static RunOutput {
+    static OUT: OnceLock<RunOutput> = OnceLock::new();
+    OUT.get_or_init(|| {
+        let mut job = small_job(CYCLE);
+        let steps: Vec<u64> = cycle()
+            .diagnostics
+            .stages
+            .iter()
+            .filter(|s| s.name == CHEMICAL_STAGE)
+            .map(|s| s.steps)
+            .collect();
+        let chemical = job
+            .protocol
+            .stages
+            .iter_mut()
+            .filter(|s| s.name == CHEMICAL_STAGE);
+        for (stage, n) in chemical.zip(steps) {
+            let ramp = stage.chemical.as_mut().unwrap();
+            ramp.target_delta0 = DW_DELTA0;
+            stage.until = vec![StopCondition::Steps(n)];
+        }
+        run_job(&job)
+    })
+}
+
+/// The record before each chemical stage and the last of every one.
+fn chemical_ends(out: &RunOutput) -> Vec<&CurveRecord> {
+    let r = &out.curve.records;
+    let mut ends = Vec::new();
+    for i in 1..r.len() {
+        let (was, is) = (
+            r[i - 1].stage == CHEMICAL_STAGE,
+            r[i].stage == CHEMICAL_STAGE,
+        );
+        if !was && is {
+            ends.push(&r[i - 1]);
+        }
+        if was && (!is || r[i].delta0 < r[i - 1].delta0 && r[i - 1].delta0 == NACL_DELTA0) {
+            ends.push(&r[i - 1]);
+        }
+    }
+    ends
+}
+
+#[test]
+fn delta0_ramps_geometrically_there_and_back_and_is_recorded() {
+    let out = cycle();
+    let job = small_job(CYCLE);
+    let alpha = job
+        .protocol
+        .stages
+        .iter()
+        .find_map(|s| s.chemical.map(|c| c.alpha))
+        .unwrap();
+    let chemical: Vec<&CurveRecord> = out.curve.stage(CHEMICAL_STAGE).collect();
+    let peak = chemical
+        .iter()
+        .position(|r| r.delta0 == NACL_DELTA0)
+        .unwrap();
+    // 1000 steps between records: δ0 grows by (1 + α)^1000 while ramping up
+    // (rounding of 1000 products: 1e-12 relative).
+    let growth = (1.0 + alpha).powi(1000);
+    for w in chemical[..peak].windows(2) {
+        assert!(
+            (w[1].delta0 / w[0].delta0 / growth - 1.0).abs() < 1e-12,
+            "{w:?}"
+        );
+    }
+    assert_eq!(chemical.last().unwrap().delta0, DW_DELTA0);
+    assert!(
+        out.curve
+            .records
+            .iter()
+            .filter(|r| r.stage != CHEMICAL_STAGE)
+            .all(|r| r.delta0 == DW_DELTA0 || r.delta0 == NACL_DELTA0)
+    );
+    let stops: Vec<StopCondition> = out
+        .diagnostics
+        .stages
+        .iter()
+        .filter(|s| s.name == CHEMICAL_STAGE)
+        .map(|s| s.stopped_by)
+        .collect();
+    assert_eq!(stops.len(), 2);
+    assert!(stops.iter().all(|s| matches!(
+        s,
+        StopCondition::Delta0ReachedForSteps(_)
+            | StopCondition::Delta0ReachedAndKineticOverElasticAtMost(_)
+    )));
+}
+
+#[test]
+fn the_servo_holds_the_stress_reached_before_the_fluid_change() {
+    let out = cycle();
+    let job = small_job(CYCLE);
+    let first = out
+        .curve
+        .records
+        .iter()
+        .position(|r| r.stage == CHEMICAL_STAGE)
+        .unwrap();
+    let AxisDrive::HoldStress { records, .. } = job
+        .protocol
+        .stages
+        .iter()
+        .find(|s| s.name == CHEMICAL_STAGE)
+        .unwrap()
+        .axes[2]
+    else {
+        panic!("the chemical stage holds the stress")
+    };
+    let mean = |rs: &[CurveRecord], f: fn(&CurveRecord) -> f64| {
+        rs.iter().map(f).sum::<f64>() / rs.len() as f64
+    };
+    let before = &out.curve.records[first - records..first];
+    let during: Vec<CurveRecord> = out.curve.stage(CHEMICAL_STAGE).cloned().collect();
+    let axes: [fn(&CurveRecord) -> f64; 3] =
+        [|r| r.sigma_xx_pa, |r| r.sigma_yy_pa, |r| r.sigma_zz_pa];
+    for (axis, stress) in axes.into_iter().enumerate() {
+        let target = mean(before, stress);
+        let held = mean(&during, stress);
+        // Records scatter by ~50 % here, the mean of ~160 of them by a few
+        // %; the proportional servo lags the chemical strain by ~10 %. A box
+        // left fixed instead loses ~95 % of this stress (measured: the
+        // loading stress of this sample is mostly dynamic), so a 25 % band
+        // separates holding from not holding.
+        assert!(
+            (held / target - 1.0).abs() < 0.25,
+            "axis {axis}: held {held:.1} Pa against a target of {target:.1} Pa"
+        );
+    }
+}
+
+/// Measured on the present model (seed 5): Δe^S = −0.006, Δe^D = −0.011,
+/// Δe_m^S = +0.037 against the control: both changes compact the packing a
+/// little, and e_m rises. At these stresses the intra-cluster contacts sit
+/// far below δ* ∝ δ0, where the law's plastic overlap (1 − k1/k2)·δmax ∝
+/// δmax²/δ* falls as δ0 grows, so salinisation does not shrink the clusters
+/// as the thesis's does. Kept, ignored, until the cluster physics gives the
+/// thesis's directions.
+#[test]
+#[ignore = "the present cluster model does not yet give the thesis's directions (see the comment)"]
+fn salinisation_lowers_e_and_desalinisation_raises_it_against_the_control() {
+    let (cy, co) = (chemical_ends(cycle()), chemical_ends(control()));
+    assert_eq!(cy.len(), 3, "start, NaCl reached, back to DW");
+    assert_eq!(co.len(), 2, "start and end (no peak in the control)");
+    // Same steps before the first chemical stage: the same state.
+    assert_eq!(cy[0], co[0]);
+    let control_mid = control()
+        .curve
+        .records
+        .iter()
+        .find(|r| r.step == cy[1].step)
+        .unwrap();
+    let sa = cy[1].e - control_mid.e;
+    let des = (cy[2].e - cy[1].e) - (co[1].e - control_mid.e);
+    let sa_micro = cy[1].e_micro - control_mid.e_micro;
+    println!("Δe^S = {sa:.4}, Δe^D = {des:.4}, Δe_m^S = {sa_micro:.4}");
+    assert!(sa < 0.0, "salinisation: Δe against the control {sa}");
+    assert!(des > 0.0, "desalinisation: Δe against the control {des}");
+    assert!(
+        sa_micro < 0.0,
+        "salinisation: Δe_m against the control {sa_micro}"
+    );
+}
+
+/// Measured on the present model (seed 5): net 0.018 against a one-way
+/// change of 0.006, since both directions compact (see above).
+#[test]
+#[ignore = "the present cluster model does not yet give the thesis's directions"]
+fn a_normally_consolidated_cycle_ends_near_where_the_control_ends() {
+    let (cy, co) = (chemical_ends(cycle()), chemical_ends(control()));
+    let control_mid = control()
+        .curve
+        .records
+        .iter()
+        .find(|r| r.step == cy[1].step)
+        .unwrap();
+    let one_way = (cy[1].e - control_mid.e).abs();
+    let net = (cy[2].e - co[1].e).abs();
+    // Thesis table 5.3 (DW_NC_Sa_Cy_1100): |Δe| = 0.004 after |Δe^S| = 0.194.
+    // The fluid's effect is mostly reversible, so the net change must be
+    // well under the one-way change; half of it allows for the scatter of a
+    // 160-particle sample.
+    assert!(
+        net < 0.5 * one_way,
+        "net Δe against the control {net:.4}, one-way {one_way:.4}"
+    );
+}
+
+#[test]
+fn a_stress_the_sample_cannot_reach_fails_naming_stage_stress_and_target() {
+    let mut job = small_job("DW_NC_Sa_Mo_9600");
+    // The loading to 9600 kPa (19.2 × σ_zz at e0) gets 2000 steps: far too few.
+    let loading = job
+        .protocol
+        .stages
+        .iter_mut()
+        .filter(|s| s.name == UNIAXIAL_STAGE)
+        .nth(1)
+        .unwrap();
+    loading.max_steps = 2000;
+    let err = run(&job, &RunOptions::default(), &mut |_| Flow::Continue)
+        .unwrap_err()
+        .to_string();
+    for part in ["stage `uniaxial`", "σ_zz = ", "Zz stress ≥ 19.2 × "] {
+        assert!(err.contains(part), "{part:?} missing from: {err}");
+    }
+}
