@@ -15,12 +15,19 @@ pub(crate) fn limited_spring_force(
     static_limit: f64,
     dynamic_limit: f64,
 ) -> Vec3 {
-    let mut force = *spring * (-stiffness) - rate * damping;
+    let force = *spring * (-stiffness) - rate * damping;
     let magnitude_sq = force.norm_squared();
-    if magnitude_sq > static_limit * static_limit {
-        // magnitude_sq > 0 here, so the division is safe.
-        force *= dynamic_limit / magnitude_sq.sqrt();
-        *spring = -(force + rate * damping) / stiffness;
-    }
+    // Whether a contact slides changes from contact to contact, so a branch
+    // is often mispredicted: both outcomes are computed and one is selected.
+    // A sticking force is scaled by exactly 1, which keeps its bits.
+    let sliding = magnitude_sq > static_limit * static_limit;
+    let scale = if sliding {
+        dynamic_limit / magnitude_sq.sqrt()
+    } else {
+        1.0
+    };
+    let force = force * scale;
+    let reset = -(force + rate * damping) / stiffness;
+    *spring = if sliding { reset } else { *spring };
     force
 }
