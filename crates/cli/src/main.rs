@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod calibrate;
 mod campaign;
+mod chemistry;
 mod report;
 mod serve;
 mod simulate;

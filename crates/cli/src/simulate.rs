@@ -158,6 +158,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     output.curve.write_files(&args.out)?;
+    crate::chemistry::write_if_chemical(&output.curve, &args.out)?;
     std::fs::write(
         args.out.join("diagnostics.json"),
         serde_json::to_string_pretty(&output.diagnostics)?,

@@ -46,12 +46,19 @@ impl Default for Local {
     }
 }
 
-/// The observed curve as written in the file: stresses in kPa.
+/// The observed curve as written in the file: stresses in kPa, or for
+/// another observable path (`model.observable`) `x` and `y` in its units.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Target {
+    #[serde(default)]
     stress_kpa: Vec<f64>,
+    #[serde(default)]
     void_ratio: Vec<f64>,
+    #[serde(default)]
+    x: Vec<f64>,
+    #[serde(default)]
+    y: Vec<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -91,6 +98,18 @@ impl CampaignFile {
     pub fn parse(text: &str) -> anyhow::Result<Self> {
         let raw: Raw = toml::from_str(text)?;
         let t = &raw.target;
+        // The coordinator checks x (positive, increasing) and names `target.x`.
+        let general = !(t.x.is_empty() && t.y.is_empty());
+        if general && !(t.stress_kpa.is_empty() && t.void_ratio.is_empty()) {
+            bail!("target: expected either stress_kpa and void_ratio, or x and y, not both");
+        }
+        if t.x.len() != t.y.len() {
+            bail!(
+                "target: x has {} values and y {}; expected one y per x",
+                t.x.len(),
+                t.y.len()
+            );
+        }
         if t.stress_kpa.len() != t.void_ratio.len() {
             bail!(
                 "target: stress_kpa has {} values and void_ratio {}; expected one void ratio per stress",
@@ -136,9 +155,16 @@ impl CampaignFile {
             model: raw.model,
             parameters: raw.parameters,
             fixed: raw.fixed,
-            target: TargetSpec {
-                x: t.stress_kpa.iter().map(|s| s * 1e3).collect(),
-                y: t.void_ratio.clone(),
+            target: if general {
+                TargetSpec {
+                    x: t.x.clone(),
+                    y: t.y.clone(),
+                }
+            } else {
+                TargetSpec {
+                    x: t.stress_kpa.iter().map(|s| s * 1e3).collect(),
+                    y: t.void_ratio.clone(),
+                }
             },
             filter: raw.filter,
             seed: raw.seed,
@@ -172,6 +198,24 @@ mod tests {
         // Thesis table 4.1, distilled water: 500/1000/2000 kPa → 0.96/0.93/0.85.
         assert_eq!(c.spec.target.x, vec![5e5, 1e6, 2e6]);
         assert_eq!(c.spec.target.y, vec![0.96, 0.93, 0.85]);
+    }
+
+    #[test]
+    fn the_chemical_campaign_targets_a_strain_time_path_as_given() {
+        let text = include_str!("../../../../config/chemical-dw-sa.toml");
+        let c = CampaignFile::parse(text).unwrap();
+        let ModelSpec::DemOedometer { observable, .. } = &c.spec.model else {
+            panic!("not a DEM campaign")
+        };
+        assert_eq!(observable.stages, vec!["chemical".to_string()]);
+        assert_eq!(c.spec.target.x.len(), 6);
+        assert_eq!(c.spec.target.x[0], 2.32e-5);
+        let both = text.replace(
+            "[target]",
+            "[target]\nstress_kpa = [1.0]\nvoid_ratio = [1.0]",
+        );
+        let err = format!("{:#}", CampaignFile::parse(&both).unwrap_err());
+        assert!(err.contains("target") && err.contains("not both"), "{err}");
     }
 
     #[test]

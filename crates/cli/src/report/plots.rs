@@ -12,11 +12,11 @@ use smectite_api::{Curve, Scale};
 use std::path::{Path, PathBuf};
 
 /// Pixel size of every figure.
-const SIZE: (u32, u32) = (800, 600);
+pub(crate) const SIZE: (u32, u32) = (800, 600);
 /// How many of the heaviest runs the curve figure draws.
 const BEST_CURVES: usize = 5;
 
-fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing: {e:?}")
 }
 
@@ -43,7 +43,7 @@ fn stress_range(curves: &[&Curve], data_kpa: &[f64]) -> (f64, f64) {
     }
 }
 
-fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 
 use smectite_api::{Curve, Observable, ObservableX, ObservableY, StiffnessScaling};
 use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
-use smectite_dem::protocol::presets::{PRESET_NAMES, preset};
+use smectite_dem::protocol::presets::lookup;
 use smectite_dem::protocol::{Flow, ProtocolError, ProtocolJob, RunOptions, run};
 use smectite_dem::sample::SampleSpec;
 
@@ -43,12 +43,8 @@ impl DemOedometerModel {
     /// simulated stresses to the job's k1 (`None` when anchored: it is only
     /// known from the curve).
     fn job(&self, input: &RunInput) -> Result<(ProtocolJob, Option<f64>), ModelError> {
-        let p = preset(&self.preset).ok_or_else(|| {
-            ModelError::Failed(format!(
-                "model.preset: unknown preset {:?}; expected one of {PRESET_NAMES:?}",
-                self.preset
-            ))
-        })?;
+        let p =
+            lookup(&self.preset).map_err(|e| ModelError::Failed(format!("model.preset: {e}")))?;
         let mut model = p.model;
         for (name, value) in &input.parameters {
             model
@@ -263,6 +259,45 @@ mod tests {
         );
         let d = observed_curve(&refs, &observable(ObservableX::Delta0, ObservableY::E), 3.0);
         assert_eq!(d.x, vec![0.123, 0.246, 0.123 * 3.0]);
+    }
+
+    #[test]
+    fn a_tiny_salinisation_run_returns_its_strain_time_path_through_the_fluid_change() {
+        // 8 clusters of 10 spheres at ten times the thesis's rates: seconds.
+        let model = DemOedometerModel {
+            preset: "DW_NC_Sa_Mo_1600".into(),
+            sample: SampleSpec {
+                clusters: 8,
+                particles_per_cluster: 10,
+                templates: 2,
+                ..SampleSpec::thesis_dual_porosity()
+            },
+            strain_rate_scale: 10.0,
+            stiffness: StiffnessScaling::Simulated,
+            observable: Observable {
+                stages: vec!["chemical".into()],
+                x: ObservableX::TimeS,
+                y: ObservableY::VolumetricStrain,
+            },
+        };
+        let ctx = RunContext {
+            cancel: tokio_util::sync::CancellationToken::new(),
+            threads: 1,
+        };
+        let input = RunInput {
+            parameters: BTreeMap::new(),
+            seed: 3,
+        };
+        let out = model.run(&input, &ctx).unwrap();
+        let c = &out.curve;
+        assert!(c.x.len() >= 2, "{} points", c.x.len());
+        assert_eq!((c.x[0], c.y[0]), (0.0, 0.0));
+        assert!(c.x.windows(2).all(|w| w[1] > w[0]), "time increases");
+        assert_eq!(c.series["e_micro"].len(), c.x.len());
+        // Salinisation (δ0 0.123 → 0.251) shrinks the aggregates at a held
+        // stress: the sample compresses, whatever the sample's scatter.
+        let last = *c.y.last().unwrap();
+        assert!(last > 0.0, "final volumetric strain {last}");
     }
 
     #[test]
