@@ -17,6 +17,7 @@ use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, RunOutput, run};
 use std::sync::OnceLock;
 
 const CYCLE: &str = "DW_NC_Sa_Cy_1100";
+const DESALINISATION: &str = "NaCl_NC_Des_Mo_4100";
 const DW_DELTA0: f64 = 0.123;
 const NACL_DELTA0: f64 = 0.251;
 
@@ -44,30 +45,41 @@ fn cycle() -> &'static RunOutput {
     OUT.get_or_init(|| run_job(&small_job(CYCLE)))
 }
 
-/// The cycle's job with δ0 kept at distilled water's, each chemical stage
-/// running as many steps as the cycle's did.
+/// The control of `out`, a run of preset `name`: δ0 kept at `delta0` (the
+/// starting fluid's), each chemical stage running as many steps as in `out`.
+fn control_of(name: &str, out: &RunOutput, delta0: f64) -> RunOutput {
+    let mut job = small_job(name);
+    let steps = out
+        .diagnostics
+        .stages
+        .iter()
+        .filter(|s| s.name == CHEMICAL_STAGE)
+        .map(|s| s.steps);
+    let chemical = job
+        .protocol
+        .stages
+        .iter_mut()
+        .filter(|s| s.name == CHEMICAL_STAGE);
+    for (stage, n) in chemical.zip(steps) {
+        stage.chemical.as_mut().unwrap().target_delta0 = delta0;
+        stage.until = vec![StopCondition::Steps(n)];
+    }
+    run_job(&job)
+}
+
+/// The cycle's control.
 fn control() -> &'static RunOutput {
     static OUT: OnceLock<RunOutput> = OnceLock::new();
+    OUT.get_or_init(|| control_of(CYCLE, cycle(), DW_DELTA0))
+}
+
+/// One desalinisation of a NaCl sample, and its control.
+fn desalinisation() -> &'static (RunOutput, RunOutput) {
+    static OUT: OnceLock<(RunOutput, RunOutput)> = OnceLock::new();
     OUT.get_or_init(|| {
-        let mut job = small_job(CYCLE);
-        let steps: Vec<u64> = cycle()
-            .diagnostics
-            .stages
-            .iter()
-            .filter(|s| s.name == CHEMICAL_STAGE)
-            .map(|s| s.steps)
-            .collect();
-        let chemical = job
-            .protocol
-            .stages
-            .iter_mut()
-            .filter(|s| s.name == CHEMICAL_STAGE);
-        for (stage, n) in chemical.zip(steps) {
-            let ramp = stage.chemical.as_mut().unwrap();
-            ramp.target_delta0 = DW_DELTA0;
-            stage.until = vec![StopCondition::Steps(n)];
-        }
-        run_job(&job)
+        let out = run_job(&small_job(DESALINISATION));
+        let control = control_of(DESALINISATION, &out, NACL_DELTA0);
+        (out, control)
     })
 }
 
@@ -179,15 +191,32 @@ fn the_servo_holds_the_stress_reached_before_the_fluid_change() {
     }
 }
 
-/// Measured on the present model (seed 5): Δe^S = −0.006, Δe^D = −0.011,
-/// Δe_m^S = +0.037 against the control: both changes compact the packing a
-/// little, and e_m rises. At these stresses the intra-cluster contacts sit
-/// far below δ* ∝ δ0, where the law's plastic overlap (1 − k1/k2)·δmax ∝
-/// δmax²/δ* falls as δ0 grows, so salinisation does not shrink the clusters
-/// as the thesis's does. Kept, ignored, until the cluster physics gives the
-/// thesis's directions.
 #[test]
-#[ignore = "the present cluster model does not yet give the thesis's directions (see the comment)"]
+fn desalinisation_of_a_nacl_sample_raises_e_and_e_m_against_the_control() {
+    let (out, control) = desalinisation();
+    let (a, b) = (chemical_ends(out), chemical_ends(control));
+    assert_eq!((a.len(), b.len()), (2, 2), "start and end of the change");
+    assert_eq!(a[0], b[0], "the same state before the change");
+    let de = a[1].e - b[1].e;
+    // e_m from the gyration volumes: the eq. 3.1 volumes of this sample
+    // drift by more than the effect within the control run itself (and give
+    // −0.13 here), an open issue of the cluster measures.
+    let de_m = a[1].e_micro_gyration - b[1].e_micro_gyration;
+    // Measured (seed 5): Δe = +0.055, Δe_m = +0.27, against record-to-record
+    // scatter of ~0.01 in e; δ0 falling caps the contacts' δmax at the
+    // smaller δ*, so their plastic overlap shrinks and the clusters swell.
+    assert!(de > 0.01, "Δe against the control {de}");
+    assert!(de_m > 0.01, "Δe_m against the control {de_m}");
+}
+
+/// Measured on the present model (seed 5): Δe^S = −0.006, Δe^D = −0.011,
+/// Δe_m^S = +0.037 against the control. A DW-prepared cluster's contacts
+/// lie at δmax ≤ δ*(0.123); raising δ0 lowers their unloading stiffness
+/// k2 = k1 + (k2* − k1)·δmax/δ*, and with it the plastic overlap
+/// (1 − k1/k2)·δmax, so the clusters do not shrink as the thesis's do.
+/// Kept, ignored, until the cluster physics gives the thesis's direction.
+#[test]
+#[ignore = "the present cluster model does not shrink DW clusters on salinisation (see the comment)"]
 fn salinisation_lowers_e_and_desalinisation_raises_it_against_the_control() {
     let (cy, co) = (chemical_ends(cycle()), chemical_ends(control()));
     assert_eq!(cy.len(), 3, "start, NaCl reached, back to DW");
@@ -213,9 +242,9 @@ fn salinisation_lowers_e_and_desalinisation_raises_it_against_the_control() {
 }
 
 /// Measured on the present model (seed 5): net 0.018 against a one-way
-/// change of 0.006, since both directions compact (see above).
+/// change of 0.006 (see above).
 #[test]
-#[ignore = "the present cluster model does not yet give the thesis's directions"]
+#[ignore = "the present cluster model does not shrink DW clusters on salinisation"]
 fn a_normally_consolidated_cycle_ends_near_where_the_control_ends() {
     let (cy, co) = (chemical_ends(cycle()), chemical_ends(control()));
     let control_mid = control()
