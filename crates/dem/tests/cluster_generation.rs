@@ -11,7 +11,6 @@
 
 use smectite_dem::cluster::generate::{ClusterSpec, GeneratedCluster, generate};
 use smectite_dem::cluster::relations::{relative_radius, solid_fraction};
-use smectite_dem::contact::NormalLaw;
 use smectite_dem::sample::laws::intra_cluster_law;
 use smectite_dem::sample::parameters::DualPorosityParameters;
 use std::sync::OnceLock;
@@ -107,19 +106,16 @@ fn every_particle_is_glued_into_one_cluster() {
 #[test]
 fn most_bonds_end_on_the_elastic_branch() {
     // Thesis §4.3.2: all interactions of a created cluster have passed δ*,
-    // which is what makes e_m elastic. δ* = k2/(k2 − k1)·φ·2R_eff; with the
-    // per-contact R_eff not stored in the template, the mean radius gives
-    // R_eff within D_s-1 = 20 %, so "passed" is taken as δmax ≥ 0.8 δ*.
+    // which is what makes e_m elastic. The history stores δmax over the
+    // contact's own δ* = k2/(k2 − k1)·φ·2R_eff, so a bond at the fluid limit
+    // has 1; "passed" is taken as ≥ 0.8, as bonds of the surface relax a
+    // little below the limit when the centripetal force is removed.
     for (c, &delta) in clusters().iter().zip(&DELTAS) {
-        let NormalLaw::Hysteretic(h) = spec(delta).law.normal else {
-            unreachable!()
-        };
-        let fluid = h.fluid_overlap(0.5 * spec(delta).mean_radius);
         let passed = c
             .template
             .bonds
             .iter()
-            .filter(|(_, _, hist)| hist.max_overlap >= 0.8 * fluid)
+            .filter(|(_, _, hist)| hist.max_overlap >= 0.8)
             .count();
         let share = passed as f64 / c.template.bonds.len() as f64;
         assert!(

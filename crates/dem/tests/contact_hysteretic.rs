@@ -39,6 +39,22 @@ fn press(law: &ContactLaw, hist: &mut ContactHistory, overlap: f64) -> f64 {
     law.force(&kin, hist, 1e-3).normal_force
 }
 
+/// The maximum overlap [m] a contact's history stands for (it is stored over δ*).
+fn max_overlap(p: HystereticParams, hist: &ContactHistory) -> f64 {
+    HystereticNormal::new(p)
+        .unwrap()
+        .max_overlap(hist.max_overlap, RADIUS / 2.0)
+}
+
+/// δmax is stored over δ* and read back times δ*: two roundings, so it is
+/// exact to 2 ulps (4 leaves a margin).
+fn assert_length(actual: f64, expected: f64) {
+    assert!(
+        (actual - expected).abs() <= 4.0 * f64::EPSILON * expected,
+        "δmax {actual} differs from {expected}"
+    );
+}
+
 /// The law evaluates δ0 = (k2−k1)/k2·δmax, δ − δ0 and k2(δ − δ0): a handful of
 /// roundings of quantities bounded by k2*·δ*, so the force is exact to a few
 /// ulps of k2*·δ* (16 ulps leaves a margin of about 3).
@@ -60,7 +76,7 @@ fn thesis_branches_with_constant_unloading_stiffness() {
     // Virgin loading: k1 δ, and δmax follows δ.
     for overlap in [0.002, 0.006, 0.01] {
         assert_force(press(&law, &mut hist, overlap), K1 * overlap);
-        assert_eq!(hist.max_overlap, overlap);
+        assert_length(max_overlap(params(true), &hist), overlap);
     }
     let dmax = 0.01;
     let d0 = (1.0 - K1 / K2) * dmax;
@@ -68,7 +84,7 @@ fn thesis_branches_with_constant_unloading_stiffness() {
     // Unloading and reloading below δmax: the reversible line k2*(δ − δ0).
     for overlap in [0.009, 0.0095, 0.0085, d0] {
         assert_force(press(&law, &mut hist, overlap), K2 * (overlap - d0));
-        assert_eq!(hist.max_overlap, dmax);
+        assert_length(max_overlap(params(true), &hist), dmax);
     }
     assert_force(press(&law, &mut hist, d0), 0.0);
 
@@ -85,7 +101,7 @@ fn thesis_branches_with_constant_unloading_stiffness() {
     for overlap in [0.9 * dmin, 0.004, 0.002] {
         assert_force(press(&law, &mut hist, overlap), -KC * overlap);
         let shifted = (K2 + KC) / (K2 - K1) * overlap;
-        assert!((hist.max_overlap - shifted).abs() <= 4.0 * f64::EPSILON * shifted);
+        assert_length(max_overlap(params(true), &hist), shifted);
     }
 
     // Reloading from the adhesive branch starts a new, lower line, which
@@ -120,7 +136,7 @@ fn unloading_stiffness_grows_with_the_maximum_overlap() {
     let overlap = 0.002;
     assert_force(press(&law, &mut hist, overlap), -KC * overlap);
     let dmax_new = (k2 + KC) / (k2 - K1) * overlap;
-    assert!((hist.max_overlap - dmax_new).abs() <= 4.0 * f64::EPSILON * dmax_new);
+    assert_length(max_overlap(params(false), &hist), dmax_new);
 
     // The next call recomputes k2 from the lowered δmax: its line is softer,
     // so at a slightly smaller overlap the force lies on it, above −kc δ.
@@ -142,7 +158,7 @@ fn beyond_the_fluid_overlap_the_plastic_overlap_is_capped() {
     assert_force(K2 * (DSTAR - plastic), K1 * DSTAR);
     for overlap in [0.035, 0.04, 0.03, plastic] {
         assert_force(press(&law, &mut hist, overlap), K2 * (overlap - plastic));
-        assert_eq!(hist.max_overlap, DSTAR);
+        assert_eq!(hist.max_overlap, 1.0, "δmax = δ*");
     }
 }
 
@@ -156,7 +172,27 @@ fn lowering_the_penetration_depth_moves_the_plastic_overlap_back() {
     let phi = PHI / 2.0;
     law.set_penetration_depth_max(phi).unwrap();
     assert_force(press(&law, &mut hist, 0.03), K2 * (0.03 - phi * RADIUS));
-    assert_eq!(hist.max_overlap, DSTAR / 2.0);
+    assert_eq!(hist.max_overlap, 1.0, "δmax = the new δ*");
+}
+
+#[test]
+fn raising_the_penetration_depth_carries_the_plastic_overlap_with_it() {
+    // A bond past the fluid limit keeps its place on the law when the pore
+    // fluid changes: doubling φ doubles δ* and its rest overlap φ·2R_eff, so
+    // at an overlap between the old and the new rest overlap it now pulls
+    // (k2*(δ − 2φ·2R_eff) < 0, above the adhesive limit −kc δ) instead of
+    // pushing, and the pair closes in. With δmax kept in metres it would sit
+    // below the new δ*, on a softer line with a smaller rest overlap, and
+    // push the pair apart.
+    let mut law = law(params(false));
+    let mut hist = ContactHistory::default();
+    press(&law, &mut hist, 0.04);
+    law.set_penetration_depth_max(2.0 * PHI).unwrap();
+    let overlap = 0.045;
+    let f = press(&law, &mut hist, overlap);
+    assert_force(f, K2 * (overlap - 2.0 * PHI * RADIUS));
+    assert!(f < 0.0 && f > -KC * overlap, "{f}");
+    assert_eq!(hist.max_overlap, 1.0);
 }
 
 #[test]

@@ -46,8 +46,10 @@ impl HystereticNormal {
         self.params
     }
 
-    /// Changes φ at run time (chemical loading). Contacts whose stored δmax
-    /// exceeds the new δ* are brought back onto it at their next force call.
+    /// Changes φ at run time (chemical loading). Every contact keeps its
+    /// history in units of δ* (see [`HystereticNormal::force`]), so its
+    /// maximum and plastic overlaps move with φ: a contact that had reached
+    /// the fluid limit stays there, with rest overlap φ·2R_eff.
     pub fn set_penetration_depth_max(&mut self, phi: f64) -> Result<(), LawError> {
         *self = Self::try_from(HystereticParams {
             penetration_depth_max: phi,
@@ -62,9 +64,31 @@ impl HystereticNormal {
         self.plastic_scale * (2.0 * r_eff)
     }
 
+    /// The length unit of a contact's stored maximum overlap: δ*, so that a
+    /// change of φ (a change of pore fluid) moves every bond's maximum and
+    /// plastic overlaps with it, each bond keeping its place on the law
+    /// relative to the fluid limit; 2 R_eff for a law with no finite,
+    /// non-zero δ* (k2* = k1, or φ = 0), whose force does not depend on it.
+    #[inline]
+    fn history_unit(&self, r_eff: f64) -> f64 {
+        let d = 2.0 * r_eff;
+        if self.plastic_scale.is_finite() && self.plastic_scale > 0.0 {
+            self.plastic_scale * d
+        } else {
+            d
+        }
+    }
+
+    /// The maximum overlap δmax [m] a contact's stored history stands for.
+    pub fn max_overlap(&self, stored: f64, r_eff: f64) -> f64 {
+        stored * self.history_unit(r_eff)
+    }
+
     /// Normal force at overlap δ > 0 (positive = repulsive), updating the
-    /// contact's maximum overlap δmax. The operations and their order are
-    /// MercuryDPM's, so its reference collisions are reproduced bit for bit.
+    /// contact's history `stored_max_overlap` (δmax over δ*, see
+    /// [`HystereticNormal::max_overlap`]). The operations and their order
+    /// are MercuryDPM's; keeping δmax in units of δ* rounds it once more per
+    /// call, so its reference collisions are reproduced to a few ulps.
     #[inline]
     pub(crate) fn force(
         &self,
@@ -72,17 +96,17 @@ impl HystereticNormal {
         v_n: f64,
         r_eff: f64,
         m_eff: f64,
-        max_overlap: &mut f64,
+        stored_max_overlap: &mut f64,
     ) -> f64 {
         let p = &self.params;
         let dstar = self.fluid_overlap(r_eff);
-        if overlap > *max_overlap {
-            *max_overlap = dstar.min(overlap);
+        let unit = self.history_unit(r_eff);
+        let mut dmax = *stored_max_overlap * unit;
+        if overlap > dmax {
+            dmax = dstar.min(overlap);
         }
-        // Deviation from MercuryDPM, a no-op while φ is constant: a δmax
-        // beyond a lowered δ* would give k2 > k2*, so it is capped.
-        *max_overlap = max_overlap.min(dstar);
-        let dmax = *max_overlap;
+        // A stored δmax/δ* is at most 1 but for its rounding: cap it.
+        dmax = dmax.min(dstar);
         let k2 = self.unloading_stiffness(dmax, dstar);
         let plastic_overlap = (k2 - p.k1) / k2 * dmax;
         let mut f = k2 * (overlap - plastic_overlap);
@@ -91,17 +115,19 @@ impl HystereticNormal {
             // Reached only if δ < δ0, hence δ0 > 0 and k2 > k1: no division by 0.
             // QUIRK kept (MercuryDPM, and the §6.1 reference numbers depend on
             // it): k2 here comes from the old δmax; the next call uses the new one.
-            *max_overlap = (k2 + p.kc) / (k2 - p.k1) * overlap;
+            dmax = (k2 + p.kc) / (k2 - p.k1) * overlap;
             f = adhesive;
         }
+        *stored_max_overlap = dmax / unit;
         f - p.damping.coefficient(m_eff) * v_n
     }
 
-    /// The plastic overlap δ0 = (1 − k1/k2)·δmax, where the un/reloading line
-    /// of a contact with maximum overlap `max_overlap` gives zero force.
-    pub fn plastic_overlap(&self, max_overlap: f64, r_eff: f64) -> f64 {
-        let dmax = max_overlap.min(self.fluid_overlap(r_eff));
-        let k2 = self.unloading_stiffness(dmax, self.fluid_overlap(r_eff));
+    /// The plastic overlap δ0 = (1 − k1/k2)·δmax [m], where the un/reloading
+    /// line of a contact with stored history `stored_max_overlap` gives zero force.
+    pub fn plastic_overlap(&self, stored_max_overlap: f64, r_eff: f64) -> f64 {
+        let dstar = self.fluid_overlap(r_eff);
+        let dmax = self.max_overlap(stored_max_overlap, r_eff).min(dstar);
+        let k2 = self.unloading_stiffness(dmax, dstar);
         (k2 - self.params.k1) / k2 * dmax
     }
 

@@ -76,7 +76,10 @@ pub struct PairKinematics {
 /// History a contact carries from step to step; forgotten when it opens.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactHistory {
-    /// Maximum overlap reached (Luding's δ_max), 0 for laws without plasticity.
+    /// Maximum overlap reached (Luding's δ_max) over the law's fluid-limit
+    /// overlap δ* (`HystereticNormal::max_overlap` gives it in metres), so a
+    /// change of the penetration depth max carries every bond with it; 0
+    /// for laws without plasticity.
     pub max_overlap: f64,
     /// Tangential (sliding) spring ξ.
     pub sliding_spring: Vec3,
