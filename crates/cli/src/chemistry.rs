@@ -30,7 +30,8 @@ pub fn write_if_chemical(curve: &Curve, dir: &Path) -> anyhow::Result<Vec<PathBu
     let md = format!(
         "# Chemical loading\n\nLines e = N − λ log10(σ/1 kPa) in σ_zz; λ, N after the last fluid \
          change, λ0, N0 before the first; σC' by the Casagrande construction (see \
-         `smectite_dem::analysis`).\n\n{}",
+         `smectite_dem::analysis`). Stresses as simulated, not rescaled to the thesis's \
+         σ_ref = 500 kPa at e0 (the `chemical_loading` example does that).\n\n{}",
         table::markdown(&["quantity", "value"], &md_rows)
     );
     let write = |name: &str, text: &str| -> anyhow::Result<PathBuf> {

@@ -18,7 +18,7 @@ use clap::Parser;
 use smectite_dem::analysis::{analyse, table};
 use smectite_dem::protocol::curve::{Curve, UNIAXIAL_STAGE};
 use smectite_dem::protocol::presets::lookup;
-use smectite_dem::protocol::spec::{Protocol, StopCondition};
+use smectite_dem::protocol::spec::{Protocol, StopCondition, StressMeasure};
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -44,6 +44,12 @@ struct Args {
     /// Engine threads.
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// The `reloading` stage ends at this multiple of the σ_zz it starts
+    /// from. The presets' 3 (past the thesis's largest σC'/σ0') is crossed
+    /// elastically within a record or two by our present model, far softer
+    /// than the thesis's, leaving no virgin line to fit; 0 keeps the preset's.
+    #[arg(long, default_value_t = 30.0)]
+    reloading_factor: f64,
     /// Sample seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -127,9 +133,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&args.out)?;
     let mut md = format!(
         "# Chemical loading: our runs against thesis tables 5.1–5.5\n\n{} clusters × {} spheres, \
-         {} templates, rate scale {}, seed {}, {} thread(s). Stresses in the thesis's rescaled kPa \
-         (σ_zz = 500 kPa at e0).\n\n",
-        args.clusters, args.particles, args.templates, args.rate_scale, args.seed, args.threads
+         {} templates, rate scale {}, reloading to {} × σ0' (0: the preset's), seed {}, {} thread(s). \
+         Stresses in the thesis's rescaled kPa (σ_zz = 500 kPa at e0).\n\n",
+        args.clusters,
+        args.particles,
+        args.templates,
+        args.rate_scale,
+        args.reloading_factor,
+        args.seed,
+        args.threads
     );
     let mut csv = String::from("test,quantity,ours,thesis\n");
     let mut summary = Vec::new();
@@ -142,6 +154,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sample.particles_per_cluster = args.particles;
         sample.templates = args.templates;
         let mut protocol = p.protocol.with_strain_rate_scaled(args.rate_scale);
+        if args.reloading_factor > 0.0 {
+            for stage in protocol.stages.iter_mut().filter(|s| s.name == "reloading") {
+                stage.until = vec![StopCondition::StressFactorAtLeast {
+                    measure: StressMeasure::Zz,
+                    factor: args.reloading_factor,
+                }];
+            }
+        }
         // Records keep the preset's strain spacing at a faster rate (as the
         // worker's dem_oedometer does), so each branch has enough of them to fit.
         protocol.sample_every =

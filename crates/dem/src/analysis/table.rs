@@ -63,7 +63,7 @@ pub fn rows(a: &ChemicalAnalysis) -> Vec<Row> {
         ));
         out.push(row(
             format!("step{n}_sigma_spread"),
-            format!("max |σ_zz − mean|/mean during step {n}"),
+            format!("largest σ_zz deviation from its mean during step {n} (relative)"),
             Some(s.sigma_zz_spread),
         ));
     }
