@@ -57,6 +57,13 @@ pub struct FilterSpec {
     /// Convergence tolerance of the filter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
+    /// Known relative standard deviation of an observed point (measurement
+    /// and simulator noise together, e.g. 0.02 for 2 %). Left out, the filter
+    /// infers the noise from its best fit so far, which suits a noise-free
+    /// model; a noisy one (a small DEM sample) then collapses onto the run
+    /// that happened to fit best.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_noise: Option<f64>,
 }
 
 /// `POST /api/v1/campaigns`.

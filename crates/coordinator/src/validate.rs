@@ -80,6 +80,13 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
     target(spec)
         .validate()
         .map_err(|e| ApiError::invalid(format!("target: {e}")))?;
+    if let Some(noise) = spec.filter.relative_noise
+        && !(noise > 0.0 && noise.is_finite())
+    {
+        return bad(format!(
+            "filter.relative_noise: {noise}; expected a positive finite relative standard deviation (e.g. 0.02)"
+        ));
+    }
     let s = filter_settings(spec);
     if !(1..=MAX_SAMPLES_PER_ITERATION).contains(&s.samples_per_iteration) {
         return bad(format!(
@@ -182,12 +189,9 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
             observable,
             ..
         } => {
-            use smectite_dem::protocol::presets::{PRESET_NAMES, preset as dem_preset};
-            let Some(mut p) = dem_preset(preset) else {
-                return Err(ApiError::invalid(format!(
-                    "model.preset: {preset:?} is unknown; expected one of {PRESET_NAMES:?}"
-                )));
-            };
+            // The mechanical names, or the chemical-loading grammar's.
+            let mut p = smectite_dem::protocol::presets::lookup(preset)
+                .map_err(|e| ApiError::invalid(format!("model.preset: {e}")))?;
             // Setting each name on the preset's parameters is the DEM's own check.
             for name in known {
                 p.model
