@@ -188,40 +188,26 @@ pub fn dual_porosity_protocol() -> Protocol {
 /// The §4.3 protocol with the stage void ratios of `path`.
 pub fn dual_porosity_protocol_along(path: VoidRatioPath) -> Protocol {
     let rate = THESIS_STRAIN_PER_STEP;
-    Protocol {
-        stages: vec![
-            deposition(path.isotropic),
-            stage(
-                "isotropic",
-                isotropic(-rate),
-                vec![StopCondition::VoidRatioAtMost(path.isotropic)],
-                true,
-            ),
-            stage(
-                "compaction",
-                isotropic(-rate),
-                vec![StopCondition::StressFactorAtLeast {
-                    measure: StressMeasure::Mean,
-                    factor: 20.0,
-                }],
-                true,
-            ),
-            stage(
-                "relaxation",
-                isotropic(rate),
-                vec![StopCondition::VoidRatioAtLeast(path.relaxed)],
-                true,
-            ),
-            stage(
-                UNIAXIAL_STAGE,
-                uniaxial(-rate),
-                vec![StopCondition::VoidRatioAtMost(path.uniaxial)],
-                true,
-            ),
-        ],
-        sample_every: 1000,
-        limits: Default::default(),
-    }
+    at_thesis_sampling(vec![
+        deposition(path.isotropic),
+        isotropic_to(path.isotropic),
+        stage(
+            "compaction",
+            isotropic(-rate),
+            vec![StopCondition::StressFactorAtLeast {
+                measure: StressMeasure::Mean,
+                factor: 20.0,
+            }],
+            true,
+        ),
+        stage(
+            "relaxation",
+            isotropic(rate),
+            vec![StopCondition::VoidRatioAtLeast(path.relaxed)],
+            true,
+        ),
+        uniaxial_to(path.uniaxial),
+    ])
 }
 
 /// The §4.3 path without its compaction and relaxation: deposition,
@@ -232,47 +218,47 @@ pub fn dual_porosity_protocol_along(path: VoidRatioPath) -> Protocol {
 /// this normally consolidated path keeps the packing loaded from the start
 /// of the uniaxial stage, which gives the curve a calibration can fit.
 pub fn normally_consolidated_protocol_along(path: VoidRatioPath) -> Protocol {
-    let rate = THESIS_STRAIN_PER_STEP;
-    Protocol {
-        stages: vec![
-            deposition(path.relaxed),
-            stage(
-                "isotropic",
-                isotropic(-rate),
-                vec![StopCondition::VoidRatioAtMost(path.relaxed)],
-                true,
-            ),
-            stage(
-                UNIAXIAL_STAGE,
-                uniaxial(-rate),
-                vec![StopCondition::VoidRatioAtMost(path.uniaxial)],
-                true,
-            ),
-        ],
-        sample_every: 1000,
-        limits: Default::default(),
-    }
+    isotropic_then_uniaxial(path.relaxed, path.uniaxial)
 }
 
 /// Thesis §4.2: deposition, isotropic compression to e = e_M = 0.35, uniaxial compression to 0.28.
 pub fn single_porosity_protocol() -> Protocol {
-    let rate = THESIS_STRAIN_PER_STEP;
+    isotropic_then_uniaxial(0.35, 0.28)
+}
+
+/// Deposition, isotropic compression to `e_isotropic`, uniaxial compression to `e_end`.
+fn isotropic_then_uniaxial(e_isotropic: f64, e_end: f64) -> Protocol {
+    at_thesis_sampling(vec![
+        deposition(e_isotropic),
+        isotropic_to(e_isotropic),
+        uniaxial_to(e_end),
+    ])
+}
+
+/// Isotropic compression at the thesis's rate until e falls to `e`.
+fn isotropic_to(e: f64) -> Stage {
+    stage(
+        "isotropic",
+        isotropic(-THESIS_STRAIN_PER_STEP),
+        vec![StopCondition::VoidRatioAtMost(e)],
+        true,
+    )
+}
+
+/// Uniaxial compression along z at the thesis's rate until e falls to `e`.
+fn uniaxial_to(e: f64) -> Stage {
+    stage(
+        UNIAXIAL_STAGE,
+        uniaxial(-THESIS_STRAIN_PER_STEP),
+        vec![StopCondition::VoidRatioAtMost(e)],
+        true,
+    )
+}
+
+/// A protocol of `stages` recorded every 1000 steps (1e-3 strain at the thesis's rate).
+fn at_thesis_sampling(stages: Vec<Stage>) -> Protocol {
     Protocol {
-        stages: vec![
-            deposition(0.35),
-            stage(
-                "isotropic",
-                isotropic(-rate),
-                vec![StopCondition::VoidRatioAtMost(0.35)],
-                true,
-            ),
-            stage(
-                UNIAXIAL_STAGE,
-                uniaxial(-rate),
-                vec![StopCondition::VoidRatioAtMost(0.28)],
-                true,
-            ),
-        ],
+        stages,
         sample_every: 1000,
         limits: Default::default(),
     }
