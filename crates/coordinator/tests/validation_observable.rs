@@ -33,6 +33,21 @@ async fn a_bad_observable_is_refused_naming_the_field() {
         "{v}"
     );
 
+    // A chemical-loading preset has `chemical` stages; a name outside its
+    // grammar is refused with the grammar.
+    let mut chemical = spec.clone();
+    chemical["model"]["preset"] = json!("DW_NC_Sa_Mo_1600");
+    let (s, v) = post(chemical.clone()).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    chemical["model"]["preset"] = json!("DW_NC_Des_Mo_1600");
+    let (s, v) = post(chemical).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    let err = v["error"].as_str().unwrap();
+    assert!(
+        err.contains("model.preset") && err.contains("DW_NC_Sa_Mo_1600"),
+        "{v}"
+    );
+
     // serde names the tagged model, the bad value and the accepted ones.
     spec["model"]["observable"] = json!({"x": "pressure"});
     let (s, v) = post(spec).await;
