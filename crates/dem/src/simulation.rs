@@ -671,3 +671,87 @@ fn build_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, DemError> {
             got: format!("{threads} ({e})"),
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{
+        ContactLaw, Damping, HystereticNormal, HystereticParams, LinearNormal, SlidingFriction,
+    };
+    use crate::io::dense::read_packing;
+    use crate::peers;
+
+    /// The protocol's contact mix on the peers' dense packing: runs of 50
+    /// particles along a Morton order share a cluster (hysteretic bonds with
+    /// friction, first-order spring rotation), other contacts are linear;
+    /// 300 steps of isotropic compression at 1e-5 per step.
+    fn clustered(threads: usize) -> Simulation {
+        let packing = read_packing(std::path::Path::new("tests/data/dense_N1000.txt")).unwrap();
+        let mut particles = Particles::new();
+        for (x, r) in packing.position.iter().zip(&packing.radius) {
+            particles.push_sphere(*x, *r, peers::DENSITY, 0);
+        }
+        particles.sort_spatially(4.0 * packing.radius[0]);
+        for (k, c) in particles.cluster.iter_mut().enumerate() {
+            *c = (k / 50) as u32;
+        }
+        let damping = Damping::PerEffectiveMass(peers::NORMAL_DAMPING);
+        let bond = HystereticNormal::new(HystereticParams {
+            k1: peers::NORMAL_STIFFNESS,
+            k2_max: 5.0 * peers::NORMAL_STIFFNESS,
+            kc: 0.1 * peers::NORMAL_STIFFNESS,
+            penetration_depth_max: 0.05,
+            damping,
+            constant_unloading_stiffness: false,
+        })
+        .unwrap();
+        let friction =
+            SlidingFriction::new(peers::TANGENTIAL_STIFFNESS, Damping::NONE, 0.3).unwrap();
+        let laws = ContactLaws::clustered(
+            ContactLaw::new(LinearNormal::new(peers::NORMAL_STIFFNESS, damping).unwrap()),
+            ContactLaw::new(bond).with_sliding(friction),
+        );
+        // k2* = 5 k1 shortens the collision time by √5: a third of the peers' step.
+        let settings = Settings {
+            threads,
+            ..Settings::new(peers::TIME_STEP / 3.0, peers::SKIN)
+        };
+        let domain = Domain::Periodic(packing.periodic_box);
+        let mut sim = Simulation::new(particles, laws, domain, settings).unwrap();
+        for axis in 0..3 {
+            sim.set_control(axis, AxisControl::StrainPerStep(-1e-5))
+                .unwrap();
+        }
+        sim.run(300).unwrap();
+        sim
+    }
+
+    fn bits(v: &[Vec3]) -> Vec<u64> {
+        v.iter()
+            .flat_map(|x| x.iter().map(|c| c.to_bits()))
+            .collect()
+    }
+
+    /// Bonds, friction and linear contacts give the same bits on one and two
+    /// threads, and the lazily computed elastic energy is the contacts' sum.
+    #[test]
+    fn the_protocols_contact_mix_is_the_same_on_one_and_two_threads() {
+        let (one, two) = (clustered(1), clustered(2));
+        let h = one.neighbours().history();
+        assert!(h.iter().any(|h| h.max_overlap > 0.0), "bonds were loaded");
+        assert!(
+            h.iter().any(|h| h.sliding_spring.norm() > 0.0),
+            "friction acted"
+        );
+        let (p1, p2) = (one.particles(), two.particles());
+        assert_eq!(bits(&p1.position), bits(&p2.position));
+        assert_eq!(bits(&p1.velocity), bits(&p2.velocity));
+        assert_eq!(bits(&p1.angular_velocity), bits(&p2.angular_velocity));
+        let m = one.measures();
+        assert_eq!(m, two.measures());
+        assert!(m.elastic_energy > 0.0);
+        let summed: f64 = one.contacts().map(|c| c.elastic_energy).sum();
+        // Both add the same terms in pair order.
+        assert_eq!(summed.to_bits(), m.elastic_energy.to_bits());
+    }
+}
