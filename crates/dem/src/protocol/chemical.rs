@@ -2,8 +2,10 @@
 //! grammar `{DW|NaCl}_{NC|OC}_{Sa|Des}_{Mo|Cy}_{stress in kPa}`, e.g.
 //! `DW_NC_Sa_Mo_1600`.
 //!
-//! Each runs the §4.3 preparation of its starting fluid (deposition,
-//! isotropic, compaction, relaxation), uniaxial compression (`uniaxial`) to
+//! Each runs the normally consolidated preparation of its starting fluid
+//! (deposition, isotropic compression to the relaxed void ratio: the
+//! thesis's compaction and relaxation unload our samples completely, see
+//! [`normally_consolidated_protocol_along`]), uniaxial compression (`uniaxial`) to
 //! the named stress, for OC an unloading (`unloading`) from twice that
 //! stress, the fluid change while the stress is held (`chemical`: one stage
 //! for Mo; two stages both named `chemical`, there and back, for Cy) and a
@@ -20,7 +22,8 @@
 
 use super::curve::{CHEMICAL_STAGE, UNIAXIAL_STAGE};
 use super::presets::{
-    Preset, THESIS_STRAIN_PER_STEP, VoidRatioPath, dual_porosity_protocol_along, stage, uniaxial,
+    Preset, THESIS_STRAIN_PER_STEP, VoidRatioPath, normally_consolidated_protocol_along, stage,
+    uniaxial,
 };
 use super::spec::{
     AxisDrive, ChemicalRamp, Protocol, Stage, StopCondition, StressMeasure, THESIS_DELTA0_RATE,
@@ -246,7 +249,7 @@ impl ChemicalTest {
     pub fn protocol(&self) -> Protocol {
         let path = self.fluid.path();
         let rate = THESIS_STRAIN_PER_STEP;
-        let mut protocol = dual_porosity_protocol_along(path);
+        let mut protocol = normally_consolidated_protocol_along(path);
         // Keep the preparation; its uniaxial stage is replaced by the test's.
         protocol.stages.retain(|s| s.name != UNIAXIAL_STAGE);
         let peak_kpa = if self.overconsolidated {
@@ -341,8 +344,6 @@ mod tests {
             [
                 "deposition",
                 "isotropic",
-                "compaction",
-                "relaxation",
                 "uniaxial",
                 "uniaxial",
                 "unloading",
@@ -358,7 +359,7 @@ mod tests {
             .collect();
         assert_eq!(targets, [0.251, 0.123]);
         // Loaded to 2 × 1100 kPa = 4.4 σ_ref, unloaded to half of it.
-        assert_eq!(protocol.stages[5].until, [sigma_zz_factor(4.4, true)]);
-        assert_eq!(protocol.stages[6].until, [sigma_zz_factor(0.5, false)]);
+        assert_eq!(protocol.stages[3].until, [sigma_zz_factor(4.4, true)]);
+        assert_eq!(protocol.stages[4].until, [sigma_zz_factor(0.5, false)]);
     }
 }
