@@ -82,3 +82,20 @@ fn a_restart_continues_bit_for_bit() {
             .any(|h| h.sliding_spring.norm() > 0.0)
     );
 }
+
+#[test]
+fn a_restart_of_an_older_layout_is_refused_naming_the_format() {
+    // Version 1 wrote the bare state: its bond histories stored metres, so
+    // reading it as the present layout would corrupt every bond.
+    let dir = tempfile::tempdir().unwrap();
+    let (current, old) = (dir.path().join("new.json"), dir.path().join("old.json"));
+    let sim = agitated(1);
+    write_state(sim.state(), &current).unwrap();
+    std::fs::write(&old, serde_json::to_string(sim.state()).unwrap()).unwrap();
+    assert_eq!(&read_state(&current).unwrap(), sim.state());
+    let err = read_state(&old).unwrap_err().to_string();
+    assert!(
+        err.contains("restart format 1") && err.contains("expected 2"),
+        "{err}"
+    );
+}
