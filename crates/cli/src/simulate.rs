@@ -15,7 +15,8 @@ use std::time::Instant;
 /// Arguments of `smectite simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// Preset: febex-water, febex-nacl, single-porosity, or a chemical-loading
+    /// Preset: febex-water, febex-nacl (thesis §4.3), febex-water-nc, febex-nacl-nc
+    /// (without compaction and relaxation), single-porosity, or a chemical-loading
     /// test of thesis ch. 5 named {DW|NaCl}_{NC|OC}_{Sa|Des}_{Mo|Cy}_{kPa}, e.g.
     /// DW_NC_Sa_Mo_1600 (its model, protocol and sample).
     #[arg(long, default_value = "febex-water")]
