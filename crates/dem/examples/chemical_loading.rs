@@ -53,6 +53,9 @@ struct Args {
     /// Sample seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Model parameter overrides NAME=VALUE (e.g. `rk_c=1`), repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
     /// Only these tests (comma-separated names), default all ten.
     #[arg(long, value_delimiter = ',')]
     tests: Vec<String>,
@@ -166,8 +169,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // worker's dem_oedometer does), so each branch has enough of them to fit.
         protocol.sample_every =
             ((protocol.sample_every as f64 / args.rate_scale).round() as u64).max(1);
+        let mut parameters = p.model;
+        for item in &args.set {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("--set {item}: expected NAME=VALUE"))?;
+            parameters.set(name, value.parse()?)?;
+        }
         let job = ProtocolJob {
-            parameters: p.model,
+            parameters,
             protocol,
             sample,
             seed: args.seed,
