@@ -50,6 +50,9 @@ struct Args {
     /// skin changes only the cost: every contact is listed whatever it is.
     #[arg(long)]
     skin_over_radius: Option<f64>,
+    /// Passed by `cargo bench` to every bench binary; nothing to do with it.
+    #[arg(long, hide = true)]
+    bench: bool,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
