@@ -3,7 +3,7 @@
 //! its figures (`plots/e_log_sigma.svg` with the compression lines, like
 //! figs. 5.2–5.6, and `plots/void_ratios.svg`, e, e_m and e_M along the run).
 
-use crate::report::plots::{SIZE, plot_error, value_range};
+use crate::report::plots::{SIZE, finish_with_legend, plot_error, stress_chart, value_range};
 use anyhow::Context;
 use plotters::prelude::*;
 use smectite_dem::analysis::branches::{Direction, FluidChange, Piece, pieces};
@@ -88,19 +88,13 @@ fn compression_figure(
     let (ylo, yhi) = value_range(shown().map(|x| x.e));
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("void ratio against vertical stress", ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("vertical stress σ_zz (kPa)")
-        .y_desc("void ratio e")
-        .draw()
-        .map_err(plot_error)?;
+    let mut chart = stress_chart(
+        &root,
+        "void ratio against vertical stress",
+        (xlo, xhi),
+        (ylo, yhi),
+        "void ratio e",
+    )?;
     let mut labelled = Vec::new();
     for piece in pieces {
         let (colour, name) = style(piece);
@@ -161,13 +155,7 @@ fn compression_figure(
             )))
             .map_err(plot_error)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
+    finish_with_legend(&mut chart, &root)
 }
 
 /// A compression line sampled across the figure's stress range [kPa].
@@ -232,13 +220,7 @@ fn void_ratio_figure(curve: &Curve, pieces: &[Piece], path: &Path) -> anyhow::Re
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
+    finish_with_legend(&mut chart, &root)
 }
 
 #[cfg(test)]

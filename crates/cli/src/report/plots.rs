@@ -20,6 +20,45 @@ pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing: {e:?}")
 }
 
+/// A chart with a log vertical-stress axis [kPa] over `x` and a linear void
+/// ratio axis over `y`, its mesh drawn: the start of every σ–e figure.
+pub(crate) fn stress_chart<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    (xlo, xhi): (f64, f64),
+    (ylo, yhi): (f64, f64),
+    y_desc: &str,
+) -> anyhow::Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
+        .map_err(plot_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("vertical stress σ_zz (kPa)")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(plot_error)?;
+    Ok(chart)
+}
+
+/// The common end of every figure: the legend, and the file written.
+pub(crate) fn finish_with_legend<'a, 'b: 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
+    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_error)?;
+    root.present().map_err(plot_error)
+}
+
 /// Weight fraction t ∈ [0, 1] → light grey (light) to dark red (heavy).
 fn weight_colour(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
@@ -95,19 +134,13 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     );
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("best runs against the data", ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("vertical stress σ_zz (kPa)")
-        .y_desc("void ratio e")
-        .draw()
-        .map_err(plot_error)?;
+    let mut chart = stress_chart(
+        &root,
+        "best runs against the data",
+        (xlo, xhi),
+        (ylo, yhi),
+        "void ratio e",
+    )?;
     let wmax = runs.first().map_or(1.0, |r| r.0.max(f64::MIN_POSITIVE));
     for (w, c) in runs.iter().rev() {
         chart
@@ -151,25 +184,11 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     let (ylo, yhi) = value_range(values);
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "void ratios along the most probable run (job {})",
-                summary.best_job
-            ),
-            ("sans-serif", 22),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("vertical stress σ_zz (kPa)")
-        .y_desc("void ratio")
-        .draw()
-        .map_err(plot_error)?;
+    let caption = format!(
+        "void ratios along the most probable run (job {})",
+        summary.best_job
+    );
+    let mut chart = stress_chart(&root, &caption, (xlo, xhi), (ylo, yhi), "void ratio")?;
     let mut lines: Vec<(&str, &Vec<f64>, RGBColor)> = series.to_vec();
     if let Some(m) = micro {
         lines.push(("e_m (micro)", m, RED));
@@ -186,9 +205,9 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
 
 /// The common end of the σ–e figures: the measured points, the legend, and
 /// the file written.
-fn finish_stress_plot<'a>(
-    mut chart: ChartContext<'a, SVGBackend<'a>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>,
-    root: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+fn finish_stress_plot<'a, 'b: 'a>(
+    mut chart: ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>,
+    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     data_kpa: &[f64],
     measured: &[f64],
     label: &str,
@@ -203,13 +222,7 @@ fn finish_stress_plot<'a>(
         .map_err(plot_error)?
         .label(label)
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
+    finish_with_legend(&mut chart, root)
 }
 
 /// A parameter as plotted (log10 for log-scale parameters): its axis name and range.
