@@ -25,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (rk_c, mu, rk_t) = (next(thesis.rk_c)?, next(thesis.mu)?, next(thesis.rk_t)?);
     println!("N = {n}, {seeds} seeds per δ0, rk_c = {rk_c}, μ = {mu}, rk_t = {rk_t}, D_s = 1.2");
     println!(
-        "delta0  R_hat(eq3.3)  R_hat(mean)  err%   zeta(eq3.4)  zeta(mean)  err%   mean_overlap  steps   settled  wall_s"
+        "delta0  R_hat(eq3.3)  R_hat(mean)  err%   zeta(eq3.4)  zeta(mean)  err%   zeta_int(mean)  err%   mean_overlap  steps   settled  wall_s"
     );
     for delta0 in [0.1, 0.123, 0.2, 0.251] {
         let params = DualPorosityParameters {
@@ -35,7 +35,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             rk_t,
             ..thesis
         };
-        let (mut radius, mut zeta, mut overlap, mut steps, mut settled) = (0.0, 0.0, 0.0, 0, 0);
+        let (mut radius, mut zeta, mut interior, mut overlap, mut steps, mut settled) =
+            (0.0, 0.0, 0.0, 0.0, 0, 0);
         let start = Instant::now();
         for seed in 0..seeds {
             let spec = ClusterSpec {
@@ -50,6 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let c = generate(&spec, 1)?;
             radius += c.report.relative_radius / seeds as f64;
             zeta += c.report.solid_fraction / seeds as f64;
+            interior += c.report.interior_solid_fraction / seeds as f64;
             overlap += c.report.mean_relative_overlap / seeds as f64;
             steps += c.report.steps;
             settled += usize::from(c.report.settled);
@@ -59,9 +61,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             relations::solid_fraction(delta0),
         );
         println!(
-            "{delta0:<7} {r_eq:<13.3} {radius:<12.3} {:<6.1} {z_eq:<12.3} {zeta:<11.3} {:<6.1} {overlap:<13.4} {:<7} {settled}/{seeds}    {:.2}",
+            "{delta0:<7} {r_eq:<13.3} {radius:<12.3} {:<6.1} {z_eq:<12.3} {zeta:<11.3} {:<6.1} {interior:<15.3} {:<6.1} {overlap:<13.4} {:<7} {settled}/{seeds}    {:.2}",
             100.0 * (radius / r_eq - 1.0),
             100.0 * (zeta / z_eq - 1.0),
+            100.0 * (interior / z_eq - 1.0),
             steps / seeds,
             start.elapsed().as_secs_f64()
         );

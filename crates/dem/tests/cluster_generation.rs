@@ -1,13 +1,17 @@
 //! Clusters of N = 50 generated with the table-4.5 law (D_s = 1.2), one
 //! seed per penetration depth δ0, against the relations of thesis §3.1/§3.3.
 //!
-//! The brief's 5 % target for R̂ (eq. 3.3) and ζ (eq. 3.4) is NOT met: with
-//! R by eq. 3.1 (+ r), generated clusters are 7–12 % larger and 15–22 %
-//! less dense than the relations say, for every law tried (μ 0.12–0.5,
-//! rk_c 0.019–0.2; `examples/cluster_generate.rs` prints the table). The
-//! tolerances below are those measured deviations with a margin, so these
-//! tests guard the generator against regressions, and the trends with δ0
-//! are checked separately.
+//! The brief's 5 % target for R̂ (eq. 3.3) and ζ (eq. 3.4) is NOT met at
+//! N = 50. With R by eq. 3.1 (+ r), generated clusters are 7–12 % larger
+//! than eq. 3.3, so ζ over that volume is 15–22 % low; the interior solid
+//! fraction (the ball R − r, MercuryDPM's internal-structure measure) is
+//! 6–13 % high. The excess radius is a surface layer of about 0.3–0.5 r
+//! that hardly depends on N, so the relative error falls with N (measured
+//! with `examples/cluster_generate.rs`, δ0 = 0.123: 7.8 % at N = 50, 5.5 % at
+//! 200, 4.5 % at 355) and the relations hold for large clusters only. The
+//! tolerances below are the measured deviations with a margin, so these
+//! tests guard the generator against regressions; the trends with δ0 and
+//! N are checked separately.
 
 use smectite_dem::cluster::generate::{ClusterSpec, GeneratedCluster, generate};
 use smectite_dem::cluster::relations::{relative_radius, solid_fraction};
@@ -49,8 +53,13 @@ fn radius_and_solid_fraction_stay_within_the_measured_deviation_from_eqs_3_3_and
     for (c, &delta) in clusters().iter().zip(&DELTAS) {
         let r = c.report.relative_radius / relative_radius(N, delta) - 1.0;
         let z = c.report.solid_fraction / solid_fraction(delta) - 1.0;
+        let zi = c.report.interior_solid_fraction / solid_fraction(delta) - 1.0;
         assert!(r > 0.0 && r < 0.15, "δ0 = {delta}: R̂ off by {r:+.3}");
         assert!(z < 0.0 && z > -0.25, "δ0 = {delta}: ζ off by {z:+.3}");
+        assert!(
+            zi > 0.0 && zi < 0.2,
+            "δ0 = {delta}: interior ζ off by {zi:+.3}"
+        );
     }
 }
 
@@ -62,6 +71,34 @@ fn a_deeper_penetration_gives_a_smaller_denser_cluster() {
     let c = clusters();
     assert!(c[3].report.relative_radius < 0.97 * c[0].report.relative_radius);
     assert!(c[3].report.solid_fraction > 1.1 * c[0].report.solid_fraction);
+}
+
+#[test]
+fn the_excess_radius_is_a_surface_layer_so_larger_clusters_match_eq_3_3_better() {
+    // R − R̂ measured 0.32 r at N = 50 and 0.36 r at N = 200 (δ0 = 0.123,
+    // two seeds each): a layer of nearly constant width, so the relative
+    // error must fall with N. The bounds 0.15–0.6 r allow the seed scatter
+    // (about 1 % of R̂, 0.05–0.07 r).
+    let delta = 0.123;
+    let small = &clusters()[1];
+    let large = generate(
+        &ClusterSpec {
+            particles: 200,
+            ..spec(delta)
+        },
+        1,
+    )
+    .unwrap();
+    let excess =
+        |c: &GeneratedCluster, n: usize| c.report.relative_radius - relative_radius(n, delta);
+    for (c, n) in [(small, N), (&large, 200)] {
+        let layer = excess(c, n);
+        assert!(layer > 0.15 && layer < 0.6, "N = {n}: R − R̂ = {layer:.3} r");
+    }
+    assert!(
+        excess(&large, 200) / relative_radius(200, delta)
+            < excess(small, N) / relative_radius(N, delta)
+    );
 }
 
 #[test]

@@ -26,6 +26,9 @@ const RAMP_MASS_FACTOR: f64 = 100.0;
 /// Per-step velocity damping α_v and force decay α_F of MercuryDPM.
 const VELOCITY_DAMPING: f64 = 0.9;
 const FORCE_DECAY: f64 = 0.95;
+/// Lattice points per particle radius of the interior solid fraction: its
+/// error is a few tenths of a percent at this density.
+const INTERIOR_LATTICE_PER_RADIUS: f64 = 8.0;
 
 /// What to build.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,6 +58,8 @@ pub struct ClusterReport {
     pub mean_relative_overlap: f64,
     /// ζ = solid volume / eq.-3.1 volume.
     pub solid_fraction: f64,
+    /// ζ of the interior, the ball R − r (see `interior_solid_fraction`).
+    pub interior_solid_fraction: f64,
     /// e_m = 1/ζ − 1.
     pub micro_void_ratio: f64,
     /// Mean contacts per particle.
@@ -235,6 +240,13 @@ pub fn generate(spec: &ClusterSpec, threads: usize) -> Result<GeneratedCluster, 
         Template::new(&sim.particles().position, &sim.particles().radius).with_bonds(bonds);
     let shape: ClusterShape = template.shape;
     let solid_fraction = shape.solid_fraction();
+    let interior_solid_fraction = super::geometry::interior_solid_fraction(
+        &template.positions,
+        &template.radii,
+        shape.centre,
+        shape.radius - r,
+        r / INTERIOR_LATTICE_PER_RADIUS,
+    );
     Ok(GeneratedCluster {
         report: ClusterReport {
             relative_radius: shape.radius / r,
@@ -244,6 +256,7 @@ pub fn generate(spec: &ClusterSpec, threads: usize) -> Result<GeneratedCluster, 
                 0.0
             },
             solid_fraction,
+            interior_solid_fraction,
             micro_void_ratio: relations::void_ratio_from_solid_fraction(solid_fraction),
             coordination: measures.coordination_number,
             energy_ratio: measures.energy_ratio,

@@ -86,6 +86,44 @@ impl ClusterShape {
     }
 }
 
+/// Solid fraction of the cluster's interior: the share of the points of a
+/// cubic lattice (spacing `spacing`) inside the ball of radius `radius`
+/// about `centre` that lie inside some particle. Unlike ζ over the eq.-3.1
+/// volume it sees neither the rough surface nor overlaps twice; it is
+/// MercuryDPM's internal-structure measure (sampled there at random, on a
+/// lattice here so it is deterministic), taken in the ball R − r.
+pub fn interior_solid_fraction(
+    positions: &[Vec3],
+    radii: &[f64],
+    centre: Vec3,
+    radius: f64,
+    spacing: f64,
+) -> f64 {
+    assert!(radius > 0.0 && spacing > 0.0, "a positive ball and spacing");
+    let n = (radius / spacing).ceil() as i64;
+    let (mut inside_ball, mut inside_solid) = (0u64, 0u64);
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let offset = Vec3::new(i as f64, j as f64, k as f64) * spacing;
+                if offset.norm() > radius {
+                    continue;
+                }
+                inside_ball += 1;
+                let point = centre + offset;
+                if positions
+                    .iter()
+                    .zip(radii)
+                    .any(|(p, &r)| (point - p).norm_squared() <= r * r)
+                {
+                    inside_solid += 1;
+                }
+            }
+        }
+    }
+    inside_solid as f64 / inside_ball as f64
+}
+
 /// Positions of one cluster with periodic images resolved: each particle is
 /// moved to its image nearest the cluster's running centre. `box_lengths`
 /// are the sides of the orthorhombic periodic box (0 or ∞ for open axes).
@@ -163,6 +201,18 @@ mod tests {
             shape.radius
         );
         assert!(shape.centre.norm() < 1e-12);
+    }
+
+    #[test]
+    fn interior_solid_fraction_of_concentric_spheres_is_their_volume_ratio() {
+        // One sphere of radius 0.5 inside a ball of radius 1: 0.125 exactly;
+        // a lattice of spacing 0.02 resolves the boundary to well under 1 %.
+        let centre = Vec3::new(0.3, -0.2, 0.1);
+        let f = interior_solid_fraction(&[centre], &[0.5], centre, 1.0, 0.02);
+        assert!((f / 0.125 - 1.0).abs() < 0.01, "{f}");
+        // A sphere covering the whole ball fills it.
+        let full = interior_solid_fraction(&[centre], &[1.5], centre, 1.0, 0.1);
+        assert_eq!(full, 1.0);
     }
 
     #[test]
