@@ -14,14 +14,14 @@
 //!   stages, mean stress above 1 kPa) against the thesis's table 4.6.
 
 use smectite_dem::analysis::line::CompressionLine;
-use smectite_dem::protocol::curve::{Curve, UNIAXIAL_STAGE};
+use smectite_dem::analysis::oedometer::{Estimate, MeasuredPoint, compare};
 use smectite_dem::protocol::presets::preset;
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run};
 use std::path::PathBuf;
 
 /// Measured (σ_v [kPa], e) of FEBEX bentonite, thesis table 4.1.
-const WATER: [(f64, f64); 3] = [(500.0, 0.96), (1000.0, 0.93), (2000.0, 0.85)];
-const NACL: [(f64, f64); 3] = [(500.0, 0.72), (1000.0, 0.68), (2000.0, 0.60)];
+const WATER: [MeasuredPoint; 3] = [point(500.0, 0.96), point(1000.0, 0.93), point(2000.0, 0.85)];
+const NACL: [MeasuredPoint; 3] = [point(500.0, 0.72), point(1000.0, 0.68), point(2000.0, 0.60)];
 /// λ and N of the isotropic compression lines, thesis table 4.6.
 const TABLE_4_6_WATER: (f64, f64) = (0.679, 3.210);
 const TABLE_4_6_NACL: (f64, f64) = (0.609, 2.739);
@@ -116,24 +116,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let saline = name.starts_with("febex-nacl");
     let data = if saline { NACL } else { WATER };
+    let comparison = compare(&result.curve, &data, ANCHOR_WINDOW)?;
     println!("uniaxial stage against the data, as simulated:");
-    compare(&result.curve, &data, 1.0);
-    let (kpa0, e0) = data[0];
-    match result
-        .curve
-        .mean_sigma_zz_near_void_ratio(UNIAXIAL_STAGE, e0, ANCHOR_WINDOW)
-        .filter(|s| *s > 0.0)
-    {
-        Some(sigma_res) => {
-            let factor = kpa0 * 1e3 / sigma_res;
-            let k1 = job.parameters.k1() * factor;
+    for p in &comparison.points {
+        print_point(&p.point, p.simulated);
+    }
+    match comparison.rescaling {
+        Some(r) => {
             println!(
-                "rescaled through ({kpa0} kPa, e = {e0}): σ_res = {sigma_res:.4e} Pa, σ_res/σ_ref = {:.4}, k1 = {k1:.4e} N/m",
-                1.0 / factor
+                "rescaled through ({} kPa, e = {}): σ_res = {:.4e} Pa, σ_res/σ_ref = {:.4}, k1 = {:.4e} N/m",
+                r.sigma_ref_pa / 1e3,
+                r.e_ref,
+                r.sigma_res_pa,
+                1.0 / r.factor,
+                r.implied_k1(job.parameters.k1())
             );
-            compare(&result.curve, &data, factor);
+            for p in &comparison.points {
+                print_point(&p.point, p.rescaled);
+            }
         }
-        None => println!("no uniaxial stress near e = {e0}: nothing to rescale"),
+        None => println!(
+            "no uniaxial stress near e = {}: nothing to rescale",
+            data[0].e
+        ),
     }
     let loaded: Vec<(f64, f64)> = result
         .curve
@@ -159,18 +164,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// Prints the uniaxial void ratio at each data stress, the simulated
-/// stresses multiplied by `factor`.
-fn compare(curve: &Curve, data: &[(f64, f64)], factor: f64) {
-    for &(kpa, e_data) in data {
-        match curve.void_ratio_at_sigma_zz(UNIAXIAL_STAGE, kpa * 1e3 / factor) {
-            Some(e) => println!(
-                "  σ_zz = {kpa:>6} kPa: e = {e:.4}, data {e_data}, error {:+.4}",
-                e - e_data
-            ),
-            None => println!(
-                "  σ_zz = {kpa:>6} kPa: not reached in the uniaxial stage (data e = {e_data})"
-            ),
+const fn point(sigma_v_kpa: f64, e: f64) -> MeasuredPoint {
+    MeasuredPoint { sigma_v_kpa, e }
+}
+
+/// Prints the uniaxial void ratio at a data stress.
+fn print_point(p: &MeasuredPoint, estimate: Option<Estimate>) {
+    let (kpa, e_data) = (p.sigma_v_kpa, p.e);
+    match estimate {
+        Some(s) => println!(
+            "  σ_zz = {kpa:>6} kPa: e = {:.4}, data {e_data}, error {:+.4}",
+            s.e, s.error
+        ),
+        None => {
+            println!("  σ_zz = {kpa:>6} kPa: not reached in the uniaxial stage (data e = {e_data})")
         }
     }
 }

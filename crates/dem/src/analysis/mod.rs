@@ -26,6 +26,7 @@
 
 pub mod branches;
 pub mod line;
+pub mod oedometer;
 pub mod table;
 
 use crate::protocol::curve::{Curve, CurveRecord};
