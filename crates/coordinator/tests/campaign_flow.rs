@@ -10,14 +10,7 @@ use smectite_calib::{FilterSettings, Next, Parameter, SimCurve, Target};
 use std::collections::BTreeMap;
 
 async fn status(c: &smectite_coordinator::Coordinator, id: i64) -> Value {
-    let (s, v) = call(
-        c,
-        "GET",
-        &format!("/api/v1/campaigns/{id}"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, v) = get(c, &format!("/api/v1/campaigns/{id}")).await;
     assert_eq!(s, StatusCode::OK, "{v}");
     v
 }
@@ -27,16 +20,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
     let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
     let c = open(&dir.path().join("c.sqlite"), &clock).await;
-    let (s, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(campaign(8, 3, 2)),
-    )
-    .await;
-    assert_eq!(s, StatusCode::CREATED, "{v}");
-    let id = v["id"].as_i64().unwrap();
+    let id = submit_ok(&c, campaign(8, 3, 2)).await;
     let w = register(&c).await;
 
     // (iteration, index) -> the curve posted, or None for the job made to fail.
@@ -120,14 +104,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
     }
     assert!(next.is_empty(), "the replay stops where the campaign did");
     let replayed = replayed.unwrap();
-    let (s, post) = call(
-        &c,
-        "GET",
-        &format!("/api/v1/campaigns/{id}/posterior"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, post) = get(&c, &format!("/api/v1/campaigns/{id}/posterior")).await;
     assert_eq!(s, StatusCode::OK);
     // Stored states round-trip through JSON exactly (shortest round-trip
     // formatting of f64), so the numbers are bit-identical, not just close.
@@ -138,14 +115,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
     assert_eq!(post["ess"].as_f64().unwrap(), replayed.ess);
 
     // Samples carry the weights; the failed one weighs nothing.
-    let (_, samples) = call(
-        &c,
-        "GET",
-        &format!("/api/v1/campaigns/{id}/iterations/0/samples"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (_, samples) = get(&c, &format!("/api/v1/campaigns/{id}/iterations/0/samples")).await;
     let samples = samples.as_array().unwrap();
     assert_eq!(samples.len(), 8);
     assert_eq!(samples[1]["state"], "failed");
@@ -161,14 +131,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
         "{metrics}"
     );
     let job0 = samples[0]["job_id"].as_i64().unwrap();
-    let (s, csv) = call(
-        &c,
-        "GET",
-        &format!("/api/v1/jobs/{job0}/curve?format=csv"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, csv) = get(&c, &format!("/api/v1/jobs/{job0}/curve?format=csv")).await;
     assert_eq!(s, StatusCode::OK);
     let csv = csv.as_str().unwrap().to_string();
     assert!(csv.starts_with("x,y\n500000,"), "{csv}");
@@ -184,15 +147,7 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
     let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
     let c = open(&dir.path().join("c.sqlite"), &clock).await;
-    let (_, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(campaign(2, 1, 1)),
-    )
-    .await;
-    let id = v["id"].as_i64().unwrap();
+    let id = submit_ok(&c, campaign(2, 1, 1)).await;
     let (a, b) = (register(&c).await, register(&c).await);
     let first = lease(&c, a, 1).await.remove(0);
     let hb = |w: i64, job: &Value| {
@@ -219,14 +174,7 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
         .find(|j| j["job_id"] == first["job_id"])
         .unwrap();
     assert_eq!(second["attempt"], 2);
-    let (_, samples) = call(
-        &c,
-        "GET",
-        &format!("/api/v1/campaigns/{id}/iterations/0/samples"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (_, samples) = get(&c, &format!("/api/v1/campaigns/{id}/iterations/0/samples")).await;
     let s0 = samples
         .as_array()
         .unwrap()
@@ -266,25 +214,10 @@ async fn cancel_stops_the_queue_and_resume_restarts_it() {
     let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
     let c = open(&dir.path().join("c.sqlite"), &clock).await;
-    let (_, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(campaign(3, 1, 1)),
-    )
-    .await;
-    let id = v["id"].as_i64().unwrap();
+    let id = submit_ok(&c, campaign(3, 1, 1)).await;
     let w = register(&c).await;
     let held = lease(&c, w, 1).await.remove(0);
-    let (s, v) = call(
-        &c,
-        "POST",
-        &format!("/api/v1/campaigns/{id}/cancel"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, v) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/cancel"), None).await;
     assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("cancelled")));
     assert_eq!(v["jobs"]["leased"], 0, "leases return to the queue");
     assert!(
@@ -293,23 +226,9 @@ async fn cancel_stops_the_queue_and_resume_restarts_it() {
     );
     let (_, r) = post_result(&c, w, &held, simulate(&held)).await;
     assert_eq!(r["status"], "stale");
-    let (s, _) = call(
-        &c,
-        "POST",
-        &format!("/api/v1/campaigns/{id}/cancel"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, _) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/cancel"), None).await;
     assert_eq!(s, StatusCode::CONFLICT);
-    let (s, v) = call(
-        &c,
-        "POST",
-        &format!("/api/v1/campaigns/{id}/resume"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (s, v) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/resume"), None).await;
     assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("running")));
     assert_eq!(lease(&c, w, 10).await.len(), 3);
 }
@@ -320,15 +239,7 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
     let db = dir.path().join("c.sqlite");
     let clock = ManualClock::new(1000.0);
     let c = open(&db, &clock).await;
-    let (_, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(campaign(4, 2, 1)),
-    )
-    .await;
-    let id = v["id"].as_i64().unwrap();
+    let id = submit_ok(&c, campaign(4, 2, 1)).await;
     let w = register(&c).await;
     let jobs = lease(&c, w, 10).await;
     for job in &jobs[..2] {
@@ -362,14 +273,7 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
         end["jobs_total"],
         json!({"queued": 0, "leased": 0, "done": 8, "failed": 0})
     );
-    let (_, its) = call(
-        &c,
-        "GET",
-        &format!("/api/v1/campaigns/{id}/iterations"),
-        Some(USER),
-        None,
-    )
-    .await;
+    let (_, its) = get(&c, &format!("/api/v1/campaigns/{id}/iterations")).await;
     let its = its.as_array().unwrap();
     assert_eq!(its.len(), 2);
     assert!(its.iter().all(|it| it["posterior"].is_object()));
@@ -378,12 +282,12 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
 
     // A stopped campaign extends from its stored posterior; a running one does not.
     let uri = format!("/api/v1/campaigns/{id}/extend");
-    let (s, v) = call(&c, "POST", &uri, Some(USER), Some(json!({"iterations": 1}))).await;
+    let (s, v) = post_as_user(&c, &uri, Some(json!({"iterations": 1}))).await;
     assert_eq!(s, StatusCode::OK, "{v}");
     assert_eq!(
         (&v["status"], &v["iteration"], &v["jobs"]["queued"]),
         (&json!("running"), &json!(2), &json!(4))
     );
-    let (s, _) = call(&c, "POST", &uri, Some(USER), Some(json!({"iterations": 1}))).await;
+    let (s, _) = post_as_user(&c, &uri, Some(json!({"iterations": 1}))).await;
     assert_eq!(s, StatusCode::CONFLICT);
 }

@@ -5,132 +5,99 @@ mod common;
 
 use axum::http::StatusCode;
 use common::*;
-use serde_json::json;
+use serde_json::{Value, json};
 
-fn error_of(v: &serde_json::Value) -> String {
-    v["error"]
-        .as_str()
-        .unwrap_or_else(|| panic!("no error field in {v}"))
-        .to_string()
-}
+/// A change to a valid campaign specification.
+type Edit = fn(&mut Value);
 
 #[tokio::test]
 async fn each_bad_request_gets_its_status_and_a_message_naming_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(1000.0)).await;
-    let post = |body: serde_json::Value| {
-        let c = c.clone();
-        async move { call(&c, "POST", "/api/v1/campaigns", Some(USER), Some(body)).await }
-    };
+    let raw_campaign =
+        |body: String| call_raw(&c, "POST", "/api/v1/campaigns", Some(USER), Some(body));
 
-    let (s, v) = call_raw(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some("{\"name\": ".into()),
-    )
-    .await;
-    assert_eq!(s, StatusCode::BAD_REQUEST);
-    assert!(error_of(&v).contains("parse"), "{v}");
+    let malformed = raw_campaign("{\"name\": ".into()).await;
+    assert_refused(malformed, StatusCode::BAD_REQUEST, &["parse"]);
 
-    let mut wrong_type = campaign(4, 2, 3);
-    wrong_type["parameters"][0]["lo"] = json!("low");
-    let (s, v) = post(wrong_type).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("parameters[0].lo"), "{v}");
-
-    let mut inverted = campaign(4, 2, 3);
-    inverted["parameters"][1]["lo"] = json!(2.0);
-    let (s, v) = post(inverted).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(
-        error_of(&v).contains("parameters[1]") && error_of(&v).contains("lo < hi"),
-        "{v}"
-    );
-
-    let mut unknown = campaign(4, 2, 3);
-    unknown["fixed"]["viscosity"] = json!(1.0);
-    let (s, v) = post(unknown).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("viscosity"), "{v}");
-
-    let mut missing = campaign(4, 2, 3);
-    missing["fixed"].as_object_mut().unwrap().remove("D_s");
-    let (s, v) = post(missing).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("D_s"), "{v}");
-
-    let mut empty = campaign(4, 2, 3);
-    empty["target"] = json!({"x": [], "y": []});
-    let (s, v) = post(empty).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("target.x"), "{v}");
-
-    let mut extra = campaign(4, 2, 3);
-    extra["colour"] = json!("red");
-    let (s, v) = post(extra).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("colour"), "{v}");
-
-    let mut bad_placeholder = campaign(4, 2, 3);
-    bad_placeholder["model"] = json!({"kind": "command", "program": "sim", "args": ["{k2}"], "x_column": "s", "y_column": "e"});
-    bad_placeholder["fixed"] = json!({});
-    let (s, v) = post(bad_placeholder).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("{k2}"), "{v}");
+    // Each edit of a valid campaign is refused naming what it broke.
+    let edits: [(Edit, &[&str]); 7] = [
+        (
+            |s| s["parameters"][0]["lo"] = json!("low"),
+            &["parameters[0].lo"],
+        ),
+        (
+            |s| s["parameters"][1]["lo"] = json!(2.0),
+            &["parameters[1]", "lo < hi"],
+        ),
+        (|s| s["fixed"]["viscosity"] = json!(1.0), &["viscosity"]),
+        (
+            |s| {
+                s["fixed"].as_object_mut().unwrap().remove("D_s");
+            },
+            &["D_s"],
+        ),
+        (|s| s["target"] = json!({"x": [], "y": []}), &["target.x"]),
+        (|s| s["colour"] = json!("red"), &["colour"]),
+        (
+            |s| {
+                s["model"] = json!({"kind": "command", "program": "sim", "args": ["{k2}"],
+                    "x_column": "s", "y_column": "e"});
+                s["fixed"] = json!({});
+            },
+            &["{k2}"],
+        ),
+    ];
+    for (edit, needles) in edits {
+        let mut spec = campaign(4, 2, 3);
+        edit(&mut spec);
+        assert_refused(
+            submit(&c, spec).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            needles,
+        );
+    }
 
     // The harness limits bodies to 64 KiB.
     let huge = format!("{{\"name\": \"{}\"}}", "a".repeat(100 * 1024));
-    let (s, v) = call_raw(&c, "POST", "/api/v1/campaigns", Some(USER), Some(huge)).await;
-    assert_eq!(s, StatusCode::PAYLOAD_TOO_LARGE);
-    assert!(error_of(&v).contains("65536 bytes"), "{v}");
+    let too_large = raw_campaign(huge).await;
+    assert_refused(too_large, StatusCode::PAYLOAD_TOO_LARGE, &["65536 bytes"]);
 
-    let (s, v) = call(&c, "GET", "/api/v1/campaigns", None, None).await;
-    assert_eq!(s, StatusCode::UNAUTHORIZED);
-    assert!(error_of(&v).contains("Authorization"), "{v}");
-    let (s, _) = call(&c, "GET", "/api/v1/campaigns", Some("guess"), None).await;
-    assert_eq!(s, StatusCode::UNAUTHORIZED);
-    let (s, v) = call(&c, "GET", "/api/v1/campaigns", Some(WORKER), None).await;
-    assert_eq!(s, StatusCode::FORBIDDEN);
-    assert!(error_of(&v).contains("user token"), "{v}");
-    let (s, _) = call(
-        &c,
-        "POST",
-        "/api/v1/leases",
-        Some(USER),
-        Some(json!({"worker_id": 1, "max_jobs": 1})),
-    )
-    .await;
-    assert_eq!(s, StatusCode::FORBIDDEN);
+    let list = |token| call(&c, "GET", "/api/v1/campaigns", token, None);
+    assert_refused(
+        list(None).await,
+        StatusCode::UNAUTHORIZED,
+        &["Authorization"],
+    );
+    assert_refused(list(Some("guess")).await, StatusCode::UNAUTHORIZED, &[]);
+    assert_refused(
+        list(Some(WORKER)).await,
+        StatusCode::FORBIDDEN,
+        &["user token"],
+    );
+    let lease_body = |worker: i64| Some(json!({"worker_id": worker, "max_jobs": 1}));
+    let user_lease = post_as_user(&c, "/api/v1/leases", lease_body(1)).await;
+    assert_refused(user_lease, StatusCode::FORBIDDEN, &[]);
 
-    let (s, v) = call(&c, "GET", "/api/v1/campaigns/abc", Some(USER), None).await;
-    assert_eq!(s, StatusCode::BAD_REQUEST);
-    assert!(!error_of(&v).is_empty());
-    let (s, v) = call(&c, "GET", "/api/v1/campaigns/42", Some(USER), None).await;
-    assert_eq!(s, StatusCode::NOT_FOUND);
-    assert!(error_of(&v).contains("campaign 42"), "{v}");
-    let (s, v) = call(&c, "GET", "/api/v1/nowhere", Some(USER), None).await;
-    assert_eq!(s, StatusCode::NOT_FOUND);
-    assert!(error_of(&v).contains("/api/v1/nowhere"), "{v}");
-    let (s, v) = call(&c, "DELETE", "/api/v1/campaigns", Some(USER), None).await;
-    assert_eq!(s, StatusCode::METHOD_NOT_ALLOWED);
-    assert!(error_of(&v).contains("DELETE"), "{v}");
-
-    let (s, v) = call(
-        &c,
-        "POST",
-        "/api/v1/leases",
-        Some(WORKER),
-        Some(json!({"worker_id": 77, "max_jobs": 1})),
-    )
-    .await;
-    assert_eq!(s, StatusCode::NOT_FOUND);
-    assert!(error_of(&v).contains("worker_id 77"), "{v}");
+    assert_refused(
+        get(&c, "/api/v1/campaigns/abc").await,
+        StatusCode::BAD_REQUEST,
+        &[],
+    );
+    let missing = get(&c, "/api/v1/campaigns/42").await;
+    assert_refused(missing, StatusCode::NOT_FOUND, &["campaign 42"]);
+    let nowhere = get(&c, "/api/v1/nowhere").await;
+    assert_refused(nowhere, StatusCode::NOT_FOUND, &["/api/v1/nowhere"]);
+    let delete = call(&c, "DELETE", "/api/v1/campaigns", Some(USER), None).await;
+    assert_refused(delete, StatusCode::METHOD_NOT_ALLOWED, &["DELETE"]);
+    let unknown_worker = call(&c, "POST", "/api/v1/leases", Some(WORKER), lease_body(77)).await;
+    assert_refused(unknown_worker, StatusCode::NOT_FOUND, &["worker_id 77"]);
 
     // Nothing was stored, and the server still answers.
-    let (s, v) = call(&c, "GET", "/api/v1/campaigns", Some(USER), None).await;
-    assert_eq!((s, v), (StatusCode::OK, json!([])));
+    assert_eq!(
+        get(&c, "/api/v1/campaigns").await,
+        (StatusCode::OK, json!([]))
+    );
     assert_eq!(
         call(&c, "GET", "/healthz", None, None).await.0,
         StatusCode::OK
@@ -161,29 +128,12 @@ async fn dem_campaigns_are_checked_against_the_preset() {
     let mut spec = campaign(4, 1, 1);
     spec["model"] = json!({"kind": "dem_oedometer", "preset": "febex-water", "clusters": 8, "particles_per_cluster": 10});
     spec["fixed"] = json!({"rk_c": 0.05});
-    let (s, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(spec.clone()),
-    )
-    .await;
-    assert_eq!(s, StatusCode::CREATED, "{v}");
+    submit_ok(&c, spec.clone()).await;
     spec["fixed"] = json!({"stickiness": 1.0});
-    let (s, v) = call(
-        &c,
-        "POST",
-        "/api/v1/campaigns",
-        Some(USER),
-        Some(spec.clone()),
-    )
-    .await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("stickiness"), "{v}");
+    let unknown = submit(&c, spec.clone()).await;
+    assert_refused(unknown, StatusCode::UNPROCESSABLE_ENTITY, &["stickiness"]);
     spec["fixed"] = json!({});
     spec["model"]["preset"] = json!("granite");
-    let (s, v) = call(&c, "POST", "/api/v1/campaigns", Some(USER), Some(spec)).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(error_of(&v).contains("granite"), "{v}");
+    let granite = submit(&c, spec).await;
+    assert_refused(granite, StatusCode::UNPROCESSABLE_ENTITY, &["granite"]);
 }

@@ -16,43 +16,29 @@ async fn a_bad_observable_is_refused_naming_the_field() {
         "particles_per_cluster": 10,
         "observable": {"stages": ["uniaxial"], "x": "step", "y": "volumetric_strain"}});
     spec["fixed"] = json!({"rk_c": 0.05});
-    let post = |body: serde_json::Value| {
-        let c = c.clone();
-        async move { call(&c, "POST", "/api/v1/campaigns", Some(USER), Some(body)).await }
-    };
-    let (s, v) = post(spec.clone()).await;
-    assert_eq!(s, StatusCode::CREATED, "{v}");
+    submit_ok(&c, spec.clone()).await;
 
     // febex-water has no chemical stage.
     spec["model"]["observable"]["stages"] = json!(["uniaxial", "chemical"]);
-    let (s, v) = post(spec.clone()).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    let err = v["error"].as_str().unwrap();
-    assert!(
-        err.contains("model.observable.stages[1]") && err.contains("chemical"),
-        "{v}"
-    );
+    let refused = submit(&c, spec.clone()).await;
+    let needles = ["model.observable.stages[1]", "chemical"];
+    assert_refused(refused, StatusCode::UNPROCESSABLE_ENTITY, &needles);
 
     // A chemical-loading preset has `chemical` stages; a name outside its
     // grammar is refused with the grammar.
     let mut chemical = spec.clone();
     chemical["model"]["preset"] = json!("DW_NC_Sa_Mo_1600");
-    let (s, v) = post(chemical.clone()).await;
-    assert_eq!(s, StatusCode::CREATED, "{v}");
+    submit_ok(&c, chemical.clone()).await;
     chemical["model"]["preset"] = json!("DW_NC_Des_Mo_1600");
-    let (s, v) = post(chemical).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    let err = v["error"].as_str().unwrap();
-    assert!(
-        err.contains("model.preset") && err.contains("DW_NC_Sa_Mo_1600"),
-        "{v}"
-    );
+    let refused = submit(&c, chemical).await;
+    let needles = ["model.preset", "DW_NC_Sa_Mo_1600"];
+    assert_refused(refused, StatusCode::UNPROCESSABLE_ENTITY, &needles);
 
     // serde names the tagged model, the bad value and the accepted ones.
     spec["model"]["observable"] = json!({"x": "pressure"});
-    let (s, v) = post(spec).await;
+    let (s, v) = submit(&c, spec).await;
     assert!(s.is_client_error(), "{s} {v}");
-    let err = v["error"].as_str().unwrap();
+    let err = error_of(&v);
     assert!(
         err.contains("model") && err.contains("pressure") && err.contains("sigma_zz_pa"),
         "{v}"

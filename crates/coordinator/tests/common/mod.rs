@@ -85,6 +85,47 @@ pub async fn call_raw(
     (status, value)
 }
 
+/// A GET with the user token.
+pub async fn get(c: &Coordinator, uri: &str) -> (StatusCode, Value) {
+    call(c, "GET", uri, Some(USER), None).await
+}
+
+/// A POST with the user token.
+pub async fn post_as_user(c: &Coordinator, uri: &str, body: Option<Value>) -> (StatusCode, Value) {
+    call(c, "POST", uri, Some(USER), body).await
+}
+
+/// Submits a campaign with the user token.
+pub async fn submit(c: &Coordinator, spec: Value) -> (StatusCode, Value) {
+    post_as_user(c, "/api/v1/campaigns", Some(spec)).await
+}
+
+/// Submits a campaign that must be accepted; returns its id.
+pub async fn submit_ok(c: &Coordinator, spec: Value) -> i64 {
+    let (s, v) = submit(c, spec).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    v["id"].as_i64().unwrap()
+}
+
+/// The `error` message of a refusal's body.
+pub fn error_of(v: &Value) -> String {
+    v["error"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no error field in {v}"))
+        .to_string()
+}
+
+/// Asserts a response's status, a non-empty error message, and that the
+/// message names every one of `needles`.
+pub fn assert_refused((s, v): (StatusCode, Value), status: StatusCode, needles: &[&str]) {
+    assert_eq!(s, status, "{v}");
+    let message = error_of(&v);
+    assert!(!message.is_empty(), "an empty error message in {v}");
+    for needle in needles {
+        assert!(message.contains(needle), "{needle:?} not in {v}");
+    }
+}
+
 /// The synthetic benchmark's target at the true parameters (x in Pa).
 pub fn synthetic_target() -> (Vec<f64>, Vec<f64>) {
     let kpa = smectite_calib::synthetic::target_stresses_kpa();
