@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod calibrate;
 mod campaign;
 mod chemistry;
+mod compare;
 mod report;
 mod serve;
 mod simulate;
@@ -26,6 +27,8 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Submit and follow campaigns on a running coordinator.
     Campaign(campaign::CampaignArgs),
+    /// Compare run folders' uniaxial stages with measured (σ_v, e) points, as simulated and rescaled.
+    Compare(compare::CompareArgs),
     /// Regenerate a campaign folder's posterior tables and plots from its database.
     Report(report::ReportArgs),
     /// Run the coordinator: REST API, job queue and campaign scheduler.
@@ -43,6 +46,7 @@ fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Campaign(args) => campaign::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Report(args) => report::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Simulate(args) => simulate::run(args),
