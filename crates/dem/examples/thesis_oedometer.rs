@@ -4,7 +4,9 @@
 //! e.g. `febex-water 300 50 1 2 /tmp/oedo` is the thesis size; RATE_SCALE > 1
 //! multiplies every strain per step (a faster, less quasi-static path), and
 //! NAME=VALUE overrides a model parameter (`rk_c=1`).
-//! Writes OUT/curve.csv, OUT/curve.json, OUT/diagnostics.json and snapshots, and prints
+//! Writes OUT/curve.csv, OUT/curve.json, OUT/job.json (as `smectite simulate`
+//! does, so `smectite compare` can report the implied k1), OUT/diagnostics.json
+//! and snapshots, and prints
 //! * the uniaxial void ratio at 500, 1000 and 2000 kPa against
 //!   `shared/data/febex/oedometer_febex.csv` (the three measured points), as
 //!   simulated and with the stresses rescaled so that the curve passes
@@ -55,6 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sample,
         seed: 1,
     };
+    std::fs::create_dir_all(&out)?;
+    std::fs::write(out.join("job.json"), serde_json::to_string_pretty(&job)?)?;
     let mut last_stage = usize::MAX;
     let mut ticks = 0u64;
     let result = run(
