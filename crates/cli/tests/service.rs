@@ -35,17 +35,8 @@ fn two_workers_run_a_campaign_whose_posterior_replays_exactly() {
     let server = Server::start(dir.path(), free_port());
     let api = server.api();
     let spec = synthetic_campaign(20, 3, 2024, 30.0);
-    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
-    let mut workers: Vec<Worker> = (0..2)
-        .map(|i| {
-            Worker::start(
-                &server.url(),
-                dir.path(),
-                &format!("w{i}"),
-                &WorkerOpts::default(),
-            )
-        })
-        .collect();
+    let id = api.submit(&spec);
+    let mut workers = start_workers(&server, dir.path(), 2);
 
     let campaign = wait_finished(&api, id, Duration::from_secs(120));
     assert!(
@@ -81,33 +72,28 @@ fn a_worker_killed_mid_job_loses_its_lease_to_another() {
     let api = server.api();
     // 1.5 s runs under a 2 s lease: the heartbeat keeps a live worker's lease.
     let spec = line_campaign(dir.path(), 4, 1, 1.5, 2.0);
-    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let id = api.submit(&spec);
     let one_slot = WorkerOpts {
         slots: 1,
         ..WorkerOpts::default()
     };
     let victim = Worker::start(&server.url(), dir.path(), "victim", &one_slot);
-    wait_for("the victim to lease a job", Duration::from_secs(20), || {
-        let c = api.get(&format!("/api/v1/campaigns/{id}"));
-        (c["jobs"]["leased"].as_u64() == Some(1)).then_some(())
-    });
+    wait_leased(&api, id, 1, Duration::from_secs(20));
     victim.proc.signal(libc::SIGKILL);
     drop(victim);
 
     let mut rescuer = Worker::start(&server.url(), dir.path(), "rescuer", &WorkerOpts::default());
     let campaign = wait_finished(&api, id, Duration::from_secs(60));
     assert_one_result_per_job(&api, &campaign, 4);
-    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
+    let samples = api.samples(id, 0);
     let expired: Vec<&Value> = samples
-        .as_array()
-        .unwrap()
         .iter()
         .filter(|s| s["lease_expiries"].as_u64() > Some(0))
         .collect();
     assert_eq!(
         expired.len(),
         1,
-        "exactly the victim's job expired: {samples}"
+        "exactly the victim's job expired: {samples:?}"
     );
     assert_eq!(
         expired[0]["failures"].as_u64(),
@@ -127,22 +113,13 @@ fn a_coordinator_killed_mid_iteration_restarts_and_the_campaign_completes() {
     let mut server = Server::start(dir.path(), port);
     let api = server.api();
     let spec = line_campaign(dir.path(), 10, 2, 0.3, 30.0);
-    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
-    let mut workers: Vec<Worker> = (0..2)
-        .map(|i| {
-            Worker::start(
-                &server.url(),
-                dir.path(),
-                &format!("w{i}"),
-                &WorkerOpts::default(),
-            )
-        })
-        .collect();
+    let id = api.submit(&spec);
+    let mut workers = start_workers(&server, dir.path(), 2);
     wait_for(
         "some results of iteration 0",
         Duration::from_secs(30),
         || {
-            let c = api.get(&format!("/api/v1/campaigns/{id}"));
+            let c = api.campaign(id);
             let done = c["jobs_total"]["done"].as_u64().unwrap();
             (done >= 3).then_some(())
         },
@@ -168,13 +145,7 @@ fn a_coordinator_killed_mid_iteration_restarts_and_the_campaign_completes() {
         .iter_mut()
         .map(|w| w.terminate(Duration::from_secs(20)))
         .collect();
-    for s in &summaries {
-        assert_eq!(
-            s["unreported"].as_u64(),
-            Some(0),
-            "no outcome was lost: {s}"
-        );
-    }
+    assert_each_counter(&summaries, "unreported", 0, "no outcome was lost");
 }
 
 #[test]
@@ -182,33 +153,19 @@ fn sigterm_hands_running_leases_back_and_exits_zero() {
     let dir = tempfile::tempdir().unwrap();
     let server = Server::start(dir.path(), free_port());
     let api = server.api();
-    let id = api.post(
-        "/api/v1/campaigns",
-        &line_campaign(dir.path(), 2, 1, 30.0, 60.0),
-    )["id"]
-        .as_i64()
-        .unwrap();
+    let id = api.submit(&line_campaign(dir.path(), 2, 1, 30.0, 60.0));
     let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
-    wait_for("both jobs leased", Duration::from_secs(20), || {
-        let c = api.get(&format!("/api/v1/campaigns/{id}"));
-        (c["jobs"]["leased"].as_u64() == Some(2)).then_some(())
-    });
+    wait_leased(&api, id, 2, Duration::from_secs(20));
     let summary = worker.terminate(Duration::from_secs(20));
     assert_eq!(summary["released"].as_u64(), Some(2), "{summary}");
-    let c = api.get(&format!("/api/v1/campaigns/{id}"));
+    let c = api.campaign(id);
     assert_eq!(
         c["jobs"]["queued"].as_u64(),
         Some(2),
         "released jobs are queued again: {c}"
     );
-    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
-    for s in samples.as_array().unwrap() {
-        assert_eq!(
-            s["failures"].as_u64(),
-            Some(0),
-            "a release is not a failure: {s}"
-        );
-    }
+    let samples = api.samples(id, 0);
+    assert_each_counter(&samples, "failures", 0, "a release is not a failure");
 }
 
 #[test]
@@ -324,11 +281,8 @@ fn bad_requests_get_a_4xx_naming_the_problem_and_the_server_keeps_serving() {
     );
 
     // Still serving: a good campaign goes in and can be read back.
-    let id = api.post(path, &good)["id"].as_i64().unwrap();
-    assert_eq!(
-        api.get(&format!("/api/v1/campaigns/{id}"))["status"],
-        "running"
-    );
+    let id = api.submit(&good);
+    assert_eq!(api.campaign(id)["status"], "running");
     assert!(
         server.proc.wait(Duration::ZERO).is_none(),
         "the coordinator is still up"
@@ -342,28 +296,19 @@ fn heartbeats_keep_a_run_longer_than_its_lease_and_finish_policy_completes_it() 
     let api = server.api();
     // 3 s runs under a 1 s lease: only the heartbeats (every lease/3) keep them.
     let spec = line_campaign(dir.path(), 2, 1, 3.0, 1.0);
-    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let id = api.submit(&spec);
     let finish = WorkerOpts {
         on_sigterm: "finish",
         ..WorkerOpts::default()
     };
     let mut worker = Worker::start(&server.url(), dir.path(), "w", &finish);
-    wait_for("both jobs leased", Duration::from_secs(20), || {
-        let c = api.get(&format!("/api/v1/campaigns/{id}"));
-        (c["jobs"]["leased"].as_u64() == Some(2)).then_some(())
-    });
+    wait_leased(&api, id, 2, Duration::from_secs(20));
     let summary = worker.terminate(Duration::from_secs(30));
     assert_eq!(summary["completed"].as_u64(), Some(2), "{summary}");
     let campaign = wait_finished(&api, id, Duration::from_secs(20));
     assert_one_result_per_job(&api, &campaign, 2);
-    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
-    for s in samples.as_array().unwrap() {
-        assert_eq!(
-            s["lease_expiries"].as_u64(),
-            Some(0),
-            "the lease never lapsed: {s}"
-        );
-    }
+    let samples = api.samples(id, 0);
+    assert_each_counter(&samples, "lease_expiries", 0, "the lease never lapsed");
 }
 
 #[test]
@@ -374,7 +319,7 @@ fn failing_runs_are_reported_with_stderr_and_the_campaign_goes_on_without_them()
     let mut spec = line_campaign(dir.path(), 12, 2, 0.0, 30.0);
     spec["model"] = sleepy_line_model(dir.path(), 0.0, Some(0.15));
     spec["max_attempts"] = serde_json::json!(2);
-    let id = api.post("/api/v1/campaigns", &spec)["id"].as_i64().unwrap();
+    let id = api.submit(&spec);
     let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
     let campaign = wait_finished(&api, id, Duration::from_secs(60));
     assert!(
@@ -384,9 +329,8 @@ fn failing_runs_are_reported_with_stderr_and_the_campaign_goes_on_without_them()
     // The filter saw the failed runs as missing and still replays exactly.
     check_replay(&api, id, &spec);
 
-    let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/0/samples"));
     let mut failed = 0;
-    for s in samples.as_array().unwrap() {
+    for s in api.samples(id, 0) {
         let k = s["parameters"]["k"].as_f64().unwrap();
         if k > 0.15 {
             failed += 1;

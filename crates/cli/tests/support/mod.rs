@@ -279,6 +279,26 @@ impl Api {
         assert!((200..300).contains(&status), "POST {path}: {status} {text}");
         serde_json::from_str(&text).expect("JSON")
     }
+
+    /// Submits a campaign, expecting it accepted; returns its id.
+    pub fn submit(&self, spec: &Value) -> i64 {
+        self.post("/api/v1/campaigns", spec)["id"]
+            .as_i64()
+            .expect("a campaign id")
+    }
+
+    /// A campaign's status.
+    pub fn campaign(&self, id: i64) -> Value {
+        self.get(&format!("/api/v1/campaigns/{id}"))
+    }
+
+    /// The samples of one iteration of a campaign, in index order.
+    pub fn samples(&self, id: i64, iteration: usize) -> Vec<Value> {
+        let samples = self.get(&format!(
+            "/api/v1/campaigns/{id}/iterations/{iteration}/samples"
+        ));
+        samples.as_array().expect("a samples array").clone()
+    }
 }
 
 /// The synthetic benchmark's target (shared/data/synthetic), stress in Pa.
@@ -373,9 +393,33 @@ pub fn line_campaign(
 /// The campaign's status, once it is no longer running.
 pub fn wait_finished(api: &Api, id: i64, timeout: Duration) -> Value {
     wait_for(&format!("campaign {id} to finish"), timeout, || {
-        let c = api.get(&format!("/api/v1/campaigns/{id}"));
+        let c = api.campaign(id);
         (c["status"] != "running").then_some(c)
     })
+}
+
+/// Waits until exactly `n` of the campaign's jobs are leased.
+pub fn wait_leased(api: &Api, id: i64, n: u64, timeout: Duration) {
+    wait_for(
+        &format!("{n} jobs of campaign {id} leased"),
+        timeout,
+        || (api.campaign(id)["jobs"]["leased"].as_u64() == Some(n)).then_some(()),
+    )
+}
+
+/// `n` workers of `server` with the default settings, named w0, w1, ...
+pub fn start_workers(server: &Server, dir: &Path, n: usize) -> Vec<Worker> {
+    (0..n)
+        .map(|i| Worker::start(&server.url(), dir, &format!("w{i}"), &WorkerOpts::default()))
+        .collect()
+}
+
+/// Asserts that the counter `field` of every one of `values` (samples, worker
+/// summaries) is `expected`, saying `why`.
+pub fn assert_each_counter(values: &[Value], field: &str, expected: u64, why: &str) {
+    for s in values {
+        assert_eq!(s[field].as_u64(), Some(expected), "{why}: {s}");
+    }
 }
 
 /// Replays a finished campaign through the filter library on the curves the
@@ -433,8 +477,7 @@ pub fn check_replay(api: &Api, id: i64, spec: &Value) -> usize {
     let (mut state, mut proposals) =
         smectite_calib::start(&params, &settings, &target).expect("start");
     for (n, it) in iterations.iter().enumerate() {
-        let samples = api.get(&format!("/api/v1/campaigns/{id}/iterations/{n}/samples"));
-        let samples = samples.as_array().unwrap();
+        let samples = api.samples(id, n);
         assert_eq!(
             samples.len(),
             proposals.len(),
