@@ -54,26 +54,73 @@ fn diag() -> Diagnostics {
     }
 }
 
+/// Registers a one-slot worker named `name` at t = 0.
+async fn register(store: &Store, name: &str) -> i64 {
+    let worker = RegisterWorker {
+        name: name.into(),
+        host: "h".into(),
+        slots: 1,
+        labels: BTreeMap::new(),
+    };
+    store.register_worker(&worker, 0.0).await.unwrap()
+}
+
+/// A campaign of `n` jobs whose filter state is `state_json`, and a worker:
+/// their ids.
+async fn populate(
+    store: &Store,
+    n: usize,
+    attempts: u32,
+    expiries: u32,
+    state_json: &str,
+) -> (i64, i64) {
+    let c = store
+        .create_campaign(&spec(attempts, expiries), state_json, &jobs(n), 0.0)
+        .await
+        .unwrap();
+    (c, register(store, "w").await)
+}
+
 async fn setup(n: usize, max_attempts: u32, max_exp: u32) -> (tempfile::TempDir, Store, i64, i64) {
     let dir = tempfile::tempdir().unwrap();
     let store = Store::open(&dir.path().join("q.sqlite")).await.unwrap();
-    let c = store
-        .create_campaign(&spec(max_attempts, max_exp), "{}", &jobs(n), 0.0)
-        .await
-        .unwrap();
-    let w = store
-        .register_worker(
-            &RegisterWorker {
-                name: "w".into(),
-                host: "h".into(),
-                slots: 1,
-                labels: BTreeMap::new(),
-            },
-            0.0,
-        )
-        .await
-        .unwrap();
+    let (c, w) = populate(&store, n, max_attempts, max_exp, "{}").await;
     (dir, store, c, w)
+}
+
+/// Posts `curve` for attempt `attempt` of `job` from `worker` at time `now`.
+async fn post(
+    store: &Store,
+    job: i64,
+    worker: i64,
+    attempt: i64,
+    curve: &Curve,
+    now: f64,
+) -> ResultStatus {
+    store
+        .post_result(job, worker, attempt, curve, &diag(), now)
+        .await
+        .unwrap()
+}
+
+/// Posts a failure of attempt `attempt` of `job` from `worker` at time `now`.
+async fn fail(
+    store: &Store,
+    job: i64,
+    worker: i64,
+    attempt: i64,
+    error: &str,
+    now: f64,
+) -> FailureStatus {
+    store
+        .post_failure(job, worker, attempt, error, now)
+        .await
+        .unwrap()
+}
+
+/// The first sample of a campaign's first iteration.
+async fn first_sample(store: &Store, campaign: i64) -> smectite_store::SampleRow {
+    store.samples(campaign, 0).await.unwrap().remove(0)
 }
 
 #[tokio::test]
@@ -129,7 +176,7 @@ async fn heartbeats_renew_and_expiry_requeues_with_an_infrastructure_retry() {
     );
     let again = store.claim(w, 1, 17.0).await.unwrap().remove(0);
     assert_eq!((again.job_id, again.attempt), (j.job_id, 2));
-    let s = &store.samples(j.campaign_id, 0).await.unwrap()[0];
+    let s = first_sample(&store, j.campaign_id).await;
     assert_eq!(
         (s.lease_expiries, s.failures),
         (1, 0),
@@ -137,7 +184,7 @@ async fn heartbeats_renew_and_expiry_requeues_with_an_infrastructure_retry() {
     );
     // The second expiry exhausts max_lease_expiries = 2.
     assert!(store.expire_leases(100.0).await.unwrap()[0].failed);
-    let s = &store.samples(j.campaign_id, 0).await.unwrap()[0];
+    let s = first_sample(&store, j.campaign_id).await;
     assert_eq!(s.state, "failed");
     assert!(s.last_error.as_deref().unwrap().contains("expired 2 times"));
 }
@@ -146,29 +193,14 @@ async fn heartbeats_renew_and_expiry_requeues_with_an_infrastructure_retry() {
 async fn simulation_failures_requeue_until_max_attempts() {
     let (_d, store, c, w) = setup(1, 2, 5).await;
     let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
-    assert_eq!(
-        store
-            .post_failure(j.job_id, w, 1, "diverged", 1.0)
-            .await
-            .unwrap(),
-        FailureStatus::Requeued
-    );
-    assert_eq!(
-        store
-            .post_failure(j.job_id, w, 1, "again", 1.0)
-            .await
-            .unwrap(),
-        FailureStatus::Stale
-    );
+    let requeued = fail(&store, j.job_id, w, 1, "diverged", 1.0).await;
+    assert_eq!(requeued, FailureStatus::Requeued);
+    let again = fail(&store, j.job_id, w, 1, "again", 1.0).await;
+    assert_eq!(again, FailureStatus::Stale);
     let j2 = store.claim(w, 1, 2.0).await.unwrap().remove(0);
-    assert_eq!(
-        store
-            .post_failure(j2.job_id, w, 2, "nan", 3.0)
-            .await
-            .unwrap(),
-        FailureStatus::Failed
-    );
-    let s = &store.samples(c, 0).await.unwrap()[0];
+    let last = fail(&store, j2.job_id, w, 2, "nan", 3.0).await;
+    assert_eq!(last, FailureStatus::Failed);
+    let s = first_sample(&store, c).await;
     assert_eq!(
         (s.state.as_str(), s.failures, s.last_error.as_deref()),
         ("failed", 2, Some("nan"))
@@ -178,51 +210,20 @@ async fn simulation_failures_requeue_until_max_attempts() {
 #[tokio::test]
 async fn results_are_accepted_once_and_stale_attempts_never_replace_them() {
     let (_d, store, c, w) = setup(1, 3, 3).await;
-    let w2 = store
-        .register_worker(
-            &RegisterWorker {
-                name: "b".into(),
-                host: "h".into(),
-                slots: 1,
-                labels: BTreeMap::new(),
-            },
-            0.0,
-        )
-        .await
-        .unwrap();
+    let w2 = register(&store, "b").await;
     let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
     store.expire_leases(20.0).await.unwrap();
     let j2 = store.claim(w2, 1, 21.0).await.unwrap().remove(0);
     let mut other = curve();
     other.y[0] = 9.0;
-    assert_eq!(
-        store
-            .post_result(j.job_id, w, 1, &other, &diag(), 22.0)
-            .await
-            .unwrap(),
-        ResultStatus::Stale
-    );
-    assert_eq!(
-        store
-            .post_result(j.job_id, w2, 2, &curve(), &diag(), 23.0)
-            .await
-            .unwrap(),
-        ResultStatus::Accepted
-    );
-    assert_eq!(
-        store
-            .post_result(j.job_id, w2, 2, &curve(), &diag(), 24.0)
-            .await
-            .unwrap(),
-        ResultStatus::Duplicate
-    );
-    assert_eq!(
-        store
-            .post_result(j.job_id, w, 1, &other, &diag(), 25.0)
-            .await
-            .unwrap(),
-        ResultStatus::Stale
-    );
+    let early_stale = post(&store, j.job_id, w, 1, &other, 22.0).await;
+    assert_eq!(early_stale, ResultStatus::Stale);
+    let accepted = post(&store, j.job_id, w2, 2, &curve(), 23.0).await;
+    assert_eq!(accepted, ResultStatus::Accepted);
+    let duplicate = post(&store, j.job_id, w2, 2, &curve(), 24.0).await;
+    assert_eq!(duplicate, ResultStatus::Duplicate);
+    let late_stale = post(&store, j.job_id, w, 1, &other, 25.0).await;
+    assert_eq!(late_stale, ResultStatus::Stale);
     assert_eq!(j2.attempt, 2);
     assert_eq!(
         store.curve(j.job_id).await.unwrap(),
@@ -253,7 +254,7 @@ async fn release_requeues_without_counting() {
         store.release(j.job_id, w, 1).await.unwrap(),
         ReleaseStatus::Stale
     );
-    let s = &store.samples(c, 0).await.unwrap()[0];
+    let s = first_sample(&store, c).await;
     assert_eq!(
         (s.state.as_str(), s.failures, s.lease_expiries),
         ("queued", 0, 0)
@@ -266,36 +267,15 @@ async fn advance_waits_for_all_jobs_then_moves_on_atomically_and_survives_reopen
     let path = dir.path().join("q.sqlite");
     let (c, w) = {
         let store = Store::open(&path).await.unwrap();
-        let c = store
-            .create_campaign(&spec(1, 3), "state0", &jobs(2), 0.0)
-            .await
-            .unwrap();
-        let w = store
-            .register_worker(
-                &RegisterWorker {
-                    name: "w".into(),
-                    host: "h".into(),
-                    slots: 1,
-                    labels: BTreeMap::new(),
-                },
-                0.0,
-            )
-            .await
-            .unwrap();
+        let (c, w) = populate(&store, 2, 1, 3, "state0").await;
         let js = store.claim(w, 2, 0.0).await.unwrap();
-        store
-            .post_result(js[0].job_id, w, 1, &curve(), &diag(), 1.0)
-            .await
-            .unwrap();
+        post(&store, js[0].job_id, w, 1, &curve(), 1.0).await;
         let advanced = store
             .advance(c, 1.0, |_| panic!("not complete yet"))
             .await
             .unwrap();
         assert!(!advanced);
-        store
-            .post_failure(js[1].job_id, w, 1, "boom", 2.0)
-            .await
-            .unwrap();
+        fail(&store, js[1].job_id, w, 1, "boom", 2.0).await;
         store.close().await;
         (c, w)
     };
