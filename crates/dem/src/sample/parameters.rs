@@ -64,7 +64,23 @@ pub struct UnknownParameter {
     /// The model.
     pub model: &'static str,
     /// The accepted names.
-    pub expected: &'static str,
+    pub expected: String,
+}
+
+/// The parameters both models share, by calibration name, each with its field
+/// of `$p` (either parameter struct: the field names are the same).
+macro_rules! shared_slots {
+    ($p:ident) => {
+        [
+            ("k1", &mut $p.k1_n_per_m),
+            ("rk_t", &mut $p.rk_t),
+            ("mu", &mut $p.mu),
+            ("D_s", &mut $p.size_dispersity),
+            ("r", &mut $p.particle_radius_m),
+            ("density", &mut $p.density_kg_per_m3),
+            ("restitution", &mut $p.restitution),
+        ]
+    };
 }
 
 impl ModelParameters {
@@ -76,47 +92,37 @@ impl ModelParameters {
         }
     }
 
-    /// Sets one parameter by its calibration name: `k1`, `rk_c`, `rk_t`, `mu`,
-    /// `D_s`, `delta0` (dual porosity only), `r` [m], `density`, `restitution`.
+    /// Sets one parameter by its calibration name: `k1`, `rk_t`, `mu`, `D_s`,
+    /// `r` [m], `density`, `restitution`, and for dual porosity `rk_c`, `delta0`.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        let slot = match self {
-            ModelParameters::DualPorosity(p) => match name {
-                "k1" => &mut p.k1_n_per_m,
-                "rk_c" => &mut p.rk_c,
-                "rk_t" => &mut p.rk_t,
-                "mu" => &mut p.mu,
-                "D_s" => &mut p.size_dispersity,
-                "delta0" => &mut p.penetration_depth_max,
-                "r" => &mut p.particle_radius_m,
-                "density" => &mut p.density_kg_per_m3,
-                "restitution" => &mut p.restitution,
-                _ => {
-                    return Err(UnknownParameter {
-                        name: name.into(),
-                        model: "dual_porosity",
-                        expected: "k1, rk_c, rk_t, mu, D_s, delta0, r, density, restitution",
-                    });
-                }
-            },
-            ModelParameters::SinglePorosity(p) => match name {
-                "k1" => &mut p.k1_n_per_m,
-                "rk_t" => &mut p.rk_t,
-                "mu" => &mut p.mu,
-                "D_s" => &mut p.size_dispersity,
-                "r" => &mut p.particle_radius_m,
-                "density" => &mut p.density_kg_per_m3,
-                "restitution" => &mut p.restitution,
-                _ => {
-                    return Err(UnknownParameter {
-                        name: name.into(),
-                        model: "single_porosity",
-                        expected: "k1, rk_t, mu, D_s, r, density, restitution",
-                    });
-                }
-            },
-        };
+        let (model, slots) = self.slots();
+        let expected = slots.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let (_, slot) =
+            slots
+                .into_iter()
+                .find(|(n, _)| *n == name)
+                .ok_or_else(|| UnknownParameter {
+                    name: name.into(),
+                    model,
+                    expected,
+                })?;
         *slot = value;
         Ok(())
+    }
+
+    /// The model's name and its parameters by calibration name.
+    fn slots(&mut self) -> (&'static str, Vec<(&'static str, &mut f64)>) {
+        match self {
+            ModelParameters::DualPorosity(p) => {
+                let mut slots = Vec::from(shared_slots!(p));
+                slots.extend([
+                    ("rk_c", &mut p.rk_c),
+                    ("delta0", &mut p.penetration_depth_max),
+                ]);
+                ("dual_porosity", slots)
+            }
+            ModelParameters::SinglePorosity(p) => ("single_porosity", Vec::from(shared_slots!(p))),
+        }
     }
 }
 
@@ -228,6 +234,65 @@ mod tests {
         let mut single = ModelParameters::SinglePorosity(SinglePorosityParameters::thesis());
         let err = single.set("rk_c", 0.1).unwrap_err();
         assert!(err.to_string().contains("rk_c"), "{err}");
+    }
+
+    /// Sets the i-th of `names` to i + 0.5.
+    fn set_in_order(m: &mut ModelParameters, names: &[&str]) {
+        for (i, name) in names.iter().enumerate() {
+            m.set(name, i as f64 + 0.5).unwrap();
+        }
+    }
+
+    #[test]
+    fn every_calibration_name_sets_its_own_field_and_only_the_models_names_are_accepted() {
+        // Distinct values, so a name wired to the wrong field shows in the comparison.
+        let dual_names = [
+            "k1",
+            "rk_c",
+            "rk_t",
+            "mu",
+            "D_s",
+            "delta0",
+            "r",
+            "density",
+            "restitution",
+        ];
+        let mut dual = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
+        set_in_order(&mut dual, &dual_names);
+        let expected = DualPorosityParameters {
+            k1_n_per_m: 0.5,
+            rk_c: 1.5,
+            rk_t: 2.5,
+            mu: 3.5,
+            size_dispersity: 4.5,
+            penetration_depth_max: 5.5,
+            particle_radius_m: 6.5,
+            density_kg_per_m3: 7.5,
+            restitution: 8.5,
+        };
+        assert_eq!(dual, ModelParameters::DualPorosity(expected));
+
+        let single_names = ["k1", "rk_t", "mu", "D_s", "r", "density", "restitution"];
+        let mut single = ModelParameters::SinglePorosity(SinglePorosityParameters::thesis());
+        set_in_order(&mut single, &single_names);
+        let ModelParameters::SinglePorosity(p) = single else {
+            unreachable!()
+        };
+        let fields = [
+            p.k1_n_per_m,
+            p.rk_t,
+            p.mu,
+            p.size_dispersity,
+            p.particle_radius_m,
+            p.density_kg_per_m3,
+            p.restitution,
+        ];
+        assert_eq!(fields, [0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5]);
+        let err = single.set("delta0", 0.1).unwrap_err();
+        assert_eq!(
+            (err.model, err.expected),
+            ("single_porosity", single_names.join(", "))
+        );
     }
 
     #[test]
