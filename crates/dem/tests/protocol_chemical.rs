@@ -11,10 +11,13 @@
 //! chemical stage bit for bit, so the differences are the chemistry's.
 
 use smectite_dem::protocol::curve::{CHEMICAL_STAGE, CurveRecord, UNIAXIAL_STAGE};
-use smectite_dem::protocol::presets::preset;
-use smectite_dem::protocol::spec::{AxisDrive, StopCondition};
+use smectite_dem::protocol::run::StageSummary;
+use smectite_dem::protocol::spec::{AxisDrive, Stage, StopCondition};
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, RunOutput, run};
 use std::sync::OnceLock;
+
+mod protocol_support;
+use protocol_support::run_job;
 
 const CYCLE: &str = "DW_NC_Sa_Cy_1100";
 const DESALINISATION: &str = "NaCl_NC_Des_Mo_4100";
@@ -22,21 +25,7 @@ const DW_DELTA0: f64 = 0.123;
 const NACL_DELTA0: f64 = 0.251;
 
 fn small_job(name: &str) -> ProtocolJob {
-    let p = preset(name).unwrap();
-    let mut sample = p.sample;
-    sample.clusters = 20;
-    sample.particles_per_cluster = 20;
-    sample.templates = 3;
-    ProtocolJob {
-        parameters: p.model,
-        protocol: p.protocol.with_strain_rate_scaled(10.0),
-        sample,
-        seed: 5,
-    }
-}
-
-fn run_job(job: &ProtocolJob) -> RunOutput {
-    run(job, &RunOptions::default(), &mut |_| Flow::Continue).unwrap()
+    protocol_support::small_job(name, 20, 20, 5)
 }
 
 /// The cycle as its preset runs it.
@@ -45,16 +34,38 @@ fn cycle() -> &'static RunOutput {
     OUT.get_or_init(|| run_job(&small_job(CYCLE)))
 }
 
+/// The summaries of `out`'s chemical stages, in order.
+fn chemical_summaries(out: &RunOutput) -> impl Iterator<Item = &StageSummary> {
+    out.diagnostics
+        .stages
+        .iter()
+        .filter(|s| s.name == CHEMICAL_STAGE)
+}
+
+/// The first chemical stage of `job`'s protocol.
+fn first_chemical_stage(job: &ProtocolJob) -> &Stage {
+    job.protocol
+        .stages
+        .iter()
+        .find(|s| s.name == CHEMICAL_STAGE)
+        .unwrap()
+}
+
+/// The control cycle's record at `step`.
+fn control_at(step: u64) -> &'static CurveRecord {
+    control()
+        .curve
+        .records
+        .iter()
+        .find(|r| r.step == step)
+        .unwrap()
+}
+
 /// The control of `out`, a run of preset `name`: δ0 kept at `delta0` (the
 /// starting fluid's), each chemical stage running as many steps as in `out`.
 fn control_of(name: &str, out: &RunOutput, delta0: f64) -> RunOutput {
     let mut job = small_job(name);
-    let steps = out
-        .diagnostics
-        .stages
-        .iter()
-        .filter(|s| s.name == CHEMICAL_STAGE)
-        .map(|s| s.steps);
+    let steps = chemical_summaries(out).map(|s| s.steps);
     let chemical = job
         .protocol
         .stages
@@ -106,12 +117,7 @@ fn chemical_ends(out: &RunOutput) -> Vec<&CurveRecord> {
 fn delta0_ramps_geometrically_there_and_back_and_is_recorded() {
     let out = cycle();
     let job = small_job(CYCLE);
-    let alpha = job
-        .protocol
-        .stages
-        .iter()
-        .find_map(|s| s.chemical.map(|c| c.alpha))
-        .unwrap();
+    let alpha = first_chemical_stage(&job).chemical.unwrap().alpha;
     let chemical: Vec<&CurveRecord> = out.curve.stage(CHEMICAL_STAGE).collect();
     let peak = chemical
         .iter()
@@ -134,13 +140,7 @@ fn delta0_ramps_geometrically_there_and_back_and_is_recorded() {
             .filter(|r| r.stage != CHEMICAL_STAGE)
             .all(|r| r.delta0 == DW_DELTA0 || r.delta0 == NACL_DELTA0)
     );
-    let stops: Vec<StopCondition> = out
-        .diagnostics
-        .stages
-        .iter()
-        .filter(|s| s.name == CHEMICAL_STAGE)
-        .map(|s| s.stopped_by)
-        .collect();
+    let stops: Vec<StopCondition> = chemical_summaries(out).map(|s| s.stopped_by).collect();
     assert_eq!(stops.len(), 2);
     assert!(stops.iter().all(|s| matches!(
         s,
@@ -159,14 +159,7 @@ fn the_servo_holds_the_stress_reached_before_the_fluid_change() {
         .iter()
         .position(|r| r.stage == CHEMICAL_STAGE)
         .unwrap();
-    let AxisDrive::HoldStress { records, .. } = job
-        .protocol
-        .stages
-        .iter()
-        .find(|s| s.name == CHEMICAL_STAGE)
-        .unwrap()
-        .axes[2]
-    else {
+    let AxisDrive::HoldStress { records, .. } = first_chemical_stage(&job).axes[2] else {
         panic!("the chemical stage holds the stress")
     };
     let mean = |rs: &[CurveRecord], f: fn(&CurveRecord) -> f64| {
@@ -221,12 +214,7 @@ fn salinisation_lowers_e_and_desalinisation_raises_it_against_the_control() {
     assert_eq!(co.len(), 2, "start and end (no peak in the control)");
     // Same steps before the first chemical stage: the same state.
     assert_eq!(cy[0], co[0]);
-    let control_mid = control()
-        .curve
-        .records
-        .iter()
-        .find(|r| r.step == cy[1].step)
-        .unwrap();
+    let control_mid = control_at(cy[1].step);
     let sa = cy[1].e - control_mid.e;
     let des = (cy[2].e - cy[1].e) - (co[1].e - control_mid.e);
     let sa_micro = cy[1].e_micro_gyration - control_mid.e_micro_gyration;
@@ -242,12 +230,7 @@ fn salinisation_lowers_e_and_desalinisation_raises_it_against_the_control() {
 #[test]
 fn a_normally_consolidated_cycle_ends_near_where_the_control_ends() {
     let (cy, co) = (chemical_ends(cycle()), chemical_ends(control()));
-    let control_mid = control()
-        .curve
-        .records
-        .iter()
-        .find(|r| r.step == cy[1].step)
-        .unwrap();
+    let control_mid = control_at(cy[1].step);
     let one_way = (cy[1].e - control_mid.e).abs();
     let net = (cy[2].e - co[1].e).abs();
     println!("net Δe {net:.4}, one-way {one_way:.4}");

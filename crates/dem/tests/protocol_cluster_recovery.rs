@@ -10,8 +10,9 @@
 //! changes (eq. 3.1 sees only the outermost particles).
 
 use smectite_dem::protocol::curve::CurveRecord;
-use smectite_dem::protocol::presets::preset;
-use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run};
+
+mod protocol_support;
+use protocol_support::{run_job, small_job};
 
 /// Micro void ratio (gyration) at the start of the compaction, its lowest
 /// value during it, and at the end of the compaction and of the relaxation,
@@ -24,22 +25,9 @@ struct MicroVoidRatio {
 }
 
 fn micro_void_ratios(rk_c: f64) -> MicroVoidRatio {
-    let p = preset("febex-water").unwrap();
-    let mut parameters = p.model;
-    parameters.set("rk_c", rk_c).unwrap();
-    let mut sample = p.sample;
-    (
-        sample.clusters,
-        sample.particles_per_cluster,
-        sample.templates,
-    ) = (20, 20, 3);
-    let job = ProtocolJob {
-        parameters,
-        protocol: p.protocol.with_strain_rate_scaled(10.0),
-        sample,
-        seed: 11,
-    };
-    let out = run(&job, &RunOptions::default(), &mut |_| Flow::Continue).unwrap();
+    let mut job = small_job("febex-water", 20, 20, 11);
+    job.parameters.set("rk_c", rk_c).unwrap();
+    let out = run_job(&job);
     let micro = |stage: &str| -> Vec<f64> {
         out.curve
             .stage(stage)

@@ -4,34 +4,21 @@
 //! split behaves as thesis §4.3.2 describes at low stress.
 
 use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
-use smectite_dem::protocol::presets::preset;
 use smectite_dem::protocol::spec::StopCondition;
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, RunOutput, run};
 use std::sync::OnceLock;
 
+mod protocol_support;
+use protocol_support::run_job;
+
 fn small_job() -> ProtocolJob {
-    let p = preset("febex-water").unwrap();
-    let mut sample = p.sample;
-    sample.clusters = 20;
-    sample.particles_per_cluster = 12;
-    sample.templates = 3;
-    ProtocolJob {
-        parameters: p.model,
-        protocol: p.protocol.with_strain_rate_scaled(10.0),
-        sample,
-        seed: 11,
-    }
+    protocol_support::small_job("febex-water", 20, 12, 11)
 }
 
 /// One run shared by the tests of this file.
 fn output() -> &'static RunOutput {
     static OUTPUT: OnceLock<RunOutput> = OnceLock::new();
-    OUTPUT.get_or_init(|| {
-        run(&small_job(), &RunOptions::default(), &mut |_| {
-            Flow::Continue
-        })
-        .unwrap()
-    })
+    OUTPUT.get_or_init(|| run_job(&small_job()))
 }
 
 fn stage(name: &str) -> Vec<&'static CurveRecord> {
@@ -139,8 +126,7 @@ fn the_same_job_gives_the_same_curve() {
     job.sample.clusters = 6;
     job.protocol.stages.truncate(2);
     job.protocol.stages[1].until = vec![StopCondition::Steps(3000)];
-    let a = run(&job, &RunOptions::default(), &mut |_| Flow::Continue).unwrap();
-    let b = run(&job, &RunOptions::default(), &mut |_| Flow::Continue).unwrap();
+    let (a, b) = (run_job(&job), run_job(&job));
     assert_eq!(a.curve, b.curve);
 }
 
