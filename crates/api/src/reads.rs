@@ -21,9 +21,9 @@ pub struct IterationView {
     pub posterior: Option<PosteriorView>,
 }
 
-/// One parameter set of an iteration and what became of it.
+/// One parameter set of an iteration and what became of its job, as stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct SampleView {
+pub struct SampleRecord {
     /// The job that ran it.
     pub job_id: i64,
     /// Its position in the iteration.
@@ -42,6 +42,14 @@ pub struct SampleView {
     pub lease_expiries: i64,
     /// The last simulation error.
     pub last_error: Option<String>,
+}
+
+/// A sample as the API shows it: the stored record and its posterior weight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SampleView {
+    /// The parameter set and its job (flattened into this object).
+    #[serde(flatten)]
+    pub record: SampleRecord,
     /// The posterior weight after this iteration, once computed.
     pub weight: Option<f64>,
 }

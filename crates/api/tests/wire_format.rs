@@ -1,6 +1,8 @@
 //! The JSON spelling of the contract, as the worker and the server rely on it.
 
-use smectite_api::{CreateCampaign, LeaseResponse, ModelSpec, ResultStatus};
+use smectite_api::{
+    CreateCampaign, LeaseResponse, ModelSpec, ResultStatus, SampleRecord, SampleView,
+};
 
 #[test]
 fn model_kinds_are_tagged_by_kind() {
@@ -56,4 +58,47 @@ fn statuses_are_snake_case_strings() {
     );
     let empty: LeaseResponse = serde_json::from_str(r#"{"jobs":[],"retry_after_s":2.0}"#).unwrap();
     assert!(empty.jobs.is_empty());
+}
+
+#[test]
+fn a_sample_is_one_flat_object_with_its_weight() {
+    let view = SampleView {
+        record: SampleRecord {
+            job_id: 3,
+            index: 1,
+            state: "done".into(),
+            parameters: [("k1".to_string(), 400.0)].into(),
+            seed: u64::MAX,
+            attempts: 1,
+            failures: 0,
+            lease_expiries: 0,
+            last_error: None,
+        },
+        weight: Some(0.25),
+    };
+    let json = serde_json::to_value(&view).unwrap();
+    let keys: Vec<&str> = json
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let expected = [
+        "attempts",
+        "failures",
+        "index",
+        "job_id",
+        "last_error",
+        "lease_expiries",
+        "parameters",
+        "seed",
+        "state",
+        "weight",
+    ];
+    assert_eq!(keys, expected, "no nested record object");
+    assert_eq!(
+        (&json["job_id"], &json["weight"]),
+        (&3.into(), &0.25.into())
+    );
+    assert_eq!(serde_json::from_value::<SampleView>(json).unwrap(), view);
 }

@@ -2,9 +2,8 @@
 
 use crate::campaigns::{add_count, insert_iteration, status_of};
 use crate::{NewJob, Store, StoreError, seed_from_db};
-use smectite_api::{CampaignStatus, CreateCampaign, Curve, JobCounts};
+use smectite_api::{CampaignStatus, CreateCampaign, Curve, JobCounts, SampleRecord};
 use sqlx::Row;
-use std::collections::BTreeMap;
 
 /// What the filter needs to finish an iteration.
 #[derive(Debug, Clone)]
@@ -64,29 +63,6 @@ pub struct IterationRow {
     pub finished_at: Option<f64>,
     /// The filter's posterior summary after it (JSON).
     pub posterior_json: Option<String>,
-}
-
-/// A job of an iteration, as the samples view shows it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SampleRow {
-    /// The job.
-    pub job_id: i64,
-    /// Its index.
-    pub index: i64,
-    /// Its state.
-    pub state: String,
-    /// Free and fixed parameters merged.
-    pub parameters: BTreeMap<String, f64>,
-    /// The job seed.
-    pub seed: u64,
-    /// Leases handed out.
-    pub attempts: i64,
-    /// Simulation failures.
-    pub failures: i64,
-    /// Expired leases.
-    pub lease_expiries: i64,
-    /// The last error.
-    pub last_error: Option<String>,
 }
 
 impl Store {
@@ -283,7 +259,7 @@ impl Store {
         &self,
         campaign_id: i64,
         iteration: i64,
-    ) -> Result<Vec<SampleRow>, StoreError> {
+    ) -> Result<Vec<SampleRecord>, StoreError> {
         let rows = sqlx::query(
             "SELECT id, idx, state, parameters_json, seed, attempt, failures, lease_expiries, last_error
              FROM jobs WHERE campaign_id = ? AND iteration = ? ORDER BY idx",
@@ -294,7 +270,7 @@ impl Store {
         .await?;
         rows.iter()
             .map(|r| {
-                Ok(SampleRow {
+                Ok(SampleRecord {
                     job_id: r.get("id"),
                     index: r.get("idx"),
                     state: r.get("state"),

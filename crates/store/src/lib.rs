@@ -16,7 +16,7 @@ mod workers;
 
 pub use campaigns::{CampaignRow, NewJob};
 pub use error::StoreError;
-pub use iterations::{Decision, IterationInputs, IterationRow, SampleRow};
+pub use iterations::{Decision, IterationInputs, IterationRow};
 pub use jobs::{ClaimedJob, ExpiredLease};
 pub use metrics::MetricsSnapshot;
 

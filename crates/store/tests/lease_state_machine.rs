@@ -119,7 +119,7 @@ async fn fail(
 }
 
 /// The first sample of a campaign's first iteration.
-async fn first_sample(store: &Store, campaign: i64) -> smectite_store::SampleRow {
+async fn first_sample(store: &Store, campaign: i64) -> SampleRecord {
     store.samples(campaign, 0).await.unwrap().remove(0)
 }
 

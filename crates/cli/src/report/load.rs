@@ -1,9 +1,9 @@
 //! Everything the report needs, read from a campaign database.
 
 use anyhow::{Context, bail};
-use smectite_api::Curve;
+use smectite_api::{Curve, SampleRecord};
 use smectite_calib::PosteriorSummary;
-use smectite_store::{CampaignRow, IterationRow, SampleRow, Store};
+use smectite_store::{CampaignRow, IterationRow, Store};
 use std::collections::BTreeMap;
 
 /// One iteration: its row, its samples and the posterior after it.
@@ -12,7 +12,7 @@ pub struct Iteration {
     /// The stored row.
     pub row: IterationRow,
     /// Its parameter sets, in index order.
-    pub samples: Vec<SampleRow>,
+    pub samples: Vec<SampleRecord>,
     /// The filter's posterior after it, once it closed.
     pub posterior: Option<PosteriorSummary>,
 }
@@ -74,7 +74,7 @@ impl CampaignData {
 
     /// Every sample in the filter's order (iteration by iteration, by index),
     /// the order in which posterior weights are listed.
-    pub fn all_samples(&self) -> Vec<&SampleRow> {
+    pub fn all_samples(&self) -> Vec<&SampleRecord> {
         self.iterations.iter().flat_map(|it| &it.samples).collect()
     }
 

@@ -68,19 +68,11 @@ pub(crate) async fn samples(
     let rows = s.store.samples(id, n).await?;
     Ok(axum::Json(
         rows.into_iter()
-            .map(|r| SampleView {
+            .map(|record| SampleView {
                 weight: weights
                     .as_ref()
-                    .and_then(|w| w.get((offset + r.index) as usize).copied()),
-                job_id: r.job_id,
-                index: r.index,
-                state: r.state,
-                parameters: r.parameters,
-                seed: r.seed,
-                attempts: r.attempts,
-                failures: r.failures,
-                lease_expiries: r.lease_expiries,
-                last_error: r.last_error,
+                    .and_then(|w| w.get((offset + record.index) as usize).copied()),
+                record,
             })
             .collect(),
     ))
