@@ -1,6 +1,7 @@
 //! `smectite report DIR`: every output of a campaign folder regenerated from
 //! its database alone: `posterior.csv`, `posterior.md` and `plots/`.
 
+mod axis;
 pub mod load;
 pub mod plots;
 pub mod summary;

@@ -2,10 +2,12 @@
 //! parameter samples of each iteration coloured by weight (thesis figs. 4.8
 //! and 4.12), and e, e_M, e_m along the best run.
 
+use super::axis::{CurveAxes, STRESS_DESC, XCoord};
 use super::load::CampaignData;
 use super::summary::Summary;
 use anyhow::{Context, anyhow};
 use plotters::coord::combinators::LogCoord;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use smectite_api::{Curve, Scale};
@@ -20,6 +22,9 @@ pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing: {e:?}")
 }
 
+/// The chart type of a campaign's curve figures (see [`CurveAxes`]).
+type CurveChart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<XCoord, RangedCoordf64>>;
+
 /// A chart with a log vertical-stress axis [kPa] over `x` and a linear void
 /// ratio axis over `y`, its mesh drawn: the start of every σ–e figure.
 pub(crate) fn stress_chart<'a, 'b>(
@@ -29,20 +34,55 @@ pub(crate) fn stress_chart<'a, 'b>(
     (ylo, yhi): (f64, f64),
     y_desc: &str,
 ) -> anyhow::Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>> {
+    let x = (xlo..xhi).log_scale();
+    chart_with_mesh(root, caption, x, ylo..yhi, (STRESS_DESC, y_desc))
+}
+
+/// A chart over `x` and a linear `y`, its mesh drawn with the axes' labels.
+fn chart_with_mesh<'a, 'b, X>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    x: X,
+    y: std::ops::Range<f64>,
+    (x_desc, y_desc): (&str, &str),
+) -> anyhow::Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<X::CoordDescType, RangedCoordf64>>>
+where
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
     let mut chart = ChartBuilder::on(root)
         .caption(caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
+        .build_cartesian_2d(x, y)
         .map_err(plot_error)?;
     chart
         .configure_mesh()
-        .x_desc("vertical stress σ_zz (kPa)")
+        .x_desc(x_desc)
         .y_desc(y_desc)
         .draw()
         .map_err(plot_error)?;
     Ok(chart)
+}
+
+/// A chart of a campaign's curves: the x axis of `axes` over `x` (plotted
+/// units) and a linear `y` labelled `y_desc`, its mesh drawn.
+fn curve_chart<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    axes: &CurveAxes,
+    x: (f64, f64),
+    (ylo, yhi): (f64, f64),
+    y_desc: &str,
+) -> anyhow::Result<CurveChart<'a, 'b>> {
+    chart_with_mesh(
+        root,
+        caption,
+        axes.x_coord(x),
+        ylo..yhi,
+        (axes.x_desc, y_desc),
+    )
 }
 
 /// The common end of every figure: the legend, and the file written.
@@ -66,22 +106,6 @@ fn weight_colour(t: f64) -> RGBColor {
     RGBColor(mix(215.0, 150.0), mix(215.0, 0.0), mix(215.0, 20.0))
 }
 
-/// Stress range [kPa] spanning the data and the given curves, padded.
-fn stress_range(curves: &[&Curve], data_kpa: &[f64]) -> (f64, f64) {
-    let xs = curves
-        .iter()
-        .flat_map(|c| c.x.iter().map(|x| x / 1e3))
-        .chain(data_kpa.iter().copied());
-    let (lo, hi) = xs
-        .filter(|x| *x > 0.0)
-        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-    if lo > hi {
-        (1.0, 10.0)
-    } else {
-        (lo / 1.5, hi * 1.5)
-    }
-}
-
 pub(crate) fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
@@ -92,15 +116,6 @@ pub(crate) fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         let pad = ((hi - lo) * 0.05).max(1e-3);
         (lo - pad, hi + pad)
     }
-}
-
-/// Positive-stress points of a curve in kPa.
-fn points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    x.iter()
-        .zip(y)
-        .filter(|(x, _)| **x > 0.0)
-        .map(|(x, y)| (x / 1e3, *y))
-        .collect()
 }
 
 /// The heaviest runs of the final posterior, heaviest first.
@@ -121,47 +136,51 @@ fn heaviest(data: &CampaignData) -> Vec<(f64, &Curve)> {
 
 fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::Result<()> {
     let target = &data.campaign.spec.target;
-    let data_kpa: Vec<f64> = target.x.iter().map(|x| x / 1e3).collect();
-    let runs = heaviest(data);
-    let best = data.curves.get(&summary.best_job);
-    let mut all: Vec<&Curve> = runs.iter().map(|r| r.1).collect();
-    all.extend(best);
-    let (xlo, xhi) = stress_range(&all, &data_kpa);
-    let (ylo, yhi) = value_range(
-        all.iter()
-            .flat_map(|c| c.y.iter().copied())
-            .chain(target.y.iter().copied()),
-    );
+    let axes = CurveAxes::of(&data.campaign.spec.model);
+    let measured = axes.points(&target.x, &target.y);
+    let runs: Vec<(f64, Vec<(f64, f64)>)> = heaviest(data)
+        .into_iter()
+        .map(|(w, c)| (w, axes.points(&c.x, &c.y)))
+        .collect();
+    let best = data
+        .curves
+        .get(&summary.best_job)
+        .map(|c| axes.points(&c.x, &c.y));
+    let all: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|r| &r.1)
+        .chain(&best)
+        .chain([&measured])
+        .flatten()
+        .copied()
+        .collect();
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;
-    let mut chart = stress_chart(
+    let mut chart = curve_chart(
         &root,
         "best runs against the data",
-        (xlo, xhi),
-        (ylo, yhi),
-        "void ratio e",
+        &axes,
+        axes.x_range(&all),
+        value_range(all.iter().map(|p| p.1)),
+        axes.y_desc,
     )?;
     let wmax = runs.first().map_or(1.0, |r| r.0.max(f64::MIN_POSITIVE));
-    for (w, c) in runs.iter().rev() {
+    for (w, points) in runs.iter().rev() {
+        let colour = weight_colour(w / wmax);
         chart
-            .draw_series(LineSeries::new(
-                points(&c.x, &c.y),
-                weight_colour(w / wmax).stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
             .map_err(plot_error)?
             .label(format!("weight {w:.3}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], weight_colour(w / wmax))
-            });
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
-    if let Some(c) = best {
+    if let Some(points) = best {
         chart
-            .draw_series(LineSeries::new(points(&c.x, &c.y), BLUE.stroke_width(2)))
+            .draw_series(LineSeries::new(points, BLUE.stroke_width(2)))
             .map_err(plot_error)?
             .label(format!("most probable (job {})", summary.best_job))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
     }
-    finish_stress_plot(chart, &root, &data_kpa, &target.y, "measured")
+    finish_curve_plot(chart, &root, &measured, "measured")
 }
 
 fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::Result<()> {
@@ -169,59 +188,65 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
         return Ok(());
     };
     let target = &data.campaign.spec.target;
-    let data_kpa: Vec<f64> = target.x.iter().map(|x| x / 1e3).collect();
-    let series = [
-        ("e", &c.y, BLACK),
-        ("e_M (macro)", c.series.get("e_macro").unwrap_or(&c.y), BLUE),
-    ];
-    let micro = c.series.get("e_micro");
-    let (xlo, xhi) = stress_range(&[c], &data_kpa);
-    let values =
-        c.y.iter()
-            .chain(c.series.values().flatten())
-            .chain(&target.y)
-            .copied();
-    let (ylo, yhi) = value_range(values);
+    let axes = CurveAxes::of(&data.campaign.spec.model);
+    // The curve's y and the measured points are void ratios only when the
+    // observable's y is e; e_M and e_m always are.
+    let line = |name, y: &[f64], colour| (name, axes.points(&c.x, y), colour);
+    let mut lines = Vec::new();
+    if axes.y_is_void_ratio {
+        lines.push(line("e", &c.y, BLACK));
+    }
+    let macro_e = c.series.get("e_macro");
+    if let Some(y) = macro_e.or(axes.y_is_void_ratio.then_some(&c.y)) {
+        lines.push(line("e_M (macro)", y, BLUE));
+    }
+    if let Some(y) = c.series.get("e_micro") {
+        lines.push(line("e_m (micro)", y, RED));
+    }
+    let measured = match axes.y_is_void_ratio {
+        true => axes.points(&target.x, &target.y),
+        false => Vec::new(),
+    };
+    let all: Vec<(f64, f64)> = lines
+        .iter()
+        .flat_map(|l| &l.1)
+        .chain(&measured)
+        .copied()
+        .collect();
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;
     let caption = format!(
         "void ratios along the most probable run (job {})",
         summary.best_job
     );
-    let mut chart = stress_chart(&root, &caption, (xlo, xhi), (ylo, yhi), "void ratio")?;
-    let mut lines: Vec<(&str, &Vec<f64>, RGBColor)> = series.to_vec();
-    if let Some(m) = micro {
-        lines.push(("e_m (micro)", m, RED));
-    }
-    for (name, y, colour) in lines {
+    let x = axes.x_range(&all);
+    let y = value_range(all.iter().map(|p| p.1));
+    let mut chart = curve_chart(&root, &caption, &axes, x, y, "void ratio")?;
+    for (name, points, colour) in lines {
         chart
-            .draw_series(LineSeries::new(points(&c.x, y), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
             .map_err(plot_error)?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
-    finish_stress_plot(chart, &root, &data_kpa, &target.y, "measured e")
+    finish_curve_plot(chart, &root, &measured, "measured e")
 }
 
-/// The common end of the σ–e figures: the measured points, the legend, and
-/// the file written.
-fn finish_stress_plot<'a, 'b: 'a>(
-    mut chart: ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>,
+/// The common end of the curve figures: the measured points (plotted units),
+/// the legend, and the file written.
+fn finish_curve_plot<'a, 'b: 'a>(
+    mut chart: CurveChart<'a, 'b>,
     root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
-    data_kpa: &[f64],
-    measured: &[f64],
+    measured: &[(f64, f64)],
     label: &str,
 ) -> anyhow::Result<()> {
-    chart
-        .draw_series(
-            data_kpa
-                .iter()
-                .zip(measured)
-                .map(|(x, y)| Circle::new((*x, *y), 5, BLACK.filled())),
-        )
-        .map_err(plot_error)?
-        .label(label)
-        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
+    if !measured.is_empty() {
+        chart
+            .draw_series(measured.iter().map(|p| Circle::new(*p, 5, BLACK.filled())))
+            .map_err(plot_error)?
+            .label(label)
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
+    }
     finish_with_legend(&mut chart, root)
 }
 
@@ -341,4 +366,138 @@ pub fn write_all(
         files.push(f);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smectite_api::CampaignStatus;
+    use smectite_store::CampaignRow;
+    use std::collections::BTreeMap;
+
+    /// A finished campaign on `model` with target `x` → `y` and one run
+    /// (job 7) through the same points.
+    fn campaign(model: serde_json::Value, x: &[f64], y: &[f64]) -> (CampaignData, Summary) {
+        let spec = serde_json::json!({"name": "c", "model": model,
+            "parameters": [{"name": "mu", "lo": 0.02, "hi": 0.5}],
+            "target": {"x": x, "y": y}, "seed": 1});
+        let campaign = CampaignRow {
+            id: 1,
+            spec: serde_json::from_value(spec).unwrap(),
+            status: CampaignStatus::Finished,
+            iteration: 0,
+            stop_reason: None,
+            created_at: 0.0,
+        };
+        let series = BTreeMap::from([
+            ("e_macro".to_string(), vec![0.6; x.len()]),
+            ("e_micro".to_string(), vec![0.3; x.len()]),
+        ]);
+        let run = Curve {
+            x: x.to_vec(),
+            y: y.to_vec(),
+            series,
+        };
+        let data = CampaignData {
+            campaign,
+            iterations: Vec::new(),
+            curves: BTreeMap::from([(7, run)]),
+        };
+        let summary = Summary {
+            iteration: 0,
+            ess: 1.0,
+            sigma: 1.0,
+            rows: Vec::new(),
+            best_job: 7,
+            errors: Vec::new(),
+        };
+        (data, summary)
+    }
+
+    /// The horizontal centres of the SVG's circles, in drawing order.
+    fn circle_xs(svg: &str) -> Vec<f64> {
+        svg.split("<circle cx=\"")
+            .skip(1)
+            .map(|rest| rest.split('"').next().unwrap().parse().unwrap())
+            .collect()
+    }
+
+    /// The SVG's texts (plotters writes each on a line of its own).
+    fn texts(svg: &str) -> Vec<&str> {
+        svg.lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('<'))
+            .collect()
+    }
+
+    /// Draws `figure` into a temporary SVG and returns its text.
+    fn drawn(
+        figure: fn(&CampaignData, &Summary, &Path) -> anyhow::Result<()>,
+        (data, summary): &(CampaignData, Summary),
+    ) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("figure.svg");
+        figure(data, summary, &path).unwrap();
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn a_time_observable_is_drawn_on_a_linear_time_axis_labelled_from_the_observable() {
+        let model = serde_json::json!({"kind": "dem_oedometer", "preset": "DW_NC_Sa_Mo_1600",
+            "clusters": 16, "particles_per_cluster": 20,
+            "observable": {"stages": ["chemical"], "x": "time_s", "y": "volumetric_strain"}});
+        let time = campaign(model, &[1e-4, 2e-4, 3e-4], &[0.05, 0.08, 0.1]);
+        let svg = drawn(best_curves, &time);
+        let labels = texts(&svg);
+        assert!(
+            labels.contains(&"simulated time since the first record (s)"),
+            "{labels:?}"
+        );
+        assert!(
+            labels.contains(&"volumetric strain (e0 − e)/(1 + e0)"),
+            "{labels:?}"
+        );
+        assert!(!labels.contains(&STRESS_DESC), "{labels:?}");
+        // Equal steps in time are equal steps on a linear axis (on a log
+        // axis they would shrink by ln 1.5 / ln 2); pixels are integers, so
+        // the gaps agree to a pixel.
+        let xs = circle_xs(&svg);
+        assert_eq!(
+            xs.len(),
+            4,
+            "three measured points and the legend's: {xs:?}"
+        );
+        assert!(((xs[1] - xs[0]) - (xs[2] - xs[1])).abs() <= 1.0, "{xs:?}");
+        // The run's y is a strain: only e_M and e_m are void ratios, and the
+        // measured strains are not drawn on the void-ratio figure.
+        let svg = drawn(void_ratios, &time);
+        let labels = texts(&svg);
+        assert!(labels.contains(&"simulated time since the first record (s)"));
+        assert!(
+            labels.contains(&"e_M (macro)") && !labels.contains(&"e"),
+            "{labels:?}"
+        );
+        assert!(circle_xs(&svg).is_empty(), "no measured points: {labels:?}");
+    }
+
+    #[test]
+    fn the_default_observable_keeps_the_log_stress_axis_in_kpa() {
+        let stress = campaign(
+            serde_json::json!({"kind": "synthetic"}),
+            &[1e5, 1e6, 1e7],
+            &[1.0, 0.9, 0.8],
+        );
+        let svg = drawn(best_curves, &stress);
+        let labels = texts(&svg);
+        assert!(labels.contains(&STRESS_DESC) && labels.contains(&"void ratio e"));
+        // Each point ten times the last: equal gaps on a log axis.
+        let xs = circle_xs(&svg);
+        assert!(((xs[1] - xs[0]) - (xs[2] - xs[1])).abs() <= 1.0, "{xs:?}");
+        let svg = drawn(void_ratios, &stress);
+        let labels = texts(&svg);
+        assert!(
+            labels.contains(&"e") && labels.contains(&"measured e"),
+            "{labels:?}"
+        );
+    }
 }

@@ -1,0 +1,208 @@
+//! The axes of a campaign's curve figures, read from what its model observes:
+//! a log vertical-stress axis in kPa by default, a linear one for the time,
+//! step or δ0 of a `dem_oedometer` observable, and the ordinate's name.
+
+use plotters::coord::combinators::{IntoLogRange, LogCoord};
+use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use smectite_api::{ModelSpec, ObservableX, ObservableY};
+use std::ops::Range;
+
+/// The label of the default abscissa, σ_zz in kPa.
+pub(crate) const STRESS_DESC: &str = "vertical stress σ_zz (kPa)";
+
+/// How a campaign's curves (x, y as stored) are drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CurveAxes {
+    /// The abscissa's label.
+    pub x_desc: &'static str,
+    /// Factor from a stored x to the plotted one (Pa → kPa for stresses).
+    pub x_factor: f64,
+    /// Whether x is drawn on a log scale (then only positive x are drawn).
+    pub x_log: bool,
+    /// The ordinate's label.
+    pub y_desc: &'static str,
+    /// Whether y is the void ratio e (else the curve's e_M and e_m series
+    /// are not on its scale).
+    pub y_is_void_ratio: bool,
+}
+
+impl CurveAxes {
+    /// The axes of a campaign on `model`: its observable's for a
+    /// `dem_oedometer` model, σ_zz (Pa) → e for the others.
+    pub fn of(model: &ModelSpec) -> Self {
+        let (x, y) = match model {
+            ModelSpec::DemOedometer { observable, .. } => (observable.x, observable.y),
+            _ => (ObservableX::SigmaZzPa, ObservableY::E),
+        };
+        let (x_desc, x_factor, x_log) = match x {
+            ObservableX::SigmaZzPa => (STRESS_DESC, 1e-3, true),
+            ObservableX::TimeS => ("simulated time since the first record (s)", 1.0, false),
+            ObservableX::Step => ("steps since the first record", 1.0, false),
+            ObservableX::Delta0 => ("penetration depth max δ0", 1.0, false),
+        };
+        let (y_desc, y_is_void_ratio) = match y {
+            ObservableY::E => ("void ratio e", true),
+            ObservableY::VolumetricStrain => ("volumetric strain (e0 − e)/(1 + e0)", false),
+        };
+        Self {
+            x_desc,
+            x_factor,
+            x_log,
+            y_desc,
+            y_is_void_ratio,
+        }
+    }
+
+    /// The plotted points of a stored curve (positive x only on a log axis).
+    pub fn points(&self, x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+        x.iter()
+            .zip(y)
+            .map(|(x, y)| (x * self.x_factor, *y))
+            .filter(|(x, _)| !self.x_log || *x > 0.0)
+            .collect()
+    }
+
+    /// The plotted x range spanning `points`, padded: by a factor 1.5 either
+    /// side on a log axis, by 5 % of the span on a linear one.
+    pub fn x_range(&self, points: &[(f64, f64)]) -> (f64, f64) {
+        let (lo, hi) = points
+            .iter()
+            .map(|p| p.0)
+            .filter(|x| x.is_finite())
+            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+        match (lo <= hi, self.x_log) {
+            (false, true) => (1.0, 10.0),
+            (false, false) => (0.0, 1.0),
+            (true, true) => (lo / 1.5, hi * 1.5),
+            (true, false) => {
+                // A single point still needs a span to draw on.
+                let pad = match (hi - lo) * 0.05 {
+                    0.0 => hi.abs().max(1.0) * 0.05,
+                    pad => pad,
+                };
+                (lo - pad, hi + pad)
+            }
+        }
+    }
+
+    /// The x coordinate over `(lo, hi)` (plotted units).
+    pub fn x_coord(&self, (lo, hi): (f64, f64)) -> XCoord {
+        if self.x_log {
+            XCoord::Log((lo..hi).log_scale().into())
+        } else {
+            XCoord::Linear((lo..hi).into())
+        }
+    }
+}
+
+/// An x coordinate that is logarithmic or linear, chosen at run time, so one
+/// chart type serves every observable.
+pub(crate) enum XCoord {
+    /// A log axis (stresses).
+    Log(LogCoord<f64>),
+    /// A linear axis.
+    Linear(RangedCoordf64),
+}
+
+impl Ranged for XCoord {
+    type FormatOption = NoDefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        match self {
+            XCoord::Log(c) => c.map(value, limit),
+            XCoord::Linear(c) => c.map(value, limit),
+        }
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        match self {
+            XCoord::Log(c) => c.key_points(hint),
+            XCoord::Linear(c) => c.key_points(hint),
+        }
+    }
+
+    fn range(&self) -> Range<f64> {
+        match self {
+            XCoord::Log(c) => c.range(),
+            XCoord::Linear(c) => c.range(),
+        }
+    }
+}
+
+impl ValueFormatter<f64> for XCoord {
+    fn format_ext(&self, value: &f64) -> String {
+        match self {
+            XCoord::Log(c) => c.format_ext(value),
+            XCoord::Linear(c) => c.format_ext(value),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smectite_api::Observable;
+
+    fn dem(x: ObservableX, y: ObservableY) -> ModelSpec {
+        ModelSpec::DemOedometer {
+            preset: "DW_NC_Sa_Mo_1600".into(),
+            clusters: 16,
+            particles_per_cluster: 20,
+            templates: 3,
+            strain_rate_scale: 10.0,
+            stiffness: Default::default(),
+            observable: Observable {
+                stages: vec!["chemical".into()],
+                x,
+                y,
+            },
+        }
+    }
+
+    #[test]
+    fn the_stress_axis_is_log_kpa_and_the_others_are_linear_in_their_own_units() {
+        let stress = CurveAxes::of(&ModelSpec::Synthetic {});
+        assert_eq!(
+            (stress.x_desc, stress.x_factor, stress.x_log),
+            (STRESS_DESC, 1e-3, true)
+        );
+        assert_eq!(
+            stress,
+            CurveAxes::of(&dem(ObservableX::SigmaZzPa, ObservableY::E))
+        );
+        let time = CurveAxes::of(&dem(ObservableX::TimeS, ObservableY::VolumetricStrain));
+        assert!(time.x_desc.contains("time") && time.x_desc.contains("(s)"));
+        assert_eq!(
+            (time.x_factor, time.x_log, time.y_is_void_ratio),
+            (1.0, false, false)
+        );
+        assert!(time.y_desc.contains("volumetric strain"));
+        for x in [ObservableX::Step, ObservableX::Delta0] {
+            let axes = CurveAxes::of(&dem(x, ObservableY::E));
+            assert!(!axes.x_log && axes.x_desc != STRESS_DESC, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_time_axis_keeps_its_first_record_and_spans_its_values() {
+        let time = CurveAxes::of(&dem(ObservableX::TimeS, ObservableY::VolumetricStrain));
+        let points = time.points(&[0.0, 1e-4, 2e-4], &[0.0, 0.05, 0.1]);
+        assert_eq!(points, vec![(0.0, 0.0), (1e-4, 0.05), (2e-4, 0.1)]);
+        // Padded by 5 % of the 2e-4 s span (1e-5 s), up to rounding.
+        let (lo, hi) = time.x_range(&points);
+        assert!(
+            (lo + 1e-5).abs() < 1e-18 && (hi - 2.1e-4).abs() < 1e-18,
+            "{lo} {hi}"
+        );
+        let stress = CurveAxes::of(&ModelSpec::Synthetic {});
+        let points = stress.points(&[0.0, 1e5, 1e6], &[1.0, 0.9, 0.8]);
+        assert_eq!(
+            points,
+            vec![(100.0, 0.9), (1000.0, 0.8)],
+            "kPa, positive only"
+        );
+        assert_eq!(stress.x_range(&points), (100.0 / 1.5, 1500.0));
+    }
+}
