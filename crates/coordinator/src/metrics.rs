@@ -24,31 +24,36 @@ pub(crate) fn render(m: &MetricsSnapshot) -> String {
     ]
     .map(|(s, n)| (format!("{{state=\"{s}\"}}"), n as f64));
     metric("smectite_jobs", "gauge", "Jobs by state.", &by_state);
-    let one = |v: i64| [(String::new(), v as f64)];
-    metric(
-        "smectite_leases_expired_total",
-        "counter",
-        "Leases that ran out without a heartbeat.",
-        &one(m.leases_expired_total),
-    );
-    metric(
-        "smectite_results_total",
-        "counter",
-        "Results accepted.",
-        &one(m.results_total),
-    );
-    metric(
-        "smectite_stale_results_total",
-        "counter",
-        "Results posted by an attempt that no longer held the job.",
-        &one(m.stale_results_total),
-    );
-    metric(
-        "smectite_results_last_minute",
-        "gauge",
-        "Results accepted in the last 60 seconds.",
-        &one(m.results_last_minute),
-    );
+    // The unlabelled samples: one line each.
+    let single = [
+        (
+            "smectite_leases_expired_total",
+            "counter",
+            "Leases that ran out without a heartbeat.",
+            m.leases_expired_total,
+        ),
+        (
+            "smectite_results_total",
+            "counter",
+            "Results accepted.",
+            m.results_total,
+        ),
+        (
+            "smectite_stale_results_total",
+            "counter",
+            "Results posted by an attempt that no longer held the job.",
+            m.stale_results_total,
+        ),
+        (
+            "smectite_results_last_minute",
+            "gauge",
+            "Results accepted in the last 60 seconds.",
+            m.results_last_minute,
+        ),
+    ];
+    for (name, kind, help, value) in single {
+        metric(name, kind, help, &[(String::new(), value as f64)]);
+    }
     let d = &m.iteration_durations_s;
     let mut hist: Vec<(String, f64)> = DURATION_BUCKETS
         .iter()
@@ -90,5 +95,11 @@ mod tests {
         assert!(text.contains("smectite_iteration_duration_seconds_bucket{le=\"+Inf\"} 3\n"));
         assert!(text.contains("smectite_iteration_duration_seconds_count 3\n"));
         assert!(text.contains("smectite_jobs{state=\"queued\"} 0\n"));
+        assert!(
+            text.contains(
+                "# TYPE smectite_results_last_minute gauge\nsmectite_results_last_minute 0\n"
+            ),
+            "{text}"
+        );
     }
 }
