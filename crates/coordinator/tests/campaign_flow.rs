@@ -17,9 +17,8 @@ async fn status(c: &smectite_coordinator::Coordinator, id: i64) -> Value {
 
 #[tokio::test]
 async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() {
-    let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
-    let c = open(&dir.path().join("c.sqlite"), &clock).await;
+    let (_dir, c) = open_temp(&clock).await;
     let id = submit_ok(&c, campaign(8, 3, 2)).await;
     let w = register(&c).await;
 
@@ -144,9 +143,8 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
 
 #[tokio::test]
 async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_result_is_stale() {
-    let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
-    let c = open(&dir.path().join("c.sqlite"), &clock).await;
+    let (_dir, c) = open_temp(&clock).await;
     let id = submit_ok(&c, campaign(2, 1, 1)).await;
     let (a, b) = (register(&c).await, register(&c).await);
     let first = lease(&c, a, 1).await.remove(0);
@@ -211,9 +209,8 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
 
 #[tokio::test]
 async fn cancel_stops_the_queue_and_resume_restarts_it() {
-    let dir = tempfile::tempdir().unwrap();
     let clock = ManualClock::new(1000.0);
-    let c = open(&dir.path().join("c.sqlite"), &clock).await;
+    let (_dir, c) = open_temp(&clock).await;
     let id = submit_ok(&c, campaign(3, 1, 1)).await;
     let w = register(&c).await;
     let held = lease(&c, w, 1).await.remove(0);

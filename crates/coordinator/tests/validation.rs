@@ -12,8 +12,7 @@ type Edit = fn(&mut Value);
 
 #[tokio::test]
 async fn each_bad_request_gets_its_status_and_a_message_naming_the_problem() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(1000.0)).await;
+    let (_dir, c) = open_temp(&ManualClock::new(1000.0)).await;
     let raw_campaign =
         |body: String| call_raw(&c, "POST", "/api/v1/campaigns", Some(USER), Some(body));
 
@@ -123,8 +122,7 @@ async fn a_server_without_tokens_refuses_to_start_unless_insecure() {
 
 #[tokio::test]
 async fn dem_campaigns_are_checked_against_the_preset() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
     let mut spec = campaign(4, 1, 1);
     spec["model"] = json!({"kind": "dem_oedometer", "preset": "febex-water", "clusters": 8, "particles_per_cluster": 10});
     spec["fixed"] = json!({"rk_c": 0.05});

@@ -9,8 +9,7 @@ use serde_json::json;
 
 #[tokio::test]
 async fn a_bad_relative_noise_is_refused_naming_the_field() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
     for bad in [json!(0.0), json!(-0.02)] {
         let mut spec = campaign(4, 1, 1);
         spec["filter"]["relative_noise"] = bad;

@@ -9,8 +9,7 @@ use serde_json::json;
 
 #[tokio::test]
 async fn a_bad_observable_is_refused_naming_the_field() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
     let mut spec = campaign(4, 1, 1);
     spec["model"] = json!({"kind": "dem_oedometer", "preset": "febex-water", "clusters": 8,
         "particles_per_cluster": 10,

@@ -47,6 +47,14 @@ pub async fn open(db: &std::path::Path, clock: &ManualClock) -> Coordinator {
         .unwrap()
 }
 
+/// A coordinator on a fresh temporary database, which lives as long as the
+/// returned directory.
+pub async fn open_temp(clock: &ManualClock) -> (tempfile::TempDir, Coordinator) {
+    let dir = tempfile::tempdir().unwrap();
+    let c = open(&dir.path().join("c.sqlite"), clock).await;
+    (dir, c)
+}
+
 /// Sends one request; returns the status and the body (JSON, or a string).
 pub async fn call(
     c: &Coordinator,
