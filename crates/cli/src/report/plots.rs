@@ -61,9 +61,38 @@ where
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
+        .x_labels(AXIS_LABELS)
+        .y_labels(AXIS_LABELS)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(plot_error)?;
     Ok(chart)
+}
+
+/// Labels per axis, and light grid lines between two labelled ones: a log
+/// axis otherwise crowds its decade with labels and lines.
+const AXIS_LABELS: usize = 8;
+const LIGHT_LINES: usize = 9;
+
+/// A tick label: three significant digits, no trailing zeros, and powers of
+/// ten for very large or small magnitudes.
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        return "0".to_string();
+    }
+    if !(1e-2..1e5).contains(&a) {
+        return format!("{v:.0e}");
+    }
+    let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+    let text = format!("{v:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
 }
 
 /// A chart of a campaign's curves: the x axis of `axes` over `x` (plotted
@@ -92,6 +121,7 @@ pub(crate) fn finish_with_legend<'a, 'b: 'a, CT: CoordTranslate>(
 ) -> anyhow::Result<()> {
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
@@ -374,6 +404,22 @@ mod tests {
     use smectite_api::CampaignStatus;
     use smectite_store::CampaignRow;
     use std::collections::BTreeMap;
+
+    #[test]
+    fn tick_labels_keep_three_significant_digits_without_trailing_zeros() {
+        for (v, text) in [
+            (500.0, "500"),
+            (2000.0, "2000"),
+            (0.5, "0.5"),
+            (0.86, "0.86"),
+            (1.25, "1.25"),
+            (0.0, "0"),
+            (1e6, "1e6"),
+            (2e-5, "2e-5"),
+        ] {
+            assert_eq!(tick(v), text, "{v}");
+        }
+    }
 
     /// A finished campaign on `model` with target `x` → `y` and one run
     /// (job 7) through the same points.
