@@ -20,8 +20,12 @@ pub(crate) struct CurveAxes {
     pub x_factor: f64,
     /// Whether x is drawn on a log scale (then only positive x are drawn).
     pub x_log: bool,
+    /// The abscissa's table column header.
+    pub x_column: &'static str,
     /// The ordinate's label.
     pub y_desc: &'static str,
+    /// The ordinate's symbol in tables.
+    pub y_symbol: &'static str,
     /// Whether y is the void ratio e (else the curve's e_M and e_m series
     /// are not on its scale).
     pub y_is_void_ratio: bool,
@@ -35,22 +39,39 @@ impl CurveAxes {
             ModelSpec::DemOedometer { observable, .. } => (observable.x, observable.y),
             _ => (ObservableX::SigmaZzPa, ObservableY::E),
         };
-        let (x_desc, x_factor, x_log) = match x {
-            ObservableX::SigmaZzPa => (STRESS_DESC, 1e-3, true),
-            ObservableX::TimeS => ("simulated time since the first record (s)", 1.0, false),
-            ObservableX::Step => ("steps since the first record", 1.0, false),
-            ObservableX::Delta0 => ("penetration depth max δ0", 1.0, false),
+        let (x_desc, x_column, x_factor, x_log) = match x {
+            ObservableX::SigmaZzPa => (STRESS_DESC, "σ_v (kPa)", 1e-3, true),
+            ObservableX::TimeS => (
+                "simulated time since the first record (s)",
+                "t (s)",
+                1.0,
+                false,
+            ),
+            ObservableX::Step => ("steps since the first record", "step", 1.0, false),
+            ObservableX::Delta0 => ("penetration depth max δ0", "δ0", 1.0, false),
         };
-        let (y_desc, y_is_void_ratio) = match y {
-            ObservableY::E => ("void ratio e", true),
-            ObservableY::VolumetricStrain => ("volumetric strain (e0 − e)/(1 + e0)", false),
+        let (y_desc, y_symbol, y_is_void_ratio) = match y {
+            ObservableY::E => ("void ratio e", "e", true),
+            ObservableY::VolumetricStrain => ("volumetric strain (e0 − e)/(1 + e0)", "ε_v", false),
         };
         Self {
             x_desc,
             x_factor,
             x_log,
+            x_column,
             y_desc,
+            y_symbol,
             y_is_void_ratio,
+        }
+    }
+
+    /// A stored x as a table shows it: a stress in whole kPa, any other
+    /// value as given.
+    pub fn x_text(&self, x: f64) -> String {
+        if self.x_log {
+            format!("{:.0}", x * self.x_factor)
+        } else {
+            format!("{}", x * self.x_factor)
         }
     }
 

@@ -8,6 +8,7 @@ pub mod summary;
 
 use crate::calibrate::DATABASE;
 use anyhow::{Context, bail};
+use axis::CurveAxes;
 use clap::Args;
 use load::CampaignData;
 use smectite_store::Store;
@@ -31,6 +32,8 @@ pub struct Written {
     pub summary: Option<Summary>,
     /// Every file written.
     pub files: Vec<PathBuf>,
+    /// The axes of the campaign's curves (the error table's columns).
+    pub(crate) axes: CurveAxes,
 }
 
 fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &Path) -> String {
@@ -72,7 +75,7 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
         "\n## Most probable run (job {}) against the data\n\n",
         summary.best_job
     );
-    md += &summary::markdown_errors(summary);
+    md += &summary::markdown_errors(summary, &CurveAxes::of(&c.spec.model));
     md += "\n## Figures\n\n";
     for f in figures {
         let rel = f.strip_prefix(dir).unwrap_or(f);
@@ -97,10 +100,12 @@ pub async fn write(dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
     let data = CampaignData::load(&store, id).await;
     store.close().await;
     let data = data?;
+    let axes = CurveAxes::of(&data.campaign.spec.model);
     let Some(summary) = summary::summarise(&data) else {
         return Ok(Written {
             summary: None,
             files: Vec::new(),
+            axes,
         });
     };
     let mut files = plots::write_all(&data, &summary, &dir.join("plots"))?;
@@ -114,6 +119,7 @@ pub async fn write(dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
     Ok(Written {
         summary: Some(summary),
         files,
+        axes,
     })
 }
 
@@ -130,7 +136,7 @@ pub fn print(written: &Written) {
             println!(
                 "most probable run (job {}):\n{}",
                 s.best_job,
-                summary::markdown_errors(s)
+                summary::markdown_errors(s, &written.axes)
             );
         }
         None => println!("no iteration has closed yet: nothing to report"),

@@ -2,6 +2,7 @@
 //! value per free parameter, plus k1 when it is derived from each run by
 //! stiffness scaling) and the best run's errors against the data.
 
+use super::axis::CurveAxes;
 use super::load::CampaignData;
 use smectite_api::Curve;
 
@@ -28,11 +29,11 @@ pub struct Row {
 /// The best run against one observed point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointError {
-    /// Observed stress [Pa].
-    pub stress_pa: f64,
-    /// Observed void ratio.
+    /// Observed x as stored (σ_zz [Pa] unless the observable says otherwise).
+    pub x: f64,
+    /// Observed y (the void ratio unless the observable says otherwise).
     pub observed: f64,
-    /// Simulated void ratio there (None if the run did not reach the stress).
+    /// Simulated y there (None if the run did not reach that x).
     pub simulated: Option<f64>,
 }
 
@@ -152,10 +153,10 @@ pub fn summarise(data: &CampaignData) -> Option<Summary> {
         .x
         .iter()
         .zip(&target.y)
-        .map(|(&stress_pa, &observed)| PointError {
-            stress_pa,
+        .map(|(&x, &observed)| PointError {
+            x,
             observed,
-            simulated: curve.and_then(|c| void_ratio_at(c, stress_pa)),
+            simulated: curve.and_then(|c| void_ratio_at(c, x)),
         })
         .collect();
     Some(Summary {
@@ -205,18 +206,22 @@ pub fn markdown_table(summary: &Summary) -> String {
     out
 }
 
-/// The best run's void-ratio errors as a Markdown table.
-pub fn markdown_errors(summary: &Summary) -> String {
-    let mut out =
-        String::from("| σ_v (kPa) | e measured | e simulated | error |\n|---|---|---|---|\n");
+/// The best run's errors at the observed points as a Markdown table, its
+/// columns named by `axes`.
+pub(crate) fn markdown_errors(summary: &Summary, axes: &CurveAxes) -> String {
+    let y = axes.y_symbol;
+    let mut out = format!(
+        "| {} | {y} measured | {y} simulated | error |\n|---|---|---|---|\n",
+        axes.x_column
+    );
     for e in &summary.errors {
         let (sim, err) = match e.simulated {
             Some(s) => (format!("{s:.4}"), format!("{:+.4}", s - e.observed)),
             None => ("not reached".into(), "–".into()),
         };
         out += &format!(
-            "| {:.0} | {:.3} | {sim} | {err} |\n",
-            e.stress_pa / 1e3,
+            "| {} | {:.3} | {sim} | {err} |\n",
+            axes.x_text(e.x),
             e.observed
         );
     }
@@ -238,6 +243,40 @@ mod tests {
         let e = void_ratio_at(&c, (1e5f64 * 1e6).sqrt()).unwrap();
         assert!((e - 0.9).abs() < 1e-12, "{e}");
         assert!(void_ratio_at(&c, 2e6).is_none());
+    }
+
+    #[test]
+    fn the_error_table_names_and_prints_its_columns_from_the_observable() {
+        let summary = Summary {
+            iteration: 0,
+            ess: 1.0,
+            sigma: 1.0,
+            rows: Vec::new(),
+            best_job: 1,
+            errors: vec![PointError {
+                x: 2.32e-5,
+                observed: 0.0476,
+                simulated: Some(0.05),
+            }],
+        };
+        let time: smectite_api::ModelSpec = serde_json::from_value(serde_json::json!({
+            "kind": "dem_oedometer", "preset": "DW_NC_Sa_Mo_1600", "clusters": 16,
+            "particles_per_cluster": 20, "observable": {"x": "time_s", "y": "volumetric_strain"}}))
+        .unwrap();
+        let table = markdown_errors(&summary, &CurveAxes::of(&time));
+        assert!(
+            table.starts_with("| t (s) | ε_v measured | ε_v simulated |"),
+            "{table}"
+        );
+        assert!(
+            table.contains("| 0.0000232 | 0.048 | 0.0500 | +0.0024 |"),
+            "{table}"
+        );
+        let stress = markdown_errors(
+            &summary,
+            &CurveAxes::of(&smectite_api::ModelSpec::Synthetic {}),
+        );
+        assert!(stress.starts_with("| σ_v (kPa) | e measured |"), "{stress}");
     }
 
     #[test]
