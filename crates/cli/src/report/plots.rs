@@ -76,22 +76,30 @@ where
 const AXIS_LABELS: usize = 8;
 const LIGHT_LINES: usize = 9;
 
-/// A tick label: three significant digits, no trailing zeros, and powers of
-/// ten for very large or small magnitudes.
-fn tick(v: f64) -> String {
+/// A tick or legend number: three significant digits (whole numbers from
+/// 100 up), no trailing zeros, and powers of ten outside [0.01, 1e5).
+pub(crate) fn tick(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
         return "0".to_string();
     }
     if !(1e-2..1e5).contains(&a) {
-        return format!("{v:.0e}");
+        // Three significant digits in the mantissa too: a linear axis of
+        // small values steps by 5e-5, which one digit would round away.
+        let text = format!("{v:.2e}");
+        let (mantissa, exponent) = text.split_once('e').expect("an exponent");
+        return format!("{}e{exponent}", without_trailing_zeros(mantissa));
     }
     let digits = (2 - a.log10().floor() as i32).max(0) as usize;
-    let text = format!("{v:.digits$}");
+    without_trailing_zeros(&format!("{v:.digits$}"))
+}
+
+/// A decimal number's text without the zeros (and point) ending its fraction.
+fn without_trailing_zeros(text: &str) -> String {
     if text.contains('.') {
         text.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
-        text
+        text.to_string()
     }
 }
 
@@ -416,6 +424,8 @@ mod tests {
             (0.0, "0"),
             (1e6, "1e6"),
             (2e-5, "2e-5"),
+            (1.5e-4, "1.5e-4"),
+            (1.25e6, "1.25e6"),
         ] {
             assert_eq!(tick(v), text, "{v}");
         }
@@ -514,6 +524,15 @@ mod tests {
             "three measured points and the legend's: {xs:?}"
         );
         assert!(((xs[1] - xs[0]) - (xs[2] - xs[1])).abs() <= 1.0, "{xs:?}");
+        // The time ticks (the only labels between 1e-5 and 1e-3 s here) read
+        // as increasing times: none is rounded onto its neighbour.
+        let ticks: Vec<f64> = labels
+            .iter()
+            .filter_map(|l| l.parse().ok())
+            .filter(|t| (1e-5..1e-3).contains(t))
+            .collect();
+        assert!(ticks.len() >= 3, "{labels:?}");
+        assert!(ticks.windows(2).all(|w| w[0] < w[1]), "{labels:?}");
         // The run's y is a strain: only e_M and e_m are void ratios, and the
         // measured strains are not drawn on the void-ratio figure.
         let svg = drawn(void_ratios, &time);
