@@ -3,7 +3,7 @@
 //! points; one colour per run.
 
 use super::RunComparison;
-use crate::report::plots::{SIZE, finish_with_legend, plot_error, stress_chart, value_range};
+use crate::report::plots::{SIZE, finish_with_legend, plot_error, stress_chart, tick, value_range};
 use plotters::prelude::*;
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
 use std::path::{Path, PathBuf};
@@ -70,7 +70,7 @@ pub(crate) fn write(runs: &[RunComparison], path: &Path) -> anyhow::Result<PathB
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
                 .map_err(plot_error)?
-                .label(format!("{fluid}, rescaled ×{:.3}", r.factor))
+                .label(format!("{fluid}, rescaled ×{}", tick(r.factor)))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
