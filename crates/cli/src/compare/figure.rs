@@ -3,7 +3,9 @@
 //! points; one colour per run.
 
 use super::RunComparison;
-use crate::report::plots::{SIZE, finish_with_legend, plot_error, stress_chart, tick, value_range};
+use crate::report::plots::{
+    SIZE, finish_with_legend_at, plot_error, stress_chart, tick, value_range,
+};
 use plotters::prelude::*;
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
 use std::path::{Path, PathBuf};
@@ -87,6 +89,8 @@ pub(crate) fn write(runs: &[RunComparison], path: &Path) -> anyhow::Result<PathB
             .label(format!("{fluid}, measured"))
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
     }
-    finish_with_legend(&mut chart, &root)?;
+    // Compression curves fall from the upper left to the lower right, and
+    // the curves as simulated lie left of the data: the lower left is free.
+    finish_with_legend_at(&mut chart, &root, SeriesLabelPosition::LowerLeft)?;
     Ok(path.to_path_buf())
 }

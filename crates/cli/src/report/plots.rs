@@ -122,14 +122,24 @@ fn curve_chart<'a, 'b>(
     )
 }
 
-/// The common end of every figure: the legend, and the file written.
+/// The common end of every figure: the legend in the upper right, and the
+/// file written.
 pub(crate) fn finish_with_legend<'a, 'b: 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
     root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
 ) -> anyhow::Result<()> {
+    finish_with_legend_at(chart, root, SeriesLabelPosition::UpperRight)
+}
+
+/// The common end of every figure, the legend at `position`.
+pub(crate) fn finish_with_legend_at<'a, 'b: 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
+    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
