@@ -9,7 +9,9 @@ mod tables;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use smectite_dem::analysis::oedometer::{CompareError, Comparison, MeasuredData, compare};
+use smectite_dem::analysis::oedometer::{
+    CompareError, Comparison, Estimate, MeasuredData, compare, estimate,
+};
 use smectite_dem::protocol::ProtocolJob;
 use smectite_dem::protocol::curve::Curve;
 use std::path::{Path, PathBuf};
@@ -33,6 +35,20 @@ pub struct CompareArgs {
     /// which the uniaxial σ_zz is averaged into σ_res.
     #[arg(long, default_value_t = 0.02)]
     anchor_window: f64,
+    /// Also rescale every run with the factor of this fluid's run (thesis
+    /// §4.4: the saline sample keeps the stiffness calibrated on water); the
+    /// figure then draws every run with that factor.
+    #[arg(long, value_name = "FLUID")]
+    factor_from: Option<String>,
+}
+
+/// Every run rescaled with one run's factor.
+#[derive(Clone, Debug)]
+pub(crate) struct CommonRescaling {
+    /// The fluid whose run gave the factor.
+    pub fluid: String,
+    /// Its σ_ref/σ_res.
+    pub factor: f64,
 }
 
 /// One run folder compared with its fluid's points.
@@ -47,19 +63,25 @@ pub(crate) struct RunComparison {
     pub k1: Option<f64>,
     /// The comparison.
     pub comparison: Comparison,
+    /// Its points with the common factor, when `--factor-from` is given.
+    pub common: Option<Vec<Option<Estimate>>>,
 }
 
 /// Runs the command.
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let data = read_data(&args.data)?;
-    let runs = args
+    let mut runs = args
         .runs
         .iter()
         .map(|item| load_run(item, &data, args.anchor_window))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let common = match &args.factor_from {
+        Some(fluid) => Some(apply_common_factor(&mut runs, fluid)?),
+        None => None,
+    };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating --out {}", args.out.display()))?;
-    let markdown = tables::markdown(&runs, &args.data, args.anchor_window);
+    let markdown = tables::markdown(&runs, common.as_ref(), &args.data, args.anchor_window);
     let write = |name: &str, text: &str| -> anyhow::Result<PathBuf> {
         let path = args.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
@@ -67,8 +89,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     };
     let files = [
         write("comparison.md", &markdown)?,
-        write("comparison.csv", &tables::csv(&runs))?,
-        figure::write(&runs, &args.out.join("uniaxial_vs_data.svg"))?,
+        write("comparison.csv", &tables::csv(&runs, common.as_ref()))?,
+        figure::write(
+            &runs,
+            common.as_ref(),
+            &args.out.join("uniaxial_vs_data.svg"),
+        )?,
     ];
     print!("{markdown}");
     for f in &files {
@@ -116,6 +142,33 @@ fn load_run(item: &str, data: &MeasuredData, anchor_window: f64) -> anyhow::Resu
         dir,
         curve,
         comparison,
+        common: None,
+    })
+}
+
+/// Rescales every run with the factor of `fluid`'s run (`--factor-from`).
+fn apply_common_factor(runs: &mut [RunComparison], fluid: &str) -> anyhow::Result<CommonRescaling> {
+    let Some(source) = runs.iter().find(|r| r.fluid == fluid) else {
+        bail!("--factor-from {fluid}: no --run of that fluid");
+    };
+    let Some(r) = source.comparison.rescaling else {
+        bail!(
+            "--factor-from {fluid}: its run {} has no uniaxial stress near its first point, so no factor",
+            source.dir.display()
+        );
+    };
+    for run in runs.iter_mut() {
+        run.common = Some(
+            run.comparison
+                .points
+                .iter()
+                .map(|p| estimate(&run.curve, &p.point, r.factor))
+                .collect(),
+        );
+    }
+    Ok(CommonRescaling {
+        fluid: fluid.to_string(),
+        factor: r.factor,
     })
 }
 

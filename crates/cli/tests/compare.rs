@@ -213,6 +213,50 @@ fn errors_as_simulated_and_rescaled_are_written_and_plotted() {
 }
 
 #[test]
+fn a_common_factor_rescales_every_run_with_the_named_runs_factor() {
+    let tmp = tempfile::tempdir().unwrap();
+    let soft = run_folder(tmp.path(), "soft", 2.0, true);
+    let exact = run_folder(tmp.path(), "exact", 1.0, false);
+    let data = data_file(tmp.path());
+    let out = tmp.path().join("out");
+    let mut args = runs_args(&[("w", &soft), ("s", &exact)], &data, &out);
+    args.extend(["--factor-from".into(), "w".into()]);
+    let output = compare(&args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    let rows = table_rows(&md);
+    // `w`'s own factor is the common one: the last two columns repeat its
+    // rescaled ones. `s` lies on the line as simulated; doubled stresses put
+    // e at σ_v on the line at σ_v/2, an error of +B log10 2.
+    for row in &rows[..3] {
+        assert!(close(row[6], row[4].unwrap(), 1e-12), "{row:?}");
+        assert!(close(row[7], row[5].unwrap(), 1e-12), "{row:?}");
+    }
+    for (row, kpa) in rows[3..].iter().zip([500.0, 1000.0, 2000.0]) {
+        assert!(close(row[6], line_e(kpa / 2.0), MD_TOL), "{row:?}");
+        assert!(close(row[7], B * 2f64.log10(), MD_TOL), "{row:?}");
+    }
+    let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let s_500: Vec<&str> = csv.lines().nth(4).unwrap().split(',').collect();
+    assert_eq!(s_500[0], "s");
+    assert_eq!(s_500[12].parse::<f64>().unwrap(), 2.0, "{csv}");
+    assert!((s_500[14].parse::<f64>().unwrap() - B * 2f64.log10()).abs() < 1e-12);
+    // A fluid without a run is refused by name.
+    let mut args = runs_args(&[("w", &soft)], &data, &tmp.path().join("out2"));
+    args.extend(["--factor-from".into(), "s".into()]);
+    let refused = compare(&args);
+    assert!(!refused.status.success());
+    assert!(
+        String::from_utf8_lossy(&refused.stderr)
+            .contains("--factor-from s: no --run of that fluid")
+    );
+}
+
+#[test]
 fn unknown_fluids_and_folders_without_a_curve_are_refused_by_name() {
     let tmp = tempfile::tempdir().unwrap();
     let run = run_folder(tmp.path(), "run", 1.0, false);

@@ -2,7 +2,7 @@
 //! rescaled (solid) and as simulated (thin, faded), with its fluid's measured
 //! points; one colour per run.
 
-use super::RunComparison;
+use super::{CommonRescaling, RunComparison};
 use crate::report::plots::{
     SIZE, finish_with_legend_at, plot_error, stress_chart, tick, value_range,
 };
@@ -29,17 +29,27 @@ fn stage_points(run: &RunComparison, factor: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Writes the figure to `path` and returns it.
-pub(crate) fn write(runs: &[RunComparison], path: &Path) -> anyhow::Result<PathBuf> {
-    // Per run: its colour, the stage rescaled (if it can be), as simulated, and its data.
+/// Writes the figure to `path` and returns it. With a common factor every
+/// run is drawn rescaled by it, otherwise by its own.
+pub(crate) fn write(
+    runs: &[RunComparison],
+    common: Option<&CommonRescaling>,
+    path: &Path,
+) -> anyhow::Result<PathBuf> {
+    // Per run: its colour, the rescaled stage and its legend (if it can be
+    // rescaled), the stage as simulated, and its data.
     let drawn: Vec<_> = runs
         .iter()
         .zip(PALETTE.iter().cycle())
         .map(|(run, colour)| {
-            let rescaled = run
-                .comparison
-                .rescaling
-                .map(|r| stage_points(run, r.factor));
+            let rescaled = match common {
+                Some(c) => Some((c.factor, format!("×{} ({}'s)", tick(c.factor), c.fluid))),
+                None => run
+                    .comparison
+                    .rescaling
+                    .map(|r| (r.factor, format!("×{}", tick(r.factor)))),
+            }
+            .map(|(factor, label)| (stage_points(run, factor), label));
             let data: Vec<(f64, f64)> = run
                 .comparison
                 .points
@@ -51,7 +61,11 @@ pub(crate) fn write(runs: &[RunComparison], path: &Path) -> anyhow::Result<PathB
         .collect();
     let all = || {
         drawn.iter().flat_map(|(_, _, rescaled, simulated, data)| {
-            rescaled.iter().flatten().chain(simulated).chain(data)
+            rescaled
+                .iter()
+                .flat_map(|(points, _)| points)
+                .chain(simulated)
+                .chain(data)
         })
     };
     // Padded in log10 σ, so the stress axis is padded by a factor either side.
@@ -68,11 +82,11 @@ pub(crate) fn write(runs: &[RunComparison], path: &Path) -> anyhow::Result<PathB
     )?;
     for (run, colour, rescaled, simulated, data) in drawn {
         let fluid = &run.fluid;
-        if let (Some(points), Some(r)) = (rescaled, run.comparison.rescaling) {
+        if let Some((points, factor)) = rescaled {
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
                 .map_err(plot_error)?
-                .label(format!("{fluid}, rescaled ×{}", tick(r.factor)))
+                .label(format!("{fluid}, rescaled {factor}"))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });

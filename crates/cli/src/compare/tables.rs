@@ -1,7 +1,7 @@
 //! The comparison as text: a Markdown table per run and one CSV row per run
 //! and point.
 
-use super::RunComparison;
+use super::{CommonRescaling, RunComparison};
 use smectite_dem::analysis::oedometer::Estimate;
 use smectite_dem::analysis::table;
 use std::path::Path;
@@ -21,7 +21,12 @@ fn e_and_error(estimate: Option<Estimate>) -> [Option<f64>; 2] {
 }
 
 /// The whole `comparison.md`.
-pub(crate) fn markdown(runs: &[RunComparison], data: &Path, anchor_window: f64) -> String {
+pub(crate) fn markdown(
+    runs: &[RunComparison],
+    common: Option<&CommonRescaling>,
+    data: &Path,
+    anchor_window: f64,
+) -> String {
     let mut md = format!(
         "# Uniaxial stage against the measured points\n\nData: `{}`. Errors are e_sim − e_data; \
          – where the stage never reaches the stress. Rescaled: every simulated stress multiplied \
@@ -29,6 +34,23 @@ pub(crate) fn markdown(runs: &[RunComparison], data: &Path, anchor_window: f64) 
          σ_zz within ±{anchor_window} of its void ratio (thesis §4.3).\n",
         data.display()
     );
+    let common_headers = common.map(|c| {
+        [
+            format!("e with {}'s ×{:.4}", c.fluid, c.factor),
+            "error".to_string(),
+        ]
+    });
+    if let Some(c) = common {
+        md += &format!(
+            "\nThe last two columns rescale every run with the factor of the {} run, ×{:.4} \
+             (thesis §4.4: the same stiffness for every fluid).\n",
+            c.fluid, c.factor
+        );
+    }
+    let mut headers: Vec<&str> = HEADERS.to_vec();
+    if let Some(h) = &common_headers {
+        headers.extend(h.iter().map(String::as_str));
+    }
     for run in runs {
         md += &format!("\n## {}: `{}`\n\n", run.fluid, run.dir.display());
         md += &match run.comparison.rescaling {
@@ -61,10 +83,25 @@ pub(crate) fn markdown(runs: &[RunComparison], data: &Path, anchor_window: f64) 
                 values.extend(e_and_error(p.rescaled));
                 (format!("{}", p.point.sigma_v_kpa), values)
             })
+            .zip(common_values(run))
+            .map(|((label, mut values), common)| {
+                if let Some(estimate) = common {
+                    values.extend(e_and_error(estimate));
+                }
+                (label, values)
+            })
             .collect();
-        md += &table::markdown(&HEADERS, &rows);
+        md += &table::markdown(&headers, &rows);
     }
     md
+}
+
+/// Per point of `run`: `Some(estimate)` when a common factor is applied.
+fn common_values(run: &RunComparison) -> Vec<Option<Option<Estimate>>> {
+    match &run.common {
+        Some(estimates) => estimates.iter().map(|e| Some(*e)).collect(),
+        None => vec![None; run.comparison.points.len()],
+    }
 }
 
 /// A CSV field, quoted where it holds a separator or a quote.
@@ -77,16 +114,17 @@ fn field(text: &str) -> String {
 }
 
 /// The whole `comparison.csv` (empty cells where a value is undefined).
-pub(crate) fn csv(runs: &[RunComparison]) -> String {
+pub(crate) fn csv(runs: &[RunComparison], common: Option<&CommonRescaling>) -> String {
     let mut out = String::from(
         "fluid,run,sigma_v_kpa,e_data,e_simulated,error_simulated,e_rescaled,error_rescaled,\
-         sigma_res_kpa,factor,k1_n_per_m,k1_implied_n_per_m\n",
+         sigma_res_kpa,factor,k1_n_per_m,k1_implied_n_per_m,common_factor,e_common,error_common\n",
     );
     let number = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
     for run in runs {
         let r = run.comparison.rescaling;
         let implied = r.zip(run.k1).map(|(r, k1)| r.implied_k1(k1));
-        for p in &run.comparison.points {
+        for (p, shared) in run.comparison.points.iter().zip(common_values(run)) {
+            let shared = shared.flatten();
             let values = [
                 Some(p.point.sigma_v_kpa),
                 Some(p.point.e),
@@ -98,6 +136,9 @@ pub(crate) fn csv(runs: &[RunComparison]) -> String {
                 r.map(|r| r.factor),
                 run.k1,
                 implied,
+                common.map(|c| c.factor),
+                shared.map(|s| s.e),
+                shared.map(|s| s.error),
             ];
             let cells: Vec<String> = values.into_iter().map(number).collect();
             out += &format!(

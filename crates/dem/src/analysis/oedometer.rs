@@ -129,20 +129,28 @@ pub fn compare(
                 factor: sigma_ref_pa / sigma_res_pa,
             }
         });
-    let at = |p: &MeasuredPoint, factor: f64| {
-        curve
-            .void_ratio_at_sigma_zz(UNIAXIAL_STAGE, p.sigma_v_kpa * 1e3 / factor)
-            .map(|e| Estimate { e, error: e - p.e })
-    };
     let points = points
         .iter()
         .map(|p| PointComparison {
             point: *p,
-            simulated: at(p, 1.0),
-            rescaled: rescaling.and_then(|r| at(p, r.factor)),
+            simulated: estimate(curve, p, 1.0),
+            rescaled: rescaling.and_then(|r| estimate(curve, p, r.factor)),
         })
         .collect();
     Ok(Comparison { points, rescaling })
+}
+
+/// The uniaxial void ratio at `point`'s stress with every simulated stress
+/// multiplied by `factor`, and its error; `None` where the stage never
+/// reaches that stress. A factor taken from another run is how the thesis
+/// validates the saline sample with the water-calibrated stiffness (§4.4).
+pub fn estimate(curve: &Curve, point: &MeasuredPoint, factor: f64) -> Option<Estimate> {
+    curve
+        .void_ratio_at_sigma_zz(UNIAXIAL_STAGE, point.sigma_v_kpa * 1e3 / factor)
+        .map(|e| Estimate {
+            e,
+            error: e - point.e,
+        })
 }
 
 #[cfg(test)]
