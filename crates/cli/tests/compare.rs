@@ -21,23 +21,14 @@ fn line_e(kpa: f64) -> f64 {
     A - B * kpa.log10()
 }
 
+/// A record with what `compare` reads: the stage, e and σ_zz.
 fn record(stage: &str, step: u64, e: f64, sigma_zz_pa: f64) -> CurveRecord {
     CurveRecord {
         stage: stage.into(),
         step,
-        time_s: step as f64 * 1e-6,
         e,
-        e_macro: e / 2.0,
-        e_micro: e / 2.0,
-        e_micro_gyration: e / 2.0,
-        sigma_xx_pa: sigma_zz_pa / 2.0,
-        sigma_yy_pa: sigma_zz_pa / 2.0,
         sigma_zz_pa,
-        sigma_mean_pa: 2.0 * sigma_zz_pa / 3.0,
-        ke_over_ue: 1e-6,
-        inertia_number: 1e-4,
-        coordination: 5.0,
-        delta0: 0.123,
+        ..CurveRecord::default()
     }
 }
 

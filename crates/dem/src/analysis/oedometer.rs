@@ -172,19 +172,10 @@ mod tests {
         CurveRecord {
             stage: stage.into(),
             step,
-            time_s: 0.0,
             e,
-            e_macro: 0.0,
-            e_micro: 0.0,
-            e_micro_gyration: 0.0,
-            sigma_xx_pa: 0.0,
-            sigma_yy_pa: 0.0,
             sigma_zz_pa,
             sigma_mean_pa: sigma_zz_pa,
-            ke_over_ue: 0.0,
-            inertia_number: 0.0,
-            coordination: 0.0,
-            delta0: 0.0,
+            ..CurveRecord::default()
         }
     }
 

@@ -5,8 +5,9 @@ use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
-/// One sample of the run, taken every `sample_every` steps.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One sample of the run, taken every `sample_every` steps. `Default` is a
+/// zeroed record with an empty stage name, for building curves by hand.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CurveRecord {
     /// Name of the stage this sample belongs to.
     pub stage: String,
