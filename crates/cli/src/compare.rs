@@ -10,7 +10,7 @@ mod tables;
 use anyhow::{Context, bail};
 use clap::Args;
 use smectite_dem::analysis::oedometer::{
-    CompareError, Comparison, Estimate, MeasuredData, compare, estimate,
+    CompareError, Comparison, Estimate, MeasuredData, MeasuredPoint, compare, estimate,
 };
 use smectite_dem::protocol::ProtocolJob;
 use smectite_dem::protocol::curve::Curve;
@@ -51,6 +51,13 @@ pub(crate) struct CommonRescaling {
     pub factor: f64,
 }
 
+impl CommonRescaling {
+    /// `point` of `run` with every simulated stress times the common factor.
+    pub fn estimate(&self, run: &RunComparison, point: &MeasuredPoint) -> Option<Estimate> {
+        estimate(&run.curve, point, self.factor)
+    }
+}
+
 /// One run folder compared with its fluid's points.
 pub(crate) struct RunComparison {
     /// The fluid name of the data file.
@@ -63,20 +70,18 @@ pub(crate) struct RunComparison {
     pub k1: Option<f64>,
     /// The comparison.
     pub comparison: Comparison,
-    /// Its points with the common factor, when `--factor-from` is given.
-    pub common: Option<Vec<Option<Estimate>>>,
 }
 
 /// Runs the command.
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let data = read_data(&args.data)?;
-    let mut runs = args
+    let runs = args
         .runs
         .iter()
         .map(|item| load_run(item, &data, args.anchor_window))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let common = match &args.factor_from {
-        Some(fluid) => Some(apply_common_factor(&mut runs, fluid)?),
+        Some(fluid) => Some(common_factor(&runs, fluid)?),
         None => None,
     };
     std::fs::create_dir_all(&args.out)
@@ -142,12 +147,11 @@ fn load_run(item: &str, data: &MeasuredData, anchor_window: f64) -> anyhow::Resu
         dir,
         curve,
         comparison,
-        common: None,
     })
 }
 
-/// Rescales every run with the factor of `fluid`'s run (`--factor-from`).
-fn apply_common_factor(runs: &mut [RunComparison], fluid: &str) -> anyhow::Result<CommonRescaling> {
+/// The factor of `fluid`'s run, for every run (`--factor-from`).
+fn common_factor(runs: &[RunComparison], fluid: &str) -> anyhow::Result<CommonRescaling> {
     let Some(source) = runs.iter().find(|r| r.fluid == fluid) else {
         bail!("--factor-from {fluid}: no --run of that fluid");
     };
@@ -157,15 +161,6 @@ fn apply_common_factor(runs: &mut [RunComparison], fluid: &str) -> anyhow::Resul
             source.dir.display()
         );
     };
-    for run in runs.iter_mut() {
-        run.common = Some(
-            run.comparison
-                .points
-                .iter()
-                .map(|p| estimate(&run.curve, &p.point, r.factor))
-                .collect(),
-        );
-    }
     Ok(CommonRescaling {
         fluid: fluid.to_string(),
         factor: r.factor,

@@ -81,27 +81,15 @@ pub(crate) fn markdown(
                 let mut values = vec![Some(p.point.e)];
                 values.extend(e_and_error(p.simulated));
                 values.extend(e_and_error(p.rescaled));
-                (format!("{}", p.point.sigma_v_kpa), values)
-            })
-            .zip(common_values(run))
-            .map(|((label, mut values), common)| {
-                if let Some(estimate) = common {
-                    values.extend(e_and_error(estimate));
+                if let Some(c) = common {
+                    values.extend(e_and_error(c.estimate(run, &p.point)));
                 }
-                (label, values)
+                (format!("{}", p.point.sigma_v_kpa), values)
             })
             .collect();
         md += &table::markdown(&headers, &rows);
     }
     md
-}
-
-/// Per point of `run`: `Some(estimate)` when a common factor is applied.
-fn common_values(run: &RunComparison) -> Vec<Option<Option<Estimate>>> {
-    match &run.common {
-        Some(estimates) => estimates.iter().map(|e| Some(*e)).collect(),
-        None => vec![None; run.comparison.points.len()],
-    }
 }
 
 /// A CSV field, quoted where it holds a separator or a quote.
@@ -123,8 +111,8 @@ pub(crate) fn csv(runs: &[RunComparison], common: Option<&CommonRescaling>) -> S
     for run in runs {
         let r = run.comparison.rescaling;
         let implied = r.zip(run.k1).map(|(r, k1)| r.implied_k1(k1));
-        for (p, shared) in run.comparison.points.iter().zip(common_values(run)) {
-            let shared = shared.flatten();
+        for p in &run.comparison.points {
+            let shared = common.and_then(|c| c.estimate(run, &p.point));
             let values = [
                 Some(p.point.sigma_v_kpa),
                 Some(p.point.e),
