@@ -71,11 +71,11 @@ impl HystereticNormal {
     /// non-zero δ* (k2* = k1, or φ = 0), whose force does not depend on it.
     #[inline]
     fn history_unit(&self, r_eff: f64) -> f64 {
-        let d = 2.0 * r_eff;
-        if self.plastic_scale.is_finite() && self.plastic_scale > 0.0 {
-            self.plastic_scale * d
+        let dstar = self.fluid_overlap(r_eff);
+        if dstar.is_finite() && dstar > 0.0 {
+            dstar
         } else {
-            d
+            2.0 * r_eff
         }
     }
 
