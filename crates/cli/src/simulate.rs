@@ -60,13 +60,9 @@ fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
             .with_context(|| format!("--params {}: not a model file", path.display()))?;
     }
     for item in &args.set {
-        let (name, value) = item
-            .split_once('=')
-            .with_context(|| format!("--set {item}: expected NAME=VALUE"))?;
-        let value: f64 = value
-            .parse()
-            .with_context(|| format!("--set {item}: the value must be a number"))?;
-        parameters.set(name, value)?;
+        parameters
+            .apply_override(item)
+            .map_err(|e| anyhow::anyhow!("--set {e}"))?;
     }
     let mut protocol = match &args.protocol {
         Some(path) => {

@@ -171,10 +171,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ((protocol.sample_every as f64 / args.rate_scale).round() as u64).max(1);
         let mut parameters = p.model;
         for item in &args.set {
-            let (name, value) = item
-                .split_once('=')
-                .ok_or_else(|| format!("--set {item}: expected NAME=VALUE"))?;
-            parameters.set(name, value.parse()?)?;
+            parameters.apply_override(item)?;
         }
         let job = ProtocolJob {
             parameters,

@@ -46,10 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(arg(5, "target/thesis_oedometer"));
     let mut parameters = p.model;
     for item in args.iter().skip(6) {
-        let (key, value) = item
-            .split_once('=')
-            .ok_or_else(|| format!("override `{item}`: expected NAME=VALUE"))?;
-        parameters.set(key, value.parse()?)?;
+        parameters.apply_override(item)?;
     }
     let job = ProtocolJob {
         parameters,

@@ -67,6 +67,20 @@ pub struct UnknownParameter {
     pub expected: String,
 }
 
+/// Why a `NAME=VALUE` override cannot be applied.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum OverrideError {
+    /// No `=` in the text.
+    #[error("`{0}`: expected NAME=VALUE")]
+    Malformed(String),
+    /// The value is not a number.
+    #[error("`{0}`: the value must be a number")]
+    NotANumber(String),
+    /// The name is not one of the model's.
+    #[error(transparent)]
+    Unknown(#[from] UnknownParameter),
+}
+
 /// The parameters both models share, by calibration name, each with its field
 /// of `$p` (either parameter struct: the field names are the same).
 macro_rules! shared_slots {
@@ -108,6 +122,17 @@ impl ModelParameters {
                 })?;
         *slot = value;
         Ok(())
+    }
+
+    /// Applies one `NAME=VALUE` override (the command lines' `--set`), e.g. `rk_c=1`.
+    pub fn apply_override(&mut self, item: &str) -> Result<(), OverrideError> {
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| OverrideError::Malformed(item.into()))?;
+        let value = value
+            .parse()
+            .map_err(|_| OverrideError::NotANumber(item.into()))?;
+        Ok(self.set(name, value)?)
     }
 
     /// The model's name and its parameters by calibration name.
@@ -293,6 +318,28 @@ mod tests {
             (err.model, err.expected),
             ("single_porosity", single_names.join(", "))
         );
+    }
+
+    #[test]
+    fn overrides_are_parsed_and_bad_ones_named() {
+        let mut m = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
+        m.apply_override("rk_c=1").unwrap();
+        let ModelParameters::DualPorosity(p) = &m else {
+            unreachable!()
+        };
+        assert_eq!(p.rk_c, 1.0);
+        assert_eq!(
+            m.apply_override("rk_c"),
+            Err(OverrideError::Malformed("rk_c".into()))
+        );
+        assert_eq!(
+            m.apply_override("rk_c=one"),
+            Err(OverrideError::NotANumber("rk_c=one".into()))
+        );
+        assert!(matches!(
+            m.apply_override("kappa=1"),
+            Err(OverrideError::Unknown(_))
+        ));
     }
 
     #[test]
