@@ -3,7 +3,7 @@
 #
 # Installs Debian's slurm-wlm and munge if missing, starts a single-node Slurm
 # (deploy/slurm/single-node.sh, config written under a temp dir), the
-# coordinator on 127.0.0.1 (deploy/slurm/coordinator.sh), then:
+# coordinator on 127.0.0.1 over HTTPS (deploy/slurm/coordinator.sh), then:
 #   1. a synthetic campaign, workers from `smectite slurm submit`: it must
 #      converge, every job done by a worker carrying Slurm labels, and the
 #      array tasks must end by themselves (idle timeout);
@@ -30,16 +30,16 @@ fail() {
 
 # --- packages -------------------------------------------------------------
 missing=()
-for tool in munged slurmctld slurmd sbatch scancel curl jq sqlite3; do
+for tool in munged slurmctld slurmd sbatch scancel curl jq sqlite3 openssl; do
     command -v "$tool" >/dev/null || missing+=("$tool")
 done
 if ((${#missing[@]})); then
-    log "installing slurm-wlm, munge, curl, jq, sqlite3 (missing: ${missing[*]})"
+    log "installing slurm-wlm, munge, curl, jq, sqlite3, openssl (missing: ${missing[*]})"
     export DEBIAN_FRONTEND=noninteractive
     timeout 600 apt-get update -q >/dev/null || fail "apt-get update failed"
     timeout 900 apt-get install -y -q --no-install-recommends \
-        slurm-wlm munge curl jq sqlite3 ca-certificates >/dev/null ||
-        fail "apt-get install slurm-wlm munge curl jq sqlite3 failed"
+        slurm-wlm munge curl jq sqlite3 openssl ca-certificates >/dev/null ||
+        fail "apt-get install slurm-wlm munge curl jq sqlite3 openssl failed"
 fi
 
 # --- the binary -------------------------------------------------------------
@@ -113,8 +113,10 @@ export SLURM_CONF=$work/slurm/slurm.conf
 
 port=$(free_port)
 export SMECTITE_LISTEN=127.0.0.1:$port
-export SMECTITE_COORDINATOR=http://127.0.0.1:$port
+export SMECTITE_COORDINATOR=https://127.0.0.1:$port
 timeout 60 "$repo/deploy/slurm/coordinator.sh" start || fail "the coordinator did not start"
+# HTTPS with the CA coordinator.sh made; the array tasks find it in SMECTITE_CONFIG_DIR.
+export CURL_CA_BUNDLE=$SMECTITE_CONFIG_DIR/ca.pem
 user_token=$(cat "$SMECTITE_CONFIG_DIR/user-token")
 api=$SMECTITE_COORDINATOR/api/v1
 

@@ -1,5 +1,6 @@
 # The coordinator: exactly one pod (SQLite has one writer), its database on a
-# persistent volume, reachable in the cluster as smectite-coordinator:8080.
+# persistent volume, reachable in the cluster as https://smectite-coordinator:8080
+# with the certificate of the smectite-tls Secret (see secret.example.yaml).
 apiVersion: v1
 kind: PersistentVolumeClaim
 metadata:
@@ -36,19 +37,22 @@ spec:
       containers:
         - name: coordinator
           image: smectite:0.1.0
-          args: [serve, --db, /data/smectite.db, --listen, "0.0.0.0:8080"]
+          args: [serve, --db, /data/smectite.db, --listen, "0.0.0.0:8080",
+                 --tls-cert, /tls/tls.crt, --tls-key, /tls/tls.key]
           env:
             - name: SMECTITE_USER_TOKEN
               valueFrom: {secretKeyRef: {name: smectite-tokens, key: user-token}}
             - name: SMECTITE_WORKER_TOKEN
               valueFrom: {secretKeyRef: {name: smectite-tokens, key: worker-token}}
           ports:
-            - {name: http, containerPort: 8080}
+            - {name: https, containerPort: 8080}
           readinessProbe:
-            httpGet: {path: /healthz, port: http}
+            httpGet: {path: /healthz, port: https, scheme: HTTPS}
             periodSeconds: 10
+          # /healthz probes a write: 503 while the volume is full or read-only,
+          # which a restart would not mend, so liveness only asks for the port.
           livenessProbe:
-            httpGet: {path: /healthz, port: http}
+            tcpSocket: {port: https}
             initialDelaySeconds: 10
             periodSeconds: 30
           resources:
@@ -62,11 +66,17 @@ spec:
             - {name: db, mountPath: /data}
             # SQLite's temporary files (the root file system is read-only).
             - {name: tmp, mountPath: /tmp}
+            - {name: tls, mountPath: /tls, readOnly: true}
       volumes:
         - name: db
           persistentVolumeClaim: {claimName: smectite-db}
         - name: tmp
           emptyDir: {}
+        - name: tls
+          secret:
+            secretName: smectite-tls
+            items: [{key: tls.crt, path: tls.crt}, {key: tls.key, path: tls.key}]
+            defaultMode: 0440
 ---
 apiVersion: v1
 kind: Service
@@ -76,4 +86,4 @@ metadata:
 spec:
   selector: {app.kubernetes.io/name: smectite, app.kubernetes.io/component: coordinator}
   ports:
-    - {name: http, port: 8080, targetPort: http}
+    - {name: https, port: 8080, targetPort: https}

@@ -29,7 +29,7 @@ spec:
           args:
             - worker
             - --coordinator
-            - http://smectite-coordinator:8080
+            - https://smectite-coordinator:8080
             - --slots
             - $(SMECTITE_SLOTS)
             - --idle-timeout
@@ -39,6 +39,9 @@ spec:
               value: "2"
             - name: SMECTITE_WORKER_TOKEN
               valueFrom: {secretKeyRef: {name: smectite-tokens, key: worker-token}}
+            # The CA that signed the coordinator's certificate.
+            - name: SMECTITE_CA_CERT
+              value: /tls/ca.crt
           resources:
             # Keep the CPU request equal to SMECTITE_SLOTS.
             requests: {cpu: "2", memory: 1Gi}
@@ -50,6 +53,12 @@ spec:
           # Model runs write their curves to a scratch directory.
           volumeMounts:
             - {name: scratch, mountPath: /tmp}
+            - {name: ca, mountPath: /tls, readOnly: true}
       volumes:
         - name: scratch
           emptyDir: {}
+        # Only the CA certificate: workers never see the server's key.
+        - name: ca
+          secret:
+            secretName: smectite-tls
+            items: [{key: ca.crt, path: ca.crt}]

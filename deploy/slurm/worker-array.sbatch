@@ -5,7 +5,11 @@
 #   sbatch --array=0-7 --cpus-per-task=4 --time=04:00:00 deploy/slurm/worker-array.sbatch
 #
 # Settings, from the submitting environment (sbatch exports it):
-#   SMECTITE_COORDINATOR      the coordinator URL (required), e.g. http://login2:8080
+#   SMECTITE_COORDINATOR      the coordinator URL (required), e.g. https://login2:8080
+#   SMECTITE_CA_CERT          the CA that signed the coordinator's certificate
+#                             (default $SMECTITE_CONFIG_DIR/ca.pem if it exists,
+#                             where deploy/slurm/coordinator.sh makes it; the
+#                             system's roots are trusted as well)
 #   SMECTITE_WORKER_TOKEN     the worker-scope token, or instead
 #   SMECTITE_WORKER_TOKEN_FILE  a file holding it, readable by you only
 #                             (default $SMECTITE_CONFIG_DIR/worker-token, where
@@ -35,7 +39,7 @@ die() {
     exit 1
 }
 
-[[ -n ${SMECTITE_COORDINATOR:-} ]] || die "SMECTITE_COORDINATOR is not set (expected the coordinator URL, e.g. http://login2:8080)"
+[[ -n ${SMECTITE_COORDINATOR:-} ]] || die "SMECTITE_COORDINATOR is not set (expected the coordinator URL, e.g. https://login2:8080)"
 
 if [[ -z ${SMECTITE_WORKER_TOKEN:-} ]]; then
     token_file=${SMECTITE_WORKER_TOKEN_FILE:-${SMECTITE_CONFIG_DIR:-$HOME/.config/smectite}/worker-token}
@@ -48,6 +52,11 @@ if [[ -z ${SMECTITE_WORKER_TOKEN:-} ]]; then
 fi
 # Passed through the environment, not argv, so `ps` does not show it.
 export SMECTITE_WORKER_TOKEN
+
+if [[ -z ${SMECTITE_CA_CERT:-} ]]; then
+    ca=${SMECTITE_CONFIG_DIR:-$HOME/.config/smectite}/ca.pem
+    [[ -s $ca ]] && export SMECTITE_CA_CERT=$ca
+fi
 
 cpus=${SLURM_CPUS_PER_TASK:-1}
 slots=${SMECTITE_SLOTS:-1}

@@ -2,7 +2,8 @@
 
 use anyhow::Context;
 use clap::Args;
-use smectite_coordinator::{Coordinator, ServeConfig};
+use smectite_coordinator::{Coordinator, ServeConfig, TlsFiles, TlsListener};
+use std::net::SocketAddr;
 use std::path::PathBuf;
 
 /// Arguments of `smectite serve`.
@@ -24,9 +25,20 @@ pub struct ServeArgs {
     /// (used for whichever token is not given otherwise).
     #[arg(long)]
     token_file: Option<PathBuf>,
-    /// Accept requests without tokens (local development only).
+    /// Accept requests without tokens (local development only; binds
+    /// loopback addresses only).
     #[arg(long)]
     insecure_dev: bool,
+    /// PEM certificate chain to serve HTTPS with (needs --tls-key).
+    #[arg(long, env = "SMECTITE_TLS_CERT", requires = "tls_key")]
+    tls_cert: Option<PathBuf>,
+    /// PEM private key of --tls-cert.
+    #[arg(long, env = "SMECTITE_TLS_KEY", requires = "tls_cert")]
+    tls_key: Option<PathBuf>,
+    /// Serve plain HTTP on a non-loopback address (tokens then cross the
+    /// network in clear; for a network that is private end to end).
+    #[arg(long)]
+    allow_plain_http: bool,
     /// Largest request body accepted, bytes.
     #[arg(long, default_value_t = 4 << 20)]
     body_limit_bytes: usize,
@@ -56,6 +68,40 @@ impl ServeArgs {
         config.body_limit_bytes = self.body_limit_bytes;
         Ok(config)
     }
+
+    fn tls(&self) -> Option<TlsFiles> {
+        match (&self.tls_cert, &self.tls_key) {
+            (Some(cert), Some(key)) => Some(TlsFiles {
+                cert: cert.clone(),
+                key: key.clone(),
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// Refuses a bound address the options do not allow: `--insecure-dev` only
+/// on loopback, and plain HTTP off loopback only with `--allow-plain-http`.
+fn check_bind(
+    addr: SocketAddr,
+    tls: bool,
+    allow_plain_http: bool,
+    insecure_dev: bool,
+) -> anyhow::Result<()> {
+    let loopback = addr.ip().is_loopback();
+    if insecure_dev && !loopback {
+        anyhow::bail!(
+            "--listen {addr}: --insecure-dev accepts requests without tokens, so it binds \
+             loopback addresses only (e.g. 127.0.0.1:8080)"
+        );
+    }
+    if !tls && !loopback && !allow_plain_http {
+        anyhow::bail!(
+            "--listen {addr}: refusing plain HTTP on a non-loopback address (tokens would \
+             cross the network in clear): give --tls-cert and --tls-key, or --allow-plain-http"
+        );
+    }
+    Ok(())
 }
 
 /// Runs the coordinator until SIGINT or SIGTERM.
@@ -67,6 +113,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         )
         .init();
     let config = args.config()?;
+    let tls = args
+        .tls()
+        .map(|files| files.server_config())
+        .transpose()?;
     if config.insecure_dev {
         tracing::warn!("--insecure-dev: every request is accepted without a token");
     }
@@ -79,8 +129,19 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         let listener = tokio::net::TcpListener::bind(&args.listen)
             .await
             .with_context(|| format!("--listen {}", args.listen))?;
-        tracing::info!("coordinator listening on {}", listener.local_addr()?);
-        smectite_coordinator::serve(coordinator, listener, shutdown_signal()).await?;
+        let addr = listener.local_addr()?;
+        check_bind(addr, tls.is_some(), args.allow_plain_http, config.insecure_dev)?;
+        match tls {
+            Some(tls) => {
+                tracing::info!("coordinator listening on https://{addr}");
+                let listener = TlsListener::new(listener, tls)?;
+                smectite_coordinator::serve(coordinator, listener, shutdown_signal()).await?;
+            }
+            None => {
+                tracing::info!("coordinator listening on http://{addr}");
+                smectite_coordinator::serve(coordinator, listener, shutdown_signal()).await?;
+            }
+        }
         Ok(())
     })
 }
@@ -97,5 +158,33 @@ async fn shutdown_signal() {
     tokio::select! {
         _ = term.recv() => tracing::info!("SIGTERM received"),
         _ = int.recv() => tracing::info!("SIGINT received"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_bind;
+
+    fn addr(s: &str) -> std::net::SocketAddr {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn plain_http_is_refused_off_loopback_unless_allowed() {
+        assert!(check_bind(addr("127.0.0.1:8080"), false, false, false).is_ok());
+        assert!(check_bind(addr("[::1]:8080"), false, false, false).is_ok());
+        let err = check_bind(addr("0.0.0.0:8080"), false, false, false).unwrap_err();
+        assert!(err.to_string().contains("--allow-plain-http"), "{err}");
+        assert!(check_bind(addr("0.0.0.0:8080"), false, true, false).is_ok());
+        assert!(check_bind(addr("10.1.2.3:8080"), true, false, false).is_ok());
+    }
+
+    #[test]
+    fn insecure_dev_binds_loopback_only_whatever_else_is_given() {
+        assert!(check_bind(addr("127.0.0.1:8080"), false, false, true).is_ok());
+        for (tls, plain) in [(false, true), (true, false), (true, true)] {
+            let err = check_bind(addr("0.0.0.0:8080"), tls, plain, true).unwrap_err();
+            assert!(err.to_string().contains("loopback"), "{err}");
+        }
     }
 }

@@ -42,6 +42,12 @@ struct SubmitArgs {
     /// The coordinator URL, as the compute nodes reach it.
     #[arg(long, env = "SMECTITE_COORDINATOR")]
     coordinator: String,
+    /// PEM file of the CA that signed an HTTPS coordinator's certificate,
+    /// trusted here and handed to the workers (a path the compute nodes can
+    /// read) [default: $SMECTITE_CONFIG_DIR/ca.pem, else
+    /// ~/.config/smectite/ca.pem, if it exists].
+    #[arg(long, env = "SMECTITE_CA_CERT")]
+    ca_cert: Option<PathBuf>,
     /// File holding the user-scope token, used when SMECTITE_USER_TOKEN is
     /// not set [default: $SMECTITE_CONFIG_DIR/user-token, else
     /// ~/.config/smectite/user-token].
@@ -95,7 +101,14 @@ fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
     let cpus_per_task = args.cpus_per_task.unwrap_or(args.slots);
     validate(&args, cpus_per_task)?;
     let token = user_token(args.token_file.as_deref())?;
-    let campaign = fetch_campaign(&args.coordinator, &token, args.campaign)?;
+    let ca_cert = match &args.ca_cert {
+        Some(path) => Some(path.clone()),
+        None => config_dir()
+            .ok()
+            .map(|dir| dir.join("ca.pem"))
+            .filter(|p| p.exists()),
+    };
+    let campaign = fetch_campaign(&args.coordinator, &token, ca_cert.as_deref(), args.campaign)?;
     if campaign.status != CampaignStatus::Running {
         bail!(
             "campaign {} is {}: it has no work for workers",
@@ -120,7 +133,7 @@ fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
         extra: args.sbatch_args.clone(),
         script: args.script.clone(),
     };
-    let env = worker_environment(&args)?;
+    let env = worker_environment(&args, ca_cert.as_deref())?;
     if args.dry_run {
         println!("{}", plan.describe(&env));
         return Ok(());
@@ -189,15 +202,21 @@ fn user_token(token_file: Option<&Path>) -> anyhow::Result<String> {
     read_private_token(&path)
 }
 
-/// `user-token` in `SMECTITE_CONFIG_DIR`, else in `~/.config/smectite`, where
+/// `user-token` in the configuration directory, where
 /// `deploy/slurm/coordinator.sh` writes it.
 fn default_token_file() -> anyhow::Result<PathBuf> {
+    Ok(config_dir()?.join("user-token"))
+}
+
+/// `SMECTITE_CONFIG_DIR`, else `~/.config/smectite`: where
+/// `deploy/slurm/coordinator.sh` keeps the tokens and the CA certificate.
+fn config_dir() -> anyhow::Result<PathBuf> {
     if let Some(dir) = std::env::var_os("SMECTITE_CONFIG_DIR").filter(|d| !d.is_empty()) {
-        return Ok(PathBuf::from(dir).join("user-token"));
+        return Ok(PathBuf::from(dir));
     }
     let home = std::env::var_os("HOME")
-        .context("SMECTITE_USER_TOKEN is not set and neither is HOME: pass --token-file")?;
-    Ok(PathBuf::from(home).join(".config/smectite/user-token"))
+        .context("neither SMECTITE_CONFIG_DIR nor HOME is set: pass --token-file")?;
+    Ok(PathBuf::from(home).join(".config/smectite"))
 }
 
 /// Reads a token from a file that only its owner may read.
@@ -226,7 +245,12 @@ fn read_private_token(path: &Path) -> anyhow::Result<String> {
 }
 
 /// `GET /api/v1/campaigns/{id}`.
-fn fetch_campaign(coordinator: &str, token: &str, id: i64) -> anyhow::Result<CampaignView> {
+fn fetch_campaign(
+    coordinator: &str,
+    token: &str,
+    ca_cert: Option<&Path>,
+    id: i64,
+) -> anyhow::Result<CampaignView> {
     let url = format!(
         "{}{API_PREFIX}/campaigns/{id}",
         coordinator.trim_end_matches('/')
@@ -236,9 +260,11 @@ fn fetch_campaign(coordinator: &str, token: &str, id: i64) -> anyhow::Result<Cam
         .build()
         .context("cannot start the HTTP client runtime")?;
     runtime.block_on(async {
-        let client = reqwest::Client::builder()
-            .timeout(std::time::Duration::from_secs(30))
-            .build()?;
+        let mut builder = reqwest::Client::builder().timeout(std::time::Duration::from_secs(30));
+        if let Some(path) = ca_cert {
+            builder = smectite_worker::trust_ca_file(builder, path).context("--ca-cert")?;
+        }
+        let client = builder.build()?;
         let response = client
             .get(&url)
             .bearer_auth(token)
@@ -261,14 +287,17 @@ fn fetch_campaign(coordinator: &str, token: &str, id: i64) -> anyhow::Result<Cam
 }
 
 /// Environment handed to sbatch, which exports it to the tasks.
-fn worker_environment(args: &SubmitArgs) -> anyhow::Result<Vec<(String, OsString)>> {
+fn worker_environment(
+    args: &SubmitArgs,
+    ca_cert: Option<&Path>,
+) -> anyhow::Result<Vec<(String, OsString)>> {
     let bin = match std::env::var_os("SMECTITE_BIN") {
         Some(bin) => bin,
         None => std::env::current_exe()
             .context("cannot find this executable's path: set SMECTITE_BIN")?
             .into_os_string(),
     };
-    Ok(vec![
+    let mut env = vec![
         (
             "SMECTITE_COORDINATOR".into(),
             args.coordinator.clone().into(),
@@ -279,7 +308,14 @@ fn worker_environment(args: &SubmitArgs) -> anyhow::Result<Vec<(String, OsString
             args.idle_timeout.to_string().into(),
         ),
         ("SMECTITE_BIN".into(), bin),
-    ])
+    ];
+    if let Some(path) = ca_cert {
+        // The tasks start in another directory: hand them an absolute path.
+        let path = std::path::absolute(path)
+            .with_context(|| format!("--ca-cert {}", path.display()))?;
+        env.push(("SMECTITE_CA_CERT".into(), path.into_os_string()));
+    }
+    Ok(env)
 }
 
 /// What to submit.
@@ -486,7 +522,7 @@ mod tests {
     #[test]
     fn the_campaign_is_read_with_the_user_token() {
         let url = one_request_server(campaign_json());
-        let campaign = fetch_campaign(&url, "good", 3).unwrap();
+        let campaign = fetch_campaign(&url, "good", None, 3).unwrap();
         assert_eq!((campaign.id, campaign.jobs.queued), (3, 12));
         assert_eq!(array_size(campaign.jobs.queued, 4, 100), Some(3));
     }
@@ -494,7 +530,7 @@ mod tests {
     #[test]
     fn a_refused_request_reports_the_coordinators_message() {
         let url = one_request_server(campaign_json());
-        let err = fetch_campaign(&url, "bad", 3).unwrap_err().to_string();
+        let err = fetch_campaign(&url, "bad", None, 3).unwrap_err().to_string();
         assert!(err.contains("401"), "{err}");
         assert!(err.contains("expected a user-scope bearer token"), "{err}");
     }

@@ -2,6 +2,7 @@
 //! SIGTERM/SIGINT, the idle timeout or the maximum run time, then exits 0 and
 //! prints its summary as one JSON line on stdout.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -26,6 +27,10 @@ pub struct WorkerArgs {
     /// Worker-scope token (prefer the environment variable: argv is visible in ps).
     #[arg(long, env = "SMECTITE_WORKER_TOKEN", hide_env_values = true)]
     token: String,
+    /// PEM file of the CA that signed an HTTPS coordinator's certificate
+    /// (trusted beside the system's roots).
+    #[arg(long, env = "SMECTITE_CA_CERT")]
+    ca_cert: Option<PathBuf>,
     /// Jobs run at once [default: cores / threads per job].
     #[arg(long)]
     slots: Option<usize>,
@@ -72,6 +77,7 @@ fn seconds(text: &str) -> Result<Duration, String> {
 impl WorkerArgs {
     fn config(self) -> WorkerConfig {
         let mut c = WorkerConfig::new(&self.coordinator, &self.token);
+        c.ca_cert = self.ca_cert;
         c.labels = smectite_worker::labels::from_environment();
         c.threads_per_job = self.threads_per_job;
         c.slots = self.slots.unwrap_or_else(|| {

@@ -16,6 +16,7 @@ mod routes;
 mod scheduler;
 mod seeds;
 mod settings;
+mod tls;
 mod validate;
 
 pub use auth::{Scope, Tokens};
@@ -23,10 +24,10 @@ pub use clock::Clock;
 pub use config::ServeConfig;
 pub use error::ApiError;
 pub use seeds::job_seed;
+pub use tls::{TlsFiles, TlsListener};
 
 use smectite_store::Store;
 use std::sync::Arc;
-use tokio::net::TcpListener;
 use tokio::sync::{Notify, watch};
 
 /// Shared by every handler and the scheduler.
@@ -92,15 +93,14 @@ impl Coordinator {
     }
 }
 
-/// Serves the API on `listener` and runs the scheduler until `shutdown`
+/// Serves the API on `listener` (a `tokio::net::TcpListener` for plain
+/// HTTP, a [`TlsListener`] for HTTPS) and runs the scheduler until `shutdown`
 /// resolves; then stops accepting, finishes requests in flight and closes the
 /// database.
-pub async fn serve<F>(
-    coordinator: Coordinator,
-    listener: TcpListener,
-    shutdown: F,
-) -> std::io::Result<()>
+pub async fn serve<L, F>(coordinator: Coordinator, listener: L, shutdown: F) -> std::io::Result<()>
 where
+    L: axum::serve::Listener,
+    L::Addr: std::fmt::Debug,
     F: Future<Output = ()> + Send + 'static,
 {
     let (stop_tx, stop_rx) = watch::channel(false);

@@ -1,6 +1,10 @@
 //! The coordinator's worker endpoints over HTTP. One method per endpoint; no
 //! retries here (callers decide, see [`ClientError::is_retryable`]).
+//!
+//! HTTPS coordinators are verified against the system's roots, plus the CA
+//! of `--ca-cert` when given ([`trust_ca_file`], shared with the CLI).
 
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use serde::Serialize;
@@ -61,6 +65,43 @@ impl ClientError {
     }
 }
 
+/// Why an HTTP client could not be built.
+#[derive(Debug, Error)]
+pub enum ClientSetupError {
+    /// The CA certificate file is missing or holds no PEM certificate.
+    #[error("CA certificate file {}: {reason}", path.display())]
+    CaCert {
+        /// The file.
+        path: PathBuf,
+        /// What was wrong with it.
+        reason: String,
+    },
+    /// reqwest refused the settings.
+    #[error(transparent)]
+    Http(#[from] reqwest::Error),
+}
+
+/// Adds the PEM certificates in `path` to the roots `builder` trusts, for a
+/// coordinator whose certificate a private CA signed.
+pub fn trust_ca_file(
+    builder: reqwest::ClientBuilder,
+    path: &Path,
+) -> Result<reqwest::ClientBuilder, ClientSetupError> {
+    let bad = |reason: String| ClientSetupError::CaCert {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let pem = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+    let certs = reqwest::Certificate::from_pem_bundle(&pem)
+        .map_err(|e| bad(format!("expected PEM certificates: {e}")))?;
+    if certs.is_empty() {
+        return Err(bad("no CERTIFICATE block found".into()));
+    }
+    Ok(certs
+        .into_iter()
+        .fold(builder, |b, cert| b.add_root_certificate(cert)))
+}
+
 /// Longest error text kept from a non-JSON error reply.
 const MAX_ERROR_TEXT: usize = 500;
 
@@ -73,16 +114,21 @@ pub struct Client {
 }
 
 impl Client {
-    /// A client of the coordinator at `base_url` (e.g. `http://10.0.0.5:8080`).
+    /// A client of the coordinator at `base_url` (e.g.
+    /// `https://login2:8443`), also trusting the CA in `ca_cert` if given.
     pub fn new(
         base_url: &str,
         token: &str,
         request_timeout: Duration,
-    ) -> Result<Self, reqwest::Error> {
-        let http = reqwest::Client::builder()
+        ca_cert: Option<&Path>,
+    ) -> Result<Self, ClientSetupError> {
+        let mut builder = reqwest::Client::builder()
             .timeout(request_timeout)
-            .connect_timeout(request_timeout)
-            .build()?;
+            .connect_timeout(request_timeout);
+        if let Some(path) = ca_cert {
+            builder = trust_ca_file(builder, path)?;
+        }
+        let http = builder.build()?;
         Ok(Self {
             http,
             base: base_url.trim_end_matches('/').to_string(),

@@ -2,6 +2,7 @@
 //! shorten the intervals.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use thiserror::Error;
@@ -35,6 +36,9 @@ pub struct WorkerConfig {
     pub coordinator: String,
     /// A worker-scope bearer token.
     pub token: String,
+    /// A PEM file of CA certificates trusted for an HTTPS coordinator, beside
+    /// the system's roots.
+    pub ca_cert: Option<PathBuf>,
     /// Name reported at registration.
     pub name: String,
     /// Host reported at registration.
@@ -94,6 +98,7 @@ impl WorkerConfig {
         Self {
             coordinator: coordinator.to_string(),
             token: token.to_string(),
+            ca_cert: None,
             name: format!("{host}-{}", std::process::id()),
             host,
             labels: BTreeMap::new(),

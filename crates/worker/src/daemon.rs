@@ -13,7 +13,7 @@ use tokio::time::Instant;
 use tokio_util::sync::CancellationToken;
 
 use crate::backoff::Backoff;
-use crate::client::{Client, ClientError};
+use crate::client::{Client, ClientError, ClientSetupError};
 use crate::config::{ConfigError, ShutdownPolicy, WorkerConfig};
 use crate::job::{self, JobEnv, JobOutcome};
 use crate::retry::with_patience;
@@ -26,7 +26,7 @@ pub enum WorkerError {
     Config(#[from] ConfigError),
     /// The HTTP client could not be built.
     #[error("could not build the HTTP client: {0}")]
-    Http(#[from] reqwest::Error),
+    Http(#[from] ClientSetupError),
     /// Registration failed (coordinator unreachable for the whole idle
     /// timeout, or the token was refused).
     #[error("could not register with the coordinator: {0}")]
@@ -118,7 +118,12 @@ pub async fn run(
     shutdown: impl Future<Output = ()> + Send,
 ) -> Result<RunSummary, WorkerError> {
     config.validate()?;
-    let client = Client::new(&config.coordinator, &config.token, config.request_timeout)?;
+    let client = Client::new(
+        &config.coordinator,
+        &config.token,
+        config.request_timeout,
+        config.ca_cert.as_deref(),
+    )?;
     let mut backoff = Backoff::new(config.backoff_base, config.backoff_cap, config.seed);
     let mut worker_id = register(&config, &client, &mut backoff).await?;
     let release_all = CancellationToken::new();

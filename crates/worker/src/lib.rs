@@ -22,6 +22,6 @@ pub mod model;
 mod retry;
 
 pub use backoff::Backoff;
-pub use client::{Client, ClientError};
+pub use client::{Client, ClientError, ClientSetupError, trust_ca_file};
 pub use config::{ConfigError, ShutdownPolicy, WorkerConfig, available_cores, host_name};
 pub use daemon::{RunSummary, StopReason, WorkerError, run};

@@ -74,7 +74,7 @@ async fn calibrate(campaign: CampaignFile, dir: PathBuf, workers: usize) -> anyh
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
     let mut embedded = Embedded::start(&dir.join(DATABASE)).await?;
-    let client = Client::new(&embedded.url, &embedded.user_token)?;
+    let client = Client::new(&embedded.url, &embedded.user_token, None)?;
     let view = find_or_submit(&client, &campaign, &dir).await?;
     let finished = if view.status == CampaignStatus::Running {
         embedded.start_workers(workers, campaign.local.threads_per_job);

@@ -2,6 +2,7 @@
 
 use anyhow::{Context, bail};
 use serde::de::DeserializeOwned;
+use std::path::Path;
 use smectite_api::{
     API_PREFIX, CampaignView, CreateCampaign, ErrorBody, IterationView, PosteriorView,
 };
@@ -15,12 +16,14 @@ pub struct Client {
 }
 
 impl Client {
-    /// A client of `base` (e.g. `http://127.0.0.1:8080`) with a user-scope token.
-    pub fn new(base: &str, token: &str) -> anyhow::Result<Self> {
-        let http = reqwest::Client::builder()
-            .timeout(std::time::Duration::from_secs(60))
-            .build()
-            .context("building the HTTP client")?;
+    /// A client of `base` (e.g. `https://login2:8443`) with a user-scope
+    /// token, also trusting the CA in `ca_cert` if given.
+    pub fn new(base: &str, token: &str, ca_cert: Option<&Path>) -> anyhow::Result<Self> {
+        let mut builder = reqwest::Client::builder().timeout(std::time::Duration::from_secs(60));
+        if let Some(path) = ca_cert {
+            builder = smectite_worker::trust_ca_file(builder, path).context("--ca-cert")?;
+        }
+        let http = builder.build().context("building the HTTP client")?;
         Ok(Self {
             http,
             base: base.trim_end_matches('/').to_string(),

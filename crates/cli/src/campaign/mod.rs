@@ -26,6 +26,10 @@ pub struct CampaignArgs {
         hide_env_values = true
     )]
     token: Option<String>,
+    /// PEM file of the CA that signed an HTTPS coordinator's certificate
+    /// (trusted beside the system's roots).
+    #[arg(long, global = true, env = "SMECTITE_CA_CERT")]
+    ca_cert: Option<PathBuf>,
     #[command(subcommand)]
     action: Action,
 }
@@ -114,7 +118,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     let token = args
         .token
         .context("no user token: set SMECTITE_USER_TOKEN (or pass --token)")?;
-    let client = Client::new(&base, &token)?;
+    let client = Client::new(&base, &token, args.ca_cert.as_deref())?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

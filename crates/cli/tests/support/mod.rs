@@ -51,7 +51,8 @@ pub struct Proc {
 }
 
 impl Proc {
-    fn spawn(mut cmd: Command, log: PathBuf, stdout: Option<PathBuf>) -> Self {
+    /// Start `cmd` with stderr to `log` and stdout to `stdout` (or nowhere).
+    pub fn spawn(mut cmd: Command, log: PathBuf, stdout: Option<PathBuf>) -> Self {
         let err = std::fs::File::create(&log).expect("log file");
         cmd.stdin(Stdio::null()).stderr(err);
         match stdout {
@@ -233,11 +234,17 @@ pub struct Api {
 
 impl Api {
     pub fn new(base: &str, token: &str) -> Self {
+        let http = reqwest::blocking::Client::builder()
+            .timeout(Duration::from_secs(30))
+            .build()
+            .expect("client");
+        Self::with_client(http, base, token)
+    }
+
+    /// A client of `base` through a given HTTP client (e.g. one trusting a test CA).
+    pub fn with_client(http: reqwest::blocking::Client, base: &str, token: &str) -> Self {
         Self {
-            http: reqwest::blocking::Client::builder()
-                .timeout(Duration::from_secs(30))
-                .build()
-                .expect("client"),
+            http,
             base: base.to_string(),
             token: token.to_string(),
         }
