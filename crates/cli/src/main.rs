@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod backup;
 mod calibrate;
 mod campaign;
 mod chemistry;
@@ -23,6 +24,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Copy a coordinator's database to a new file, while it runs.
+    Backup(backup::BackupArgs),
     /// Run a calibration campaign on this machine, to its end, with its report.
     Calibrate(calibrate::CalibrateArgs),
     /// Submit and follow campaigns on a running coordinator.
@@ -44,6 +47,7 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Backup(args) => backup::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Campaign(args) => campaign::run(args),
         Command::Compare(args) => compare::run(args),

@@ -1,7 +1,9 @@
 //! API errors: a status code and a message naming the problem, rendered as
-//! `{"error": "..."}`. Internal failures are logged, never shown.
+//! `{"error": "..."}`. Internal failures are logged, never shown. Storage
+//! faults (disk full, read-only or failing database) answer 503 with
+//! `Retry-After`: nothing was written, and the same request can be sent again.
 
-use axum::http::StatusCode;
+use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use smectite_api::ErrorBody;
 use smectite_store::StoreError;
@@ -45,7 +47,17 @@ impl ApiError {
         Self::new(StatusCode::INTERNAL_SERVER_ERROR, message)
     }
 
-    fn internal(detail: impl std::fmt::Display) -> Self {
+    /// 503: the database cannot take writes now (full disk, read-only).
+    pub fn unavailable(detail: impl std::fmt::Display) -> Self {
+        tracing::warn!("storage unavailable: {detail}");
+        Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "the coordinator's storage is unavailable (disk full or read-only); nothing was \
+             written: retry later",
+        )
+    }
+
+    pub(crate) fn internal(detail: impl std::fmt::Display) -> Self {
         tracing::error!("internal error: {detail}");
         Self::new(
             StatusCode::INTERNAL_SERVER_ERROR,
@@ -59,6 +71,7 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::NotFound(m) => Self::not_found(m),
             StoreError::Conflict(m) => Self::conflict(m),
+            other if other.is_storage_fault() => Self::unavailable(other),
             other => Self::internal(other),
         }
     }
@@ -70,14 +83,24 @@ impl From<serde_json::Error> for ApiError {
     }
 }
 
+/// Seconds a client is asked to wait after a 503.
+pub const RETRY_AFTER_S: u32 = 5;
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        (
+        let unavailable = self.status == StatusCode::SERVICE_UNAVAILABLE;
+        let mut response = (
             self.status,
             axum::Json(ErrorBody {
                 error: self.message,
             }),
         )
-            .into_response()
+            .into_response();
+        if unavailable {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_S));
+        }
+        response
     }
 }

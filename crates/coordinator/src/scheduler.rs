@@ -27,13 +27,15 @@ pub(crate) fn plan_extend(
     final_state_json: &str,
     next_iteration: i64,
     iterations: u32,
-) -> Result<(String, Vec<NewJob>), String> {
+) -> Result<(String, Vec<NewJob>), ApiError> {
     let state: FilterState = serde_json::from_str(final_state_json)
-        .map_err(|e| format!("stored filter state unreadable: {e}"))?;
-    let (state, proposals) =
-        smectite_calib::extend(&state, iterations as usize).map_err(|e| e.to_string())?;
-    let json = serde_json::to_string(&state).map_err(|e| e.to_string())?;
-    Ok((json, jobs_for(spec, next_iteration, &proposals)))
+        .map_err(|e| ApiError::conflict(format!("stored filter state unreadable: {e}")))?;
+    let (state, proposals) = smectite_calib::extend(&state, iterations as usize)
+        .map_err(|e| ApiError::conflict(e.to_string()))?;
+    Ok((
+        serde_json::to_string(&state)?,
+        jobs_for(spec, next_iteration, &proposals),
+    ))
 }
 
 /// One job per proposal: free values by parameter order merged with the
@@ -128,8 +130,22 @@ fn decide(inputs: IterationInputs) -> Decision {
     }
 }
 
+/// Runs CPU-bound filter work on the blocking pool, so leases and
+/// heartbeats are served while it computes.
+pub(crate) async fn off_runtime<T, F>(work: F) -> Result<T, ApiError>
+where
+    F: FnOnce() -> T + Send + 'static,
+    T: Send + 'static,
+{
+    tokio::task::spawn_blocking(work)
+        .await
+        .map_err(|e| ApiError::internal(format!("filter task: {e}")))
+}
+
 /// Expires stale leases, then advances every running campaign whose
-/// current iteration is complete. Returns how many advanced.
+/// current iteration is complete: its inputs are read, the filter decides
+/// off the async runtime and outside any transaction, and the decision is
+/// applied in a short one. Returns how many advanced.
 pub(crate) async fn pass(state: &AppState) -> Result<usize, ApiError> {
     let now = state.clock.now();
     let expired = state.store.expire_leases(now).await?;
@@ -138,8 +154,17 @@ pub(crate) async fn pass(state: &AppState) -> Result<usize, ApiError> {
     }
     let mut advanced = 0;
     for id in state.store.running_campaigns().await? {
-        if state.store.advance(id, state.clock.now(), decide).await? {
-            tracing::info!("campaign {id}: iteration finished");
+        let Some(inputs) = state.store.iteration_inputs(id).await? else {
+            continue;
+        };
+        let iteration = inputs.iteration;
+        let decision = off_runtime(move || decide(inputs)).await?;
+        if state
+            .store
+            .apply_decision(id, iteration, decision, state.clock.now())
+            .await?
+        {
+            tracing::info!("campaign {id}: iteration {iteration} finished");
             advanced += 1;
         }
     }

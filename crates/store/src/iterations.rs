@@ -66,38 +66,26 @@ pub struct IterationRow {
 }
 
 impl Store {
-    /// If the campaign is running and every job of its current iteration is
-    /// done or failed, calls `decide` and applies its decision, all in one
-    /// transaction: a crash at any point leaves either the old iteration
-    /// (to be decided again) or the new one, never half of each.
-    /// Returns whether the iteration was advanced.
-    pub async fn advance<F>(
+    /// What the filter needs to finish the campaign's current iteration, if
+    /// the campaign is running and every job of that iteration is done or
+    /// failed; `None` otherwise. Reads only: the filter then runs outside any
+    /// transaction, and [`Store::apply_decision`] writes its outcome.
+    pub async fn iteration_inputs(
         &self,
         campaign_id: i64,
-        now: f64,
-        decide: F,
-    ) -> Result<bool, StoreError>
-    where
-        F: FnOnce(IterationInputs) -> Decision,
-    {
-        let mut tx = self.writer.begin().await?;
+    ) -> Result<Option<IterationInputs>, StoreError> {
+        // One read transaction: a consistent snapshot of the iteration.
+        let mut tx = self.reader.begin().await?;
         if status_of(&mut tx, campaign_id).await? != CampaignStatus::Running {
-            return Ok(false);
+            return Ok(None);
         }
         let (iteration, spec_json): (i64, String) =
             sqlx::query_as("SELECT iteration, spec_json FROM campaigns WHERE id = ?")
                 .bind(campaign_id)
                 .fetch_one(&mut *tx)
                 .await?;
-        let open: i64 = sqlx::query_scalar(
-            "SELECT COUNT(*) FROM jobs WHERE campaign_id = ? AND iteration = ? AND state IN ('queued', 'leased')",
-        )
-        .bind(campaign_id)
-        .bind(iteration)
-        .fetch_one(&mut *tx)
-        .await?;
-        if open > 0 {
-            return Ok(false);
+        if open_jobs(&mut tx, campaign_id, iteration).await? > 0 {
+            return Ok(None);
         }
         let state_json: String = sqlx::query_scalar(
             "SELECT state_json FROM iterations WHERE campaign_id = ? AND iteration = ?",
@@ -118,14 +106,39 @@ impl Store {
             .into_iter()
             .map(|c| c.map(|c| serde_json::from_str(&c)).transpose())
             .collect::<Result<Vec<Option<Curve>>, _>>()?;
-        let inputs = IterationInputs {
+        Ok(Some(IterationInputs {
             campaign_id,
             spec: serde_json::from_str(&spec_json)?,
             iteration,
             state_json,
             results,
-        };
-        match decide(inputs) {
+        }))
+    }
+
+    /// Applies the filter's decision on `iteration` of the campaign in one
+    /// short transaction: a crash at any point leaves either the old
+    /// iteration (to be decided again) or the new one, never half of each.
+    /// Returns false, writing nothing, if the campaign has moved on since the
+    /// inputs were read (cancelled, or the iteration already applied).
+    pub async fn apply_decision(
+        &self,
+        campaign_id: i64,
+        iteration: i64,
+        decision: Decision,
+        now: f64,
+    ) -> Result<bool, StoreError> {
+        let mut tx = self.writer.begin().await?;
+        if status_of(&mut tx, campaign_id).await? != CampaignStatus::Running {
+            return Ok(false);
+        }
+        let current: i64 = sqlx::query_scalar("SELECT iteration FROM campaigns WHERE id = ?")
+            .bind(campaign_id)
+            .fetch_one(&mut *tx)
+            .await?;
+        if current != iteration || open_jobs(&mut tx, campaign_id, iteration).await? > 0 {
+            return Ok(false);
+        }
+        match decision {
             Decision::Next {
                 posterior_json,
                 state_json,
@@ -167,36 +180,21 @@ impl Store {
         Ok(true)
     }
 
-    /// Reopens a converged or finished campaign: `propose` gets the spec,
-    /// the final filter state and the new iteration's number, and returns the next state (JSON) and jobs,
-    /// which become a new iteration, in one transaction.
-    pub async fn extend_campaign<F>(
+    /// What extending a converged or finished campaign starts from: its
+    /// spec, the final filter state and its last iteration's number. Reads
+    /// only; the new iteration is computed outside any transaction and
+    /// written by [`Store::extend_campaign`].
+    pub async fn extension_inputs(
         &self,
         campaign_id: i64,
-        now: f64,
-        propose: F,
-    ) -> Result<(), StoreError>
-    where
-        F: FnOnce(&CreateCampaign, &str, i64) -> Result<(String, Vec<NewJob>), String>,
-    {
-        let mut tx = self.writer.begin().await?;
-        let status = status_of(&mut tx, campaign_id).await?;
-        if !matches!(status, CampaignStatus::Converged | CampaignStatus::Finished) {
-            return Err(StoreError::Conflict(format!(
-                "campaign {campaign_id} is {}; only a converged or finished campaign can be extended",
-                status.as_str()
-            )));
-        }
-        let (iteration, spec_json): (i64, String) =
-            sqlx::query_as("SELECT iteration, spec_json FROM campaigns WHERE id = ?")
-                .bind(campaign_id)
-                .fetch_one(&mut *tx)
-                .await?;
-        let final_state: Option<String> = sqlx::query_scalar(
-            "SELECT final_state_json FROM iterations WHERE campaign_id = ? AND iteration = ?",
+    ) -> Result<(CreateCampaign, String, i64), StoreError> {
+        let mut tx = self.reader.begin().await?;
+        let iteration = stopped_iteration(&mut tx, campaign_id).await?;
+        let (spec_json, final_state): (String, Option<String>) = sqlx::query_as(
+            "SELECT c.spec_json, i.final_state_json FROM campaigns c
+             JOIN iterations i ON i.campaign_id = c.id AND i.iteration = c.iteration WHERE c.id = ?",
         )
         .bind(campaign_id)
-        .bind(iteration)
         .fetch_one(&mut *tx)
         .await?;
         let final_state = final_state.ok_or_else(|| {
@@ -204,14 +202,32 @@ impl Store {
                 "campaign {campaign_id} has no final filter state to extend"
             ))
         })?;
-        let spec: CreateCampaign = serde_json::from_str(&spec_json)?;
-        let (state_json, jobs) =
-            propose(&spec, &final_state, iteration + 1).map_err(StoreError::Conflict)?;
-        insert_iteration(&mut tx, campaign_id, iteration + 1, &state_json, &jobs, now).await?;
+        Ok((serde_json::from_str(&spec_json)?, final_state, iteration))
+    }
+
+    /// Reopens a converged or finished campaign whose last iteration is
+    /// still `last_iteration`, with a new iteration of `state_json` and
+    /// `jobs`, in one short transaction; a conflict if it has changed since.
+    pub async fn extend_campaign(
+        &self,
+        campaign_id: i64,
+        last_iteration: i64,
+        state_json: &str,
+        jobs: &[NewJob],
+        now: f64,
+    ) -> Result<(), StoreError> {
+        let mut tx = self.writer.begin().await?;
+        if stopped_iteration(&mut tx, campaign_id).await? != last_iteration {
+            return Err(StoreError::Conflict(format!(
+                "campaign {campaign_id} changed while its extension was computed; try again"
+            )));
+        }
+        let next = last_iteration + 1;
+        insert_iteration(&mut tx, campaign_id, next, state_json, jobs, now).await?;
         sqlx::query(
             "UPDATE campaigns SET iteration = ?, status = 'running', stop_reason = NULL, updated_at = ? WHERE id = ?",
         )
-        .bind(iteration + 1)
+        .bind(next)
         .bind(now)
         .bind(campaign_id)
         .execute(&mut *tx)
@@ -298,6 +314,42 @@ impl Store {
         .fetch_all(&self.reader)
         .await?)
     }
+}
+
+/// The current iteration of a converged or finished campaign; a conflict
+/// for a campaign in any other state.
+async fn stopped_iteration(
+    conn: &mut sqlx::SqliteConnection,
+    campaign_id: i64,
+) -> Result<i64, StoreError> {
+    let status = status_of(&mut *conn, campaign_id).await?;
+    if !matches!(status, CampaignStatus::Converged | CampaignStatus::Finished) {
+        return Err(StoreError::Conflict(format!(
+            "campaign {campaign_id} is {}; only a converged or finished campaign can be extended",
+            status.as_str()
+        )));
+    }
+    Ok(
+        sqlx::query_scalar("SELECT iteration FROM campaigns WHERE id = ?")
+            .bind(campaign_id)
+            .fetch_one(&mut *conn)
+            .await?,
+    )
+}
+
+/// Jobs of the iteration still queued or leased.
+async fn open_jobs(
+    conn: &mut sqlx::SqliteConnection,
+    campaign_id: i64,
+    iteration: i64,
+) -> Result<i64, StoreError> {
+    Ok(sqlx::query_scalar(
+        "SELECT COUNT(*) FROM jobs WHERE campaign_id = ? AND iteration = ? AND state IN ('queued', 'leased')",
+    )
+    .bind(campaign_id)
+    .bind(iteration)
+    .fetch_one(&mut *conn)
+    .await?)
 }
 
 async fn finish_iteration(

@@ -4,8 +4,11 @@
 //! writer through which every write goes (so SQLite never sees two writers
 //! and a deferred transaction can never fail to upgrade its lock), and a
 //! read-only pool for the read API. Both use WAL mode and a busy timeout, set
-//! explicitly. Queries are runtime-checked so the crate builds with no
-//! database; the migrations in `migrations/` are embedded.
+//! explicitly, and `synchronous=FULL`: a commit is on disk before the
+//! request that made it is answered, so an acknowledged result survives a
+//! power loss. Queries are runtime-checked so the crate builds with no
+//! database; the migrations in `migrations/` are embedded, and an existing
+//! database is copied aside ([`backup`]) before any of them is applied.
 
 mod campaigns;
 mod error;
@@ -23,8 +26,12 @@ pub use metrics::MetricsSnapshot;
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
-use std::path::Path;
+use sqlx::migrate::Migrator;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+/// The schema, embedded.
+static MIGRATOR: Migrator = sqlx::migrate!("../../migrations");
 
 /// How long a statement waits on a lock before giving up.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(10);
@@ -40,12 +47,13 @@ pub struct Store {
 
 impl Store {
     /// Opens (creating if missing) the database at `path` and applies the
-    /// migrations.
+    /// migrations, after copying an existing database to
+    /// `PATH.<unix time>.before-migration-<version>.bak` if any is pending.
     pub async fn open(path: &Path) -> Result<Self, StoreError> {
         let base = SqliteConnectOptions::new()
             .filename(path)
             .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
+            .synchronous(SqliteSynchronous::Full)
             .busy_timeout(BUSY_TIMEOUT)
             .foreign_keys(true);
         let writer = SqlitePoolOptions::new()
@@ -55,7 +63,8 @@ impl Store {
             .max_lifetime(None)
             .connect_with(base.clone().create_if_missing(true))
             .await?;
-        sqlx::migrate!("../../migrations").run(&writer).await?;
+        backup_before_migrating(&writer, path).await?;
+        MIGRATOR.run(&writer).await?;
         let reader = SqlitePoolOptions::new()
             .max_connections(READERS)
             .connect_with(base.read_only(true))
@@ -63,9 +72,16 @@ impl Store {
         Ok(Self { writer, reader })
     }
 
-    /// Whether the database answers a trivial query.
-    pub async fn ping(&self) -> Result<(), StoreError> {
-        sqlx::query("SELECT 1").execute(&self.reader).await?;
+    /// Whether the database takes a write: one row rewritten through the
+    /// writer and committed to disk, so a full disk or a read-only file
+    /// shows here as it would on the next result.
+    pub async fn probe_write(&self, now: f64) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO health_probe (id, at) VALUES (1, ?) ON CONFLICT (id) DO UPDATE SET at = excluded.at",
+        )
+        .bind(now)
+        .execute(&self.writer)
+        .await?;
         Ok(())
     }
 
@@ -74,6 +90,77 @@ impl Store {
         self.reader.close().await;
         self.writer.close().await;
     }
+}
+
+/// Copies the database at `db` into the new file `out` (`VACUUM INTO`: a
+/// consistent snapshot, compacted) through a read-only connection of its
+/// own, so it works while a coordinator has the database open.
+pub async fn backup(db: &Path, out: &Path) -> Result<(), StoreError> {
+    if out.exists() {
+        return Err(StoreError::Conflict(format!(
+            "{} exists: a backup is written to a new file",
+            out.display()
+        )));
+    }
+    let options = SqliteConnectOptions::new()
+        .filename(db)
+        .read_only(true)
+        .busy_timeout(BUSY_TIMEOUT);
+    let mut conn = sqlx::ConnectOptions::connect(&options).await?;
+    vacuum_into(&mut conn, out).await?;
+    sqlx::Connection::close(conn).await?;
+    Ok(())
+}
+
+async fn vacuum_into(conn: &mut sqlx::SqliteConnection, out: &Path) -> Result<(), StoreError> {
+    let out = out.to_str().ok_or_else(|| {
+        StoreError::Conflict(format!("{}: expected a UTF-8 path", out.display()))
+    })?;
+    sqlx::query("VACUUM INTO ?")
+        .bind(out)
+        .execute(&mut *conn)
+        .await?;
+    Ok(())
+}
+
+/// Before a migration changes the schema of a database that already has
+/// one, its copy as it was.
+async fn backup_before_migrating(writer: &SqlitePool, path: &Path) -> Result<(), StoreError> {
+    let mut conn = writer.acquire().await?;
+    let tables: Vec<String> =
+        sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'table'")
+            .fetch_all(&mut *conn)
+            .await?;
+    if tables.is_empty() {
+        return Ok(()); // a new database: nothing to lose
+    }
+    let applied: Vec<i64> = if tables.iter().any(|t| t == "_sqlx_migrations") {
+        sqlx::query_scalar("SELECT version FROM _sqlx_migrations WHERE success")
+            .fetch_all(&mut *conn)
+            .await?
+    } else {
+        Vec::new()
+    };
+    let Some(first) = MIGRATOR
+        .iter()
+        .map(|m| m.version)
+        .find(|v| !applied.contains(v))
+    else {
+        return Ok(());
+    };
+    let out = backup_path(path, first);
+    vacuum_into(&mut conn, &out).await?;
+    Ok(())
+}
+
+/// `PATH.<unix seconds>.before-migration-<version>.bak`, beside the database.
+fn backup_path(path: &Path, version: i64) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".{secs}.before-migration-{version:04}.bak"));
+    path.with_file_name(name)
 }
 
 /// u64 seeds are stored bit-for-bit in SQLite's signed 64-bit integers.

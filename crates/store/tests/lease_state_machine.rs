@@ -270,33 +270,34 @@ async fn advance_waits_for_all_jobs_then_moves_on_atomically_and_survives_reopen
         let (c, w) = populate(&store, 2, 1, 3, "state0").await;
         let js = store.claim(w, 2, 0.0).await.unwrap();
         post(&store, js[0].job_id, w, 1, &curve(), 1.0).await;
-        let advanced = store
-            .advance(c, 1.0, |_| panic!("not complete yet"))
-            .await
-            .unwrap();
-        assert!(!advanced);
+        assert!(
+            store.iteration_inputs(c).await.unwrap().is_none(),
+            "not complete yet"
+        );
         fail(&store, js[1].job_id, w, 1, "boom", 2.0).await;
         store.close().await;
         (c, w)
     };
     let store = Store::open(&path).await.unwrap();
-    let advanced = store
-        .advance(c, 3.0, |inputs| {
-            assert_eq!(inputs.state_json, "state0");
-            assert_eq!(
-                inputs.results,
-                vec![Some(curve()), None],
-                "failed job is None, in index order"
-            );
-            Decision::Next {
-                posterior_json: "{}".into(),
-                state_json: "state1".into(),
-                jobs: jobs(3),
-            }
-        })
-        .await
-        .unwrap();
-    assert!(advanced);
+    let inputs = store.iteration_inputs(c).await.unwrap().expect("complete");
+    assert_eq!(inputs.state_json, "state0");
+    assert_eq!(
+        inputs.results,
+        vec![Some(curve()), None],
+        "failed job is None, in index order"
+    );
+    let next = || Decision::Next {
+        posterior_json: "{}".into(),
+        state_json: "state1".into(),
+        jobs: jobs(3),
+    };
+    let advanced = store.apply_decision(c, inputs.iteration, next(), 3.0).await;
+    assert!(advanced.unwrap());
+    let again = store.apply_decision(c, inputs.iteration, next(), 3.5).await;
+    assert!(
+        !again.unwrap(),
+        "a decision on an iteration already applied writes nothing"
+    );
     let row = store.campaign(c).await.unwrap().unwrap();
     assert_eq!(row.iteration, 1);
     assert_eq!(store.job_counts(c, Some(1)).await.unwrap().queued, 3);

@@ -21,7 +21,11 @@ pub(crate) async fn create(
     Json(spec): Json<CreateCampaign>,
 ) -> Result<(StatusCode, axum::Json<CampaignView>), ApiError> {
     validate::campaign(&spec)?;
-    let (state_json, jobs) = scheduler::plan_start(&spec)?;
+    let (spec, (state_json, jobs)) = scheduler::off_runtime(move || {
+        let plan = scheduler::plan_start(&spec);
+        plan.map(|p| (spec, p))
+    })
+    .await??;
     let id = s
         .store
         .create_campaign(&spec, &state_json, &jobs, s.clock.now())
@@ -99,10 +103,13 @@ pub(crate) async fn extend(
     if r.iterations == 0 {
         return Err(ApiError::invalid("iterations: expected at least 1"));
     }
+    let (spec, final_state, last) = s.store.extension_inputs(id).await?;
+    let (state_json, jobs) = scheduler::off_runtime(move || {
+        scheduler::plan_extend(&spec, &final_state, last + 1, r.iterations)
+    })
+    .await??;
     s.store
-        .extend_campaign(id, s.clock.now(), |spec, state, next| {
-            scheduler::plan_extend(spec, state, next, r.iterations)
-        })
+        .extend_campaign(id, last, &state_json, &jobs, s.clock.now())
         .await?;
     Ok(axum::Json(view(&s, load(&s, id).await?).await?))
 }

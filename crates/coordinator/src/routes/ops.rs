@@ -7,11 +7,13 @@ use axum::response::IntoResponse;
 use smectite_api::{ErrorBody, Health};
 use std::sync::Arc;
 
-/// Liveness and database reachability.
+/// Liveness and a write probe: 503 (with `Retry-After`) while the database
+/// cannot take writes (disk full, read-only), 200 again once it can.
 #[utoipa::path(get, path = "/healthz", tag = "ops",
-    responses((status = 200, body = Health), (status = 500, body = ErrorBody)))]
+    responses((status = 200, body = Health), (status = 500, body = ErrorBody),
+        (status = 503, body = ErrorBody, description = "storage unavailable; see Retry-After")))]
 pub(crate) async fn healthz(State(s): State<AppState>) -> Result<axum::Json<Health>, ApiError> {
-    s.store.ping().await?;
+    s.store.probe_write(s.clock.now()).await?;
     Ok(axum::Json(Health {
         status: "ok".into(),
     }))

@@ -1,0 +1,167 @@
+//! The coordinator's disk filling up during a campaign: its database on a
+//! small tmpfs that a ballast file fills, then frees. Needs root (mount).
+
+mod support;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use support::*;
+
+/// A tmpfs of `size` mounted on a new directory; unmounted on drop.
+struct Tmpfs {
+    dir: PathBuf,
+}
+
+impl Tmpfs {
+    fn mount(dir: PathBuf, size: &str) -> Self {
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&dir)
+            .output()
+            .expect("run mount");
+        assert!(
+            out.status.success(),
+            "this test mounts a small tmpfs to fill, and needs root for it: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Self { dir }
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg("-l").arg(&self.dir).status();
+    }
+}
+
+/// Writes `path` until the file system refuses: the disk is then full.
+fn fill(path: &Path) {
+    let mut f = std::fs::File::create(path).expect("ballast file");
+    let chunk = vec![0u8; 64 * 1024];
+    loop {
+        if f.write_all(&chunk).and_then(|_| f.sync_data()).is_err() {
+            break;
+        }
+    }
+    // The last partial chunk may have taken the final pages; try small writes too.
+    while f.write_all(&[0u8; 512]).and_then(|_| f.sync_data()).is_ok() {}
+}
+
+/// GET /healthz: its status and Retry-After header.
+fn health(url: &str) -> Option<(u16, Option<String>)> {
+    let r = reqwest::blocking::Client::new()
+        .get(format!("{url}/healthz"))
+        .timeout(Duration::from_secs(10))
+        .send()
+        .ok()?;
+    let retry_after = r
+        .headers()
+        .get("retry-after")
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
+    Some((r.status().as_u16(), retry_after))
+}
+
+#[test]
+fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_after_space_returns()
+{
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let disk = Tmpfs::mount(dir.join("disk"), "8m");
+    let port = free_port();
+    let db = disk.dir.join("campaigns.sqlite");
+    let mut cmd = smectite();
+    cmd.args(["serve", "--db"])
+        .arg(&db)
+        .args(["--listen", &format!("127.0.0.1:{port}")])
+        .env("SMECTITE_USER_TOKEN", USER_TOKEN)
+        .env("SMECTITE_WORKER_TOKEN", WORKER_TOKEN)
+        .env("RUST_LOG", "warn");
+    // The log lives off the small disk, so it survives the fault.
+    let server = Server {
+        proc: Proc::spawn(cmd, dir.join("serve.log"), None),
+        port,
+        db,
+        dir: dir.to_path_buf(),
+    };
+    let url = server.url();
+    let api = server.api();
+    wait_for("/healthz", Duration::from_secs(30), || {
+        health(&url).filter(|(s, _)| *s == 200)
+    });
+
+    let (samples, iterations) = (8, 2);
+    let spec = line_campaign(dir, samples, iterations, 0.3, 30.0);
+    let id = api.submit(&spec);
+    let workers = start_workers(&server, dir, 2);
+    wait_for("the first results", Duration::from_secs(60), || {
+        (api.campaign(id)["jobs_total"]["done"].as_u64() >= Some(2)).then_some(())
+    });
+
+    fill(&disk.dir.join("ballast"));
+    let (_, retry_after) = wait_for("/healthz to turn 503", Duration::from_secs(30), || {
+        health(&url).filter(|(s, _)| *s == 503)
+    });
+    assert_eq!(
+        retry_after.as_deref(),
+        Some("5"),
+        "a 503 says when to retry"
+    );
+    // While the disk is full no write is acknowledged: the done count stands.
+    let done_while_full = api.campaign(id)["jobs_total"]["done"].as_u64();
+    std::thread::sleep(Duration::from_secs(3));
+    assert_eq!(
+        api.campaign(id)["jobs_total"]["done"].as_u64(),
+        done_while_full,
+        "nothing is acknowledged while nothing can be written"
+    );
+    assert_eq!(
+        health(&url).map(|(s, _)| s),
+        Some(503),
+        "still unhealthy while full"
+    );
+
+    std::fs::remove_file(disk.dir.join("ballast")).unwrap();
+    wait_for(
+        "/healthz to recover by itself",
+        Duration::from_secs(30),
+        || health(&url).filter(|(s, _)| *s == 200),
+    );
+    let finished = wait_finished(&api, id, Duration::from_secs(180));
+    let jobs = (samples * iterations) as u64;
+    let total = &finished["jobs_total"];
+    assert_eq!(total["done"].as_u64(), Some(jobs), "{finished}");
+    assert_eq!(total["failed"].as_u64(), Some(0), "{finished}");
+    let (status, metrics) = api.get_raw("/metrics").unwrap();
+    assert_eq!(status, 200);
+    let accepted: f64 = metrics
+        .lines()
+        .find_map(|l| l.strip_prefix("smectite_results_total "))
+        .expect("smectite_results_total")
+        .trim()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        accepted, jobs as f64,
+        "one accepted result per job, none lost, none twice"
+    );
+    for it in 0..iterations {
+        for s in api.samples(id, it) {
+            assert_eq!(s["state"], "done", "{s}");
+        }
+    }
+    // The workers met the 503s and retried: none gave up.
+    let logs: String = workers.iter().map(|w| w.proc.log_text()).collect();
+    assert!(
+        logs.contains("HTTP 503") && logs.contains("retrying in"),
+        "worker logs:\n{logs}"
+    );
+    assert!(
+        !logs.contains("giving up"),
+        "no result was abandoned:\n{logs}"
+    );
+}
