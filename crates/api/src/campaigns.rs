@@ -1,6 +1,9 @@
 //! Campaign submission and status.
 
 use crate::ModelSpec;
+use crate::limits::{
+    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_TARGET_POINTS, bounded_map, bounded_vec,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -21,6 +24,7 @@ pub enum Scale {
 #[serde(deny_unknown_fields)]
 pub struct ParameterSpec {
     /// The parameter name, as the model knows it.
+    #[schema(min_length = 1, max_length = 64, pattern = "[^ \t\r\n]")]
     pub name: String,
     /// Lower bound (finite, below `hi`).
     pub lo: f64,
@@ -35,9 +39,13 @@ pub struct ParameterSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
-    /// Abscissae (for the oedometer: vertical stress, Pa).
+    /// Abscissae (for the oedometer: vertical stress, Pa), positive and increasing.
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_TARGET_POINTS>")]
+    #[schema(min_items = 1, max_items = 10000)]
     pub x: Vec<f64>,
     /// Observed ordinates, as many as `x`.
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_TARGET_POINTS>")]
+    #[schema(min_items = 1, max_items = 10000)]
     pub y: Vec<f64>,
 }
 
@@ -47,22 +55,27 @@ pub struct TargetSpec {
 pub struct FilterSpec {
     /// Parameter sets per iteration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 2, maximum = 10000)]
     pub samples_per_iteration: Option<usize>,
     /// Iteration limit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1, maximum = 1000)]
     pub max_iterations: Option<usize>,
     /// Target effective sample size, as a fraction of the samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0, maximum = 1)]
     pub ess_target: Option<f64>,
     /// Convergence tolerance of the filter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0)]
     pub tolerance: Option<f64>,
     /// Known relative standard deviation of an observed point (measurement
     /// and simulator noise together, e.g. 0.02 for 2 %). Left out, the filter
     /// infers the noise from its best fit so far, which suits a noise-free
     /// model; a noisy one (a small DEM sample) then collapses onto the run
-    /// that happened to fit best.
+    /// that happened to fit best. Between 1e-6 and 10.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.000001, maximum = 10)]
     pub relative_noise: Option<f64>,
 }
 
@@ -70,14 +83,21 @@ pub struct FilterSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateCampaign {
-    /// A human-readable name (not empty).
+    /// A human-readable name (not blank).
+    #[schema(min_length = 1, max_length = 200, pattern = "[^ \t\r\n]")]
     pub name: String,
     /// What each job runs.
     pub model: ModelSpec,
     /// The free parameters (at least one, distinct names).
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_FREE_PARAMETERS>")]
+    #[schema(min_items = 1, max_items = 32)]
     pub parameters: Vec<ParameterSpec>,
     /// Fixed parameters by name (disjoint from the free ones).
-    #[serde(default)]
+    #[serde(
+        default,
+        deserialize_with = "bounded_map::<_, _, MAX_FIXED_PARAMETERS>"
+    )]
+    #[schema(schema_with = crate::limits::fixed_schema)]
     pub fixed: BTreeMap<String, f64>,
     /// The observed curve.
     pub target: TargetSpec,
@@ -88,13 +108,16 @@ pub struct CreateCampaign {
     pub seed: u64,
     /// Simulation failures allowed per job before it is marked failed.
     #[serde(default = "default_max_attempts")]
+    #[schema(minimum = 1)]
     pub max_attempts: u32,
     /// Expired leases allowed per job before it is marked failed
     /// (infrastructure retries, budgeted apart from `max_attempts`).
     #[serde(default = "default_max_lease_expiries")]
+    #[schema(minimum = 1)]
     pub max_lease_expiries: u32,
     /// Lease length, seconds.
     #[serde(default = "default_lease_seconds")]
+    #[schema(minimum = 1, maximum = 604800)]
     pub lease_seconds: f64,
 }
 
@@ -115,7 +138,8 @@ fn default_lease_seconds() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExtendCampaign {
-    /// Iterations to add (at least 1).
+    /// Iterations to add.
+    #[schema(minimum = 1, maximum = 1000)]
     pub iterations: u32,
 }
 

@@ -5,6 +5,7 @@
 //! stores them. Every error response has the body [`ErrorBody`].
 
 mod campaigns;
+pub mod limits;
 mod model;
 mod reads;
 mod template;

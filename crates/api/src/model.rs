@@ -1,5 +1,8 @@
 //! Model kinds and the curves they produce.
 
+use crate::limits::{
+    MAX_CURVE_POINTS, MAX_CURVE_SERIES, MAX_LIST_ITEMS, bounded_series, bounded_vec,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -17,16 +20,21 @@ pub enum ModelSpec {
     /// of a CSV file (with a header) that the command must write.
     Command {
         /// The executable (a path, or a name looked up in `PATH`).
+        #[schema(min_length = 1, max_length = 4096, pattern = "[^ \t\r\n]")]
         program: String,
-        /// Argument templates.
-        #[serde(default)]
+        /// Argument templates (each at most 4096 characters).
+        #[serde(default, deserialize_with = "bounded_vec::<_, _, MAX_LIST_ITEMS>")]
+        #[schema(max_items = 64)]
         args: Vec<String>,
         /// Wall-clock limit of one run, seconds.
         #[serde(default = "default_timeout_s")]
+        #[schema(minimum = 1, maximum = 604800)]
         timeout_s: u64,
         /// The CSV column read as the curve's x.
+        #[schema(min_length = 1, max_length = 64)]
         x_column: String,
         /// The CSV column read as the curve's y.
+        #[schema(min_length = 1, max_length = 64)]
         y_column: String,
     },
     /// The oedometric DEM protocol of `smectite_dem::protocol` on the
@@ -37,19 +45,31 @@ pub enum ModelSpec {
     /// `smectite_dem::sample::parameters` (`k1`, `rk_c`, `rk_t`, `mu`, `D_s`,
     /// `delta0`, ...) and override the preset's values.
     DemOedometer {
-        /// `febex-water`, `febex-nacl`, `single-porosity`, or a chemical-loading
-        /// preset of thesis ch. 5 such as `DW_NC_Sa_Mo_1600`.
+        /// `febex-water`, `febex-nacl`, `febex-water-nc`, `febex-nacl-nc`,
+        /// `single-porosity`, or a chemical-loading preset of thesis ch. 5
+        /// such as `DW_NC_Sa_Mo_1600`.
+        #[schema(min_length = 1, max_length = 64)]
         preset: String,
-        /// Aggregates in the sample (clusters, or spheres for single porosity).
+        /// Aggregates in the sample (clusters, or spheres for single porosity);
+        /// clusters × particles per cluster at most 200 000.
+        #[schema(minimum = 1, maximum = 200000)]
         clusters: usize,
-        /// Particles per cluster (ignored for single porosity).
+        /// Particles per cluster (at least 2; ignored for single porosity).
+        #[schema(minimum = 1, maximum = 200000)]
         particles_per_cluster: usize,
-        /// Distinct generated clusters the sample copies.
+        /// Distinct generated clusters the sample copies (at least 1).
         #[serde(default = "default_templates")]
+        #[schema(minimum = 1, maximum = 1000)]
         templates: usize,
         /// Factor on every strain per step of the preset (1 = thesis rate).
         #[serde(default = "default_strain_rate_scale")]
+        #[schema(exclusive_minimum = 0, maximum = 1000)]
         strain_rate_scale: f64,
+        /// Wall-clock limit of one run, seconds: a run still going after it
+        /// fails (as a simulation error).
+        #[serde(default = "default_dem_timeout_s")]
+        #[schema(minimum = 1, maximum = 604800)]
+        timeout_s: u64,
         /// How k1 enters the run (thesis §4.3 stiffness scaling).
         #[serde(default)]
         stiffness: StiffnessScaling,
@@ -67,7 +87,11 @@ pub enum ModelSpec {
 pub struct Observable {
     /// Stage names whose records form the curve (a stage name the preset
     /// repeats, such as the two `chemical` stages of a cycle, takes all of them).
-    #[serde(default = "default_stages")]
+    #[serde(
+        default = "default_stages",
+        deserialize_with = "bounded_vec::<_, _, MAX_LIST_ITEMS>"
+    )]
+    #[schema(min_items = 1, max_items = 64)]
     pub stages: Vec<String>,
     /// The abscissa.
     #[serde(default)]
@@ -189,16 +213,29 @@ fn default_timeout_s() -> u64 {
     600
 }
 
+fn default_dem_timeout_s() -> u64 {
+    86_400
+}
+
 /// A simulated curve posted by a worker: `y(x)` plus optional extra columns.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Curve {
     /// Abscissae (for the oedometer: vertical stress, Pa).
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_CURVE_POINTS>")]
+    #[schema(min_items = 1, max_items = 100000)]
     pub x: Vec<f64>,
     /// Ordinates (for the oedometer: void ratio).
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_CURVE_POINTS>")]
+    #[schema(min_items = 1, max_items = 100000)]
     pub y: Vec<f64>,
     /// Extra columns, each as long as `x` (e.g. `e_macro`, `e_micro`).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "bounded_series::<_, MAX_CURVE_SERIES, MAX_CURVE_POINTS>"
+    )]
+    #[schema(schema_with = crate::limits::series_schema)]
     pub series: BTreeMap<String, Vec<f64>>,
 }
 
@@ -207,12 +244,15 @@ pub struct Curve {
 #[serde(deny_unknown_fields)]
 pub struct Diagnostics {
     /// Wall time of the run, seconds.
+    #[schema(minimum = 0)]
     pub wall_time_s: f64,
     /// DEM throughput, when the model is a DEM run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub particle_steps_per_second: Option<f64>,
-    /// Warnings such as a quasi-static criterion that was not met.
-    #[serde(default)]
+    /// Warnings such as a quasi-static criterion that was not met (each at
+    /// most 4096 characters).
+    #[serde(default, deserialize_with = "bounded_vec::<_, _, MAX_LIST_ITEMS>")]
+    #[schema(max_items = 64)]
     pub warnings: Vec<String>,
 }
 

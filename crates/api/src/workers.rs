@@ -1,5 +1,6 @@
 //! The worker endpoints: register, lease, heartbeat, result, failure, release.
 
+use crate::limits::{MAX_LIST_ITEMS, bounded_map};
 use crate::{Curve, Diagnostics, ModelSpec};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -9,14 +10,19 @@ use utoipa::ToSchema;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegisterWorker {
-    /// A human-readable name.
+    /// A human-readable name (not blank).
+    #[schema(min_length = 1, max_length = 200, pattern = "[^ \t\r\n]")]
     pub name: String,
     /// The host the worker runs on.
+    #[schema(max_length = 200)]
     pub host: String,
     /// How many jobs it runs at once.
+    #[schema(minimum = 1, maximum = 1000)]
     pub slots: u32,
-    /// Free-form labels, e.g. `slurm_job_id`, `slurm_array_task_id`.
-    #[serde(default)]
+    /// Free-form labels, e.g. `slurm_job_id`, `slurm_array_task_id` (keys at
+    /// most 64 characters, values at most 4096).
+    #[serde(default, deserialize_with = "bounded_map::<_, _, MAX_LIST_ITEMS>")]
+    #[schema(schema_with = crate::limits::labels_schema)]
     pub labels: BTreeMap<String, String>,
 }
 
@@ -33,7 +39,8 @@ pub struct WorkerRegistered {
 pub struct LeaseRequest {
     /// The registered worker asking.
     pub worker_id: i64,
-    /// At most this many jobs (1 to 1000).
+    /// At most this many jobs.
+    #[schema(minimum = 1, maximum = 1000)]
     pub max_jobs: u32,
 }
 
@@ -131,6 +138,7 @@ pub struct JobFailure {
     /// The attempt it was given.
     pub attempt: i64,
     /// What went wrong (kept as the job's last error).
+    #[schema(max_length = 8192)]
     pub error: String,
 }
 

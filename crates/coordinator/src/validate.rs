@@ -1,24 +1,44 @@
-//! Checks a submitted campaign before anything is stored; every failure is
-//! a 422 naming the field and what was expected.
+//! Checks what a request asks the coordinator to store before anything is:
+//! every failure is a 422 naming the field and what was expected. The
+//! counts of collections are bounded while the body is parsed
+//! (`smectite_api::limits`); lengths and ranges are checked here.
 
 use crate::ApiError;
 use crate::settings::{filter_settings, parameters, target};
-use smectite_api::{
-    CreateCampaign, ModelSpec, RESERVED_PLACEHOLDERS, Scale, TemplatePart, UnbalancedBrace,
-    parse_template,
+use smectite_api::limits::{
+    MAX_DEM_PARTICLES, MAX_ERROR_LEN, MAX_ITERATIONS, MAX_KEY_LEN, MAX_NAME_LEN, MAX_TEXT_LEN,
+    MAX_TIMEOUT_S, check_len, is_blank,
 };
+use smectite_api::{
+    CreateCampaign, Curve, Diagnostics, ModelSpec, RESERVED_PLACEHOLDERS, RegisterWorker, Scale,
+    StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template,
+};
+use smectite_dem::sample::parameters::{ModelParameters, domain};
 use std::collections::BTreeSet;
 
 /// Bounds that keep one submission from exhausting the coordinator.
 const MAX_SAMPLES_PER_ITERATION: usize = 10_000;
-const MAX_ITERATIONS: usize = 1_000;
-const MAX_LEASE_SECONDS: f64 = 7.0 * 86_400.0;
+const MAX_LEASE_SECONDS: f64 = MAX_TIMEOUT_S as f64;
+/// The relative noise a campaign may state: its square must stay a normal float.
+const RELATIVE_NOISE: std::ops::RangeInclusive<f64> = 1e-6..=10.0;
+/// The most templates a DEM sample may generate.
+const MAX_TEMPLATES: usize = 1_000;
+/// The largest strain-rate factor (the thesis rate is 1).
+const MAX_STRAIN_RATE_SCALE: f64 = 1_000.0;
+/// The most jobs a worker may say it runs at once.
+const MAX_SLOTS: u32 = 1_000;
+
+/// A 422 for a string outside `min..=max` characters.
+fn length(field: &str, value: &str, min: usize, max: usize) -> Result<(), ApiError> {
+    check_len(field, value, min, max).map_err(ApiError::invalid)
+}
 
 /// Validates `spec` (the filter re-checks its own domain at start).
 pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
     let bad = |m: String| Err(ApiError::invalid(m));
-    if spec.name.trim().is_empty() {
-        return bad("name: expected a non-empty string".into());
+    length("name", &spec.name, 1, MAX_NAME_LEN)?;
+    if is_blank(&spec.name) {
+        return bad("name: expected a non-blank string".into());
     }
     if spec.parameters.is_empty() {
         return bad("parameters: expected at least one free parameter".into());
@@ -26,8 +46,9 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
     let mut free = BTreeSet::new();
     for (i, p) in spec.parameters.iter().enumerate() {
         let field = format!("parameters[{i}] ({:?})", p.name);
-        if p.name.trim().is_empty() {
-            return bad(format!("parameters[{i}].name: expected a non-empty name"));
+        length(&format!("parameters[{i}].name"), &p.name, 1, MAX_KEY_LEN)?;
+        if is_blank(&p.name) {
+            return bad(format!("parameters[{i}].name: expected a non-blank name"));
         }
         if !free.insert(p.name.as_str()) {
             return bad(format!(
@@ -51,6 +72,7 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
         }
     }
     for (name, v) in &spec.fixed {
+        length(&format!("fixed.{name}: the name"), name, 1, MAX_KEY_LEN)?;
         if free.contains(name.as_str()) {
             return bad(format!(
                 "fixed.{name}: also a free parameter; expected each name in one place"
@@ -65,7 +87,7 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
         .copied()
         .chain(spec.fixed.keys().map(String::as_str))
         .collect();
-    model(&spec.model, &known)?;
+    model(spec, &known)?;
     let t = &spec.target;
     if t.x.is_empty() {
         return bad("target.x: expected at least one point".into());
@@ -81,16 +103,18 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
         .validate()
         .map_err(|e| ApiError::invalid(format!("target: {e}")))?;
     if let Some(noise) = spec.filter.relative_noise
-        && !(noise > 0.0 && noise.is_finite())
+        && !RELATIVE_NOISE.contains(&noise)
     {
         return bad(format!(
-            "filter.relative_noise: {noise}; expected a positive finite relative standard deviation (e.g. 0.02)"
+            "filter.relative_noise: {noise}; expected a relative standard deviation from {} to {} (e.g. 0.02)",
+            RELATIVE_NOISE.start(),
+            RELATIVE_NOISE.end()
         ));
     }
     let s = filter_settings(spec);
-    if !(1..=MAX_SAMPLES_PER_ITERATION).contains(&s.samples_per_iteration) {
+    if !(2..=MAX_SAMPLES_PER_ITERATION).contains(&s.samples_per_iteration) {
         return bad(format!(
-            "filter.samples_per_iteration: expected 1 to {MAX_SAMPLES_PER_ITERATION}"
+            "filter.samples_per_iteration: expected 2 to {MAX_SAMPLES_PER_ITERATION}"
         ));
     }
     if !(1..=MAX_ITERATIONS).contains(&s.max_iterations) {
@@ -118,9 +142,86 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
     Ok(())
 }
 
+/// The number of iterations one `extend` asks for.
+pub(crate) fn extend_iterations(iterations: u32) -> Result<(), ApiError> {
+    if !(1..=MAX_ITERATIONS).contains(&(iterations as usize)) {
+        return Err(ApiError::invalid(format!(
+            "iterations: expected 1 to {MAX_ITERATIONS}, got {iterations}"
+        )));
+    }
+    Ok(())
+}
+
+/// A worker's registration: names, labels and slots within bounds.
+pub(crate) fn worker(w: &RegisterWorker) -> Result<(), ApiError> {
+    length("name", &w.name, 1, MAX_NAME_LEN)?;
+    if is_blank(&w.name) {
+        return Err(ApiError::invalid("name: expected a non-blank worker name"));
+    }
+    length("host", &w.host, 0, MAX_NAME_LEN)?;
+    if !(1..=MAX_SLOTS).contains(&w.slots) {
+        return Err(ApiError::invalid(format!(
+            "slots: expected 1 to {MAX_SLOTS}, got {}",
+            w.slots
+        )));
+    }
+    for (k, v) in &w.labels {
+        length(&format!("labels.{k}: the key"), k, 1, MAX_KEY_LEN)?;
+        length(&format!("labels.{k}"), v, 0, MAX_TEXT_LEN)?;
+    }
+    Ok(())
+}
+
+/// A posted curve must be non-empty, rectangular and finite to be scored;
+/// its series names and the warnings beside it are bounded.
+pub(crate) fn result(c: &Curve, d: &Diagnostics) -> Result<(), ApiError> {
+    if c.x.is_empty() {
+        return Err(ApiError::invalid("curve.x: expected at least one point"));
+    }
+    if c.x.len() != c.y.len() {
+        return Err(ApiError::invalid(format!(
+            "curve: x has {} points and y {}; expected equal lengths",
+            c.x.len(),
+            c.y.len()
+        )));
+    }
+    for (name, s) in &c.series {
+        length(
+            &format!("curve.series.{name}: the name"),
+            name,
+            1,
+            MAX_KEY_LEN,
+        )?;
+        if s.len() != c.x.len() {
+            return Err(ApiError::invalid(format!(
+                "curve.series.{name}: {} values for {} points; expected one per point",
+                s.len(),
+                c.x.len()
+            )));
+        }
+    }
+    if c.x.iter().chain(&c.y).any(|v| !v.is_finite()) {
+        return Err(ApiError::invalid("curve: x and y must be finite numbers"));
+    }
+    if !(d.wall_time_s >= 0.0) {
+        return Err(ApiError::invalid(
+            "diagnostics.wall_time_s: expected a number >= 0",
+        ));
+    }
+    for (i, w) in d.warnings.iter().enumerate() {
+        length(&format!("diagnostics.warnings[{i}]"), w, 0, MAX_TEXT_LEN)?;
+    }
+    Ok(())
+}
+
+/// A worker's error text, kept as the job's last error.
+pub(crate) fn failure_text(error: &str) -> Result<(), ApiError> {
+    length("error", error, 0, MAX_ERROR_LEN)
+}
+
 /// Checks the model against the parameter names it will receive.
-fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
-    match model {
+fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> {
+    match &spec.model {
         ModelSpec::Synthetic {} => {
             let names = smectite_calib::synthetic::NAMES;
             if let Some(u) = known.iter().find(|n| !names.contains(n)) {
@@ -141,27 +242,22 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
             x_column,
             y_column,
         } => {
-            if program.trim().is_empty() {
+            length("model.program", program, 1, MAX_TEXT_LEN)?;
+            if is_blank(program) {
                 return Err(ApiError::invalid(
-                    "model.program: expected a non-empty executable",
+                    "model.program: expected a non-blank executable",
                 ));
             }
-            if *timeout_s == 0 {
-                return Err(ApiError::invalid(
-                    "model.timeout_s: expected at least 1 second",
-                ));
-            }
-            if x_column.is_empty() || y_column.is_empty() {
-                return Err(ApiError::invalid(
-                    "model.x_column, model.y_column: expected column names",
-                ));
-            }
+            timeout("model.timeout_s", *timeout_s)?;
+            length("model.x_column", x_column, 1, MAX_KEY_LEN)?;
+            length("model.y_column", y_column, 1, MAX_KEY_LEN)?;
             if let Some(clash) = RESERVED_PLACEHOLDERS.iter().find(|r| known.contains(*r)) {
                 return Err(ApiError::invalid(format!(
                     "parameters: {clash:?} clashes with a reserved placeholder {RESERVED_PLACEHOLDERS:?}; rename it"
                 )));
             }
             for (i, arg) in args.iter().enumerate() {
+                length(&format!("model.args[{i}]"), arg, 0, MAX_TEXT_LEN)?;
                 let parts = parse_template(arg).map_err(|UnbalancedBrace| {
                     ApiError::invalid(format!(
                         "model.args[{i}] ({arg:?}): unbalanced brace; write {{{{ or }}}} for a literal brace"
@@ -185,10 +281,14 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
         ModelSpec::DemOedometer {
             preset,
             clusters,
+            particles_per_cluster,
+            templates,
             strain_rate_scale,
+            stiffness,
             observable,
-            ..
+            timeout_s,
         } => {
+            length("model.preset", preset, 1, MAX_KEY_LEN)?;
             // The mechanical names, or the chemical-loading grammar's.
             let mut p = smectite_dem::protocol::presets::lookup(preset)
                 .map_err(|e| ApiError::invalid(format!("model.preset: {e}")))?;
@@ -198,17 +298,151 @@ fn model(model: &ModelSpec, known: &BTreeSet<&str>) -> Result<(), ApiError> {
                     .set(name, 1.0)
                     .map_err(|e| ApiError::invalid(format!("parameters: {e}")))?;
             }
-            if *clusters == 0 {
-                return Err(ApiError::invalid("model.clusters: expected at least 1"));
+            domains(spec)?;
+            let dual = matches!(p.model, ModelParameters::DualPorosity(_));
+            sample(*clusters, *particles_per_cluster, *templates, dual)?;
+            if !(*strain_rate_scale > 0.0 && *strain_rate_scale <= MAX_STRAIN_RATE_SCALE) {
+                return Err(ApiError::invalid(format!(
+                    "model.strain_rate_scale: {strain_rate_scale}; expected a positive factor up to {MAX_STRAIN_RATE_SCALE}"
+                )));
             }
-            if !(strain_rate_scale.is_finite() && *strain_rate_scale > 0.0) {
-                return Err(ApiError::invalid(
-                    "model.strain_rate_scale: expected a positive number",
-                ));
-            }
+            timeout("model.timeout_s", *timeout_s)?;
+            stiffness_mode(stiffness, spec)?;
             let stages: Vec<&str> = p.protocol.stages.iter().map(|s| s.name.as_str()).collect();
+            for (i, stage) in observable.stages.iter().enumerate() {
+                length(
+                    &format!("model.observable.stages[{i}]"),
+                    stage,
+                    1,
+                    MAX_KEY_LEN,
+                )?;
+            }
             observable.validate(&stages).map_err(ApiError::invalid)?;
         }
     }
     Ok(())
+}
+
+/// A wall-clock limit from 1 s to a week.
+fn timeout(field: &str, seconds: u64) -> Result<(), ApiError> {
+    if !(1..=MAX_TIMEOUT_S).contains(&seconds) {
+        return Err(ApiError::invalid(format!(
+            "{field}: {seconds}; expected 1 to {MAX_TIMEOUT_S} seconds"
+        )));
+    }
+    Ok(())
+}
+
+/// The sample a worker will build: bounded in size, and for clusters of
+/// glued spheres at least two spheres per cluster and one template.
+fn sample(
+    clusters: usize,
+    per_cluster: usize,
+    templates: usize,
+    dual: bool,
+) -> Result<(), ApiError> {
+    let bad = |m: String| Err(ApiError::invalid(m));
+    if clusters == 0 {
+        return bad("model.clusters: expected at least 1".into());
+    }
+    if dual && per_cluster < 2 {
+        return bad(format!(
+            "model.particles_per_cluster: {per_cluster}; a cluster of glued spheres needs at least 2"
+        ));
+    }
+    if dual && !(1..=MAX_TEMPLATES).contains(&templates) {
+        return bad(format!(
+            "model.templates: {templates}; expected 1 to {MAX_TEMPLATES}"
+        ));
+    }
+    let particles = if dual {
+        clusters.saturating_mul(per_cluster)
+    } else {
+        clusters
+    };
+    if particles > MAX_DEM_PARTICLES {
+        return bad(format!(
+            "model.clusters × model.particles_per_cluster: {particles} particles; expected at most {MAX_DEM_PARTICLES}"
+        ));
+    }
+    Ok(())
+}
+
+/// Each free parameter's bounds and each fixed value inside the name's
+/// physical domain (`smectite_dem::sample::parameters::domain`).
+fn domains(spec: &CreateCampaign) -> Result<(), ApiError> {
+    for (i, p) in spec.parameters.iter().enumerate() {
+        if let Some(d) = domain(&p.name)
+            && !(d.contains(p.lo) && d.contains(p.hi))
+        {
+            return Err(ApiError::invalid(format!(
+                "parameters[{i}] ({:?}): bounds [{}, {}] leave its physical domain; expected both {d}",
+                p.name, p.lo, p.hi
+            )));
+        }
+    }
+    for (name, v) in &spec.fixed {
+        if let Some(d) = domain(name)
+            && !d.contains(*v)
+        {
+            return Err(ApiError::invalid(format!(
+                "fixed.{name}: {v} is outside its physical domain; expected {d}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The stiffness mode against where k1 comes from: anchored chooses k1
+/// itself (a submitted one would be overwritten), rescaled needs one.
+fn stiffness_mode(mode: &StiffnessScaling, spec: &CreateCampaign) -> Result<(), ApiError> {
+    let positive = |field: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(ApiError::invalid(format!(
+                "{field}: {v}; expected a positive stiffness [N/m]"
+            )))
+        }
+    };
+    let free_k1 = spec.parameters.iter().any(|p| p.name == "k1");
+    let fixed_k1 = spec.fixed.contains_key("k1");
+    match *mode {
+        StiffnessScaling::Simulated => Ok(()),
+        StiffnessScaling::Rescaled { reference_k1 } => {
+            positive("model.stiffness.reference_k1", reference_k1)?;
+            if !(free_k1 || fixed_k1) {
+                return Err(ApiError::invalid(
+                    "model.stiffness: the rescaled mode scales the stresses by k1/reference_k1; \
+                     expected k1 as a free or fixed parameter",
+                ));
+            }
+            Ok(())
+        }
+        StiffnessScaling::Anchored {
+            reference_k1,
+            void_ratio,
+            stress_pa,
+        } => {
+            positive("model.stiffness.reference_k1", reference_k1)?;
+            if !(void_ratio > 0.0 && void_ratio.is_finite()) {
+                return Err(ApiError::invalid(format!(
+                    "model.stiffness.void_ratio: {void_ratio}; expected a positive void ratio"
+                )));
+            }
+            if !(stress_pa > 0.0 && stress_pa.is_finite()) {
+                return Err(ApiError::invalid(format!(
+                    "model.stiffness.stress_pa: {stress_pa}; expected a positive stress [Pa]"
+                )));
+            }
+            if free_k1 || fixed_k1 {
+                let place = if free_k1 { "parameters" } else { "fixed" };
+                return Err(ApiError::invalid(format!(
+                    "{place}: k1 is chosen by the anchored stiffness mode (model.stiffness) and \
+                     would be ignored; remove it, or use mode = \"rescaled\" to search k1"
+                )));
+            }
+            Ok(())
+        }
+    }
 }

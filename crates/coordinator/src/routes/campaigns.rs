@@ -96,9 +96,7 @@ pub(crate) async fn extend(
     Path(id): Path<i64>,
     Json(r): Json<ExtendCampaign>,
 ) -> Result<axum::Json<CampaignView>, ApiError> {
-    if r.iterations == 0 {
-        return Err(ApiError::invalid("iterations: expected at least 1"));
-    }
+    validate::extend_iterations(r.iterations)?;
     s.store
         .extend_campaign(id, s.clock.now(), |spec, state, next| {
             scheduler::plan_extend(spec, state, next, r.iterations)

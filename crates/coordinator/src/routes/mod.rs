@@ -48,11 +48,12 @@ pub(crate) fn split(state: AppState) -> (Router, OpenApi) {
         .routes(routes!(ops::healthz))
         .routes(routes!(ops::metrics))
         .routes(routes!(ops::openapi_json));
-    let (router, api) = OpenApiRouter::with_openapi(openapi::base())
+    let (router, mut api) = OpenApiRouter::with_openapi(openapi::base())
         .merge(user)
         .merge(worker)
         .merge(public)
         .split_for_parts();
+    openapi::complete(&mut api);
     (router.with_state(state), api)
 }
 

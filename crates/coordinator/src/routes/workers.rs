@@ -1,7 +1,7 @@
 //! Worker-scope endpoints: register, lease, heartbeat, result, failure, release.
 
 use crate::extract::{Json, Path};
-use crate::{ApiError, AppState};
+use crate::{ApiError, AppState, validate};
 use axum::extract::State;
 use axum::http::StatusCode;
 use smectite_api::*;
@@ -21,12 +21,7 @@ pub(crate) async fn register(
     State(s): State<AppState>,
     Json(w): Json<RegisterWorker>,
 ) -> Result<(StatusCode, axum::Json<WorkerRegistered>), ApiError> {
-    if w.name.trim().is_empty() {
-        return Err(ApiError::invalid("name: expected a non-empty worker name"));
-    }
-    if w.slots == 0 {
-        return Err(ApiError::invalid("slots: expected at least 1"));
-    }
+    validate::worker(&w)?;
     let worker_id = s.store.register_worker(&w, s.clock.now()).await?;
     Ok((
         StatusCode::CREATED,
@@ -120,7 +115,7 @@ pub(crate) async fn result(
     Path(job_id): Path<i64>,
     Json(r): Json<JobResult>,
 ) -> Result<axum::Json<ResultResponse>, ApiError> {
-    validate_curve(&r.curve)?;
+    validate::result(&r.curve, &r.diagnostics)?;
     let status = s
         .store
         .post_result(
@@ -147,6 +142,7 @@ pub(crate) async fn failure(
     Path(job_id): Path<i64>,
     Json(r): Json<JobFailure>,
 ) -> Result<axum::Json<FailureResponse>, ApiError> {
+    validate::failure_text(&r.error)?;
     let status = s
         .store
         .post_failure(job_id, r.worker_id, r.attempt, &r.error, s.clock.now())
@@ -171,29 +167,4 @@ pub(crate) async fn release(
 ) -> Result<axum::Json<ReleaseResponse>, ApiError> {
     let status = s.store.release(job_id, r.worker_id, r.attempt).await?;
     Ok(axum::Json(ReleaseResponse { status }))
-}
-
-/// A curve must be non-empty, rectangular and finite to be scored.
-fn validate_curve(c: &Curve) -> Result<(), ApiError> {
-    if c.x.is_empty() {
-        return Err(ApiError::invalid("curve.x: expected at least one point"));
-    }
-    if c.x.len() != c.y.len() {
-        return Err(ApiError::invalid(format!(
-            "curve: x has {} points and y {}; expected equal lengths",
-            c.x.len(),
-            c.y.len()
-        )));
-    }
-    if let Some((name, s)) = c.series.iter().find(|(_, s)| s.len() != c.x.len()) {
-        return Err(ApiError::invalid(format!(
-            "curve.series.{name}: {} values for {} points; expected one per point",
-            s.len(),
-            c.x.len()
-        )));
-    }
-    if c.x.iter().chain(&c.y).any(|v| !v.is_finite()) {
-        return Err(ApiError::invalid("curve: x and y must be finite numbers"));
-    }
-    Ok(())
 }

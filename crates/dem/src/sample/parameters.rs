@@ -79,6 +79,119 @@ pub enum OverrideError {
     /// The name is not one of the model's.
     #[error(transparent)]
     Unknown(#[from] UnknownParameter),
+    /// The value is outside the parameter's physical domain.
+    #[error(transparent)]
+    OutOfDomain(#[from] OutOfDomain),
+}
+
+/// The physical domain of a calibration parameter: an interval whose ends
+/// may be open or closed (an open end at infinity means no bound).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Domain {
+    /// Lower end.
+    pub lo: f64,
+    /// Whether `lo` itself belongs to the domain.
+    pub lo_closed: bool,
+    /// Upper end (`f64::INFINITY` for none).
+    pub hi: f64,
+    /// Whether `hi` itself belongs to the domain.
+    pub hi_closed: bool,
+}
+
+impl Domain {
+    const fn positive() -> Self {
+        Self::from(0.0, false)
+    }
+
+    const fn from(lo: f64, lo_closed: bool) -> Self {
+        Self {
+            lo,
+            lo_closed,
+            hi: f64::INFINITY,
+            hi_closed: false,
+        }
+    }
+
+    const fn unit(lo_closed: bool) -> Self {
+        Self {
+            lo: 0.0,
+            lo_closed,
+            hi: 1.0,
+            hi_closed: true,
+        }
+    }
+
+    /// Whether `value` lies in the domain (never for NaN).
+    pub fn contains(&self, value: f64) -> bool {
+        let above = if self.lo_closed {
+            value >= self.lo
+        } else {
+            value > self.lo
+        };
+        let below = if self.hi_closed {
+            value <= self.hi
+        } else {
+            value < self.hi
+        };
+        above && below
+    }
+}
+
+impl std::fmt::Display for Domain {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (self.lo_closed, self.hi.is_finite()) {
+            (false, false) => write!(f, "> {}", self.lo),
+            (true, false) => write!(f, ">= {}", self.lo),
+            (lo_closed, true) => write!(
+                f,
+                "in {}{}, {}{}",
+                if lo_closed { '[' } else { '(' },
+                self.lo,
+                self.hi,
+                if self.hi_closed { ']' } else { ')' }
+            ),
+        }
+    }
+}
+
+/// A parameter value outside its physical [`Domain`].
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("parameter `{name}` = {value} is outside its physical domain: expected {domain}")]
+pub struct OutOfDomain {
+    /// The calibration name.
+    pub name: String,
+    /// The value given.
+    pub value: f64,
+    /// Where it must lie.
+    pub domain: Domain,
+}
+
+/// The physical domain of each calibration name (`None` for a name no model
+/// knows): stiffnesses, radii and densities are positive; μ ≥ 0 (0 turns
+/// sliding friction off); kt/k1 > 0 (a frictional contact needs a tangential
+/// spring); kc/k2 ≥ 0 (0 is no adhesion); D_s = r_max/r_min ≥ 1; δ0, a
+/// fraction of 2 R_eff, in [0, 1] (the hysteretic law's range); restitution in (0, 1].
+pub fn domain(name: &str) -> Option<Domain> {
+    Some(match name {
+        "k1" | "rk_t" | "r" | "density" => Domain::positive(),
+        "mu" | "rk_c" => Domain::from(0.0, true),
+        "D_s" => Domain::from(1.0, true),
+        "delta0" => Domain::unit(true),
+        "restitution" => Domain::unit(false),
+        _ => return None,
+    })
+}
+
+/// Checks `value` against the domain of `name`; a name without a domain passes.
+pub fn check_domain(name: &str, value: f64) -> Result<(), OutOfDomain> {
+    match domain(name) {
+        Some(domain) if !domain.contains(value) => Err(OutOfDomain {
+            name: name.into(),
+            value,
+            domain,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// The parameters both models share, by calibration name, each with its field
@@ -124,7 +237,8 @@ impl ModelParameters {
         Ok(())
     }
 
-    /// Applies one `NAME=VALUE` override (the command lines' `--set`), e.g. `rk_c=1`.
+    /// Applies one `NAME=VALUE` override (the command lines' `--set`), e.g.
+    /// `rk_c=1`; a value outside the name's [`domain`] is refused.
     pub fn apply_override(&mut self, item: &str) -> Result<(), OverrideError> {
         let (name, value) = item
             .split_once('=')
@@ -132,6 +246,7 @@ impl ModelParameters {
         let value = value
             .parse()
             .map_err(|_| OverrideError::NotANumber(item.into()))?;
+        check_domain(name, value)?;
         Ok(self.set(name, value)?)
     }
 
@@ -340,6 +455,54 @@ mod tests {
             m.apply_override("kappa=1"),
             Err(OverrideError::Unknown(_))
         ));
+    }
+
+    #[test]
+    fn every_calibration_name_has_a_domain_holding_the_thesis_values() {
+        // Every name either model accepts has a domain, and the thesis's own
+        // values (table 4.5, §4.2) lie inside it.
+        let mut dual = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
+        let mut single = ModelParameters::SinglePorosity(SinglePorosityParameters::thesis());
+        for m in [&mut dual, &mut single] {
+            for (name, value) in m.slots().1 {
+                let d = domain(name).unwrap_or_else(|| panic!("{name} has no domain"));
+                assert!(d.contains(*value), "{name} = {value} outside {d}");
+            }
+        }
+        assert_eq!(domain("kappa"), None);
+    }
+
+    #[test]
+    fn domains_refuse_unphysical_values_at_their_ends() {
+        // Open ends refuse the end itself, closed ends take it; NaN is never inside.
+        for (name, inside, outside) in [
+            ("k1", 1e-9, 0.0),
+            ("r", 1e-9, -1e-6),
+            ("mu", 0.0, -1e-12),
+            ("rk_c", 0.0, -0.1),
+            ("rk_t", 1e-6, 0.0),
+            ("D_s", 1.0, 0.999),
+            ("delta0", 1.0, 1.0 + 1e-12),
+            ("restitution", 1.0, 0.0),
+        ] {
+            assert_eq!(check_domain(name, inside), Ok(()), "{name} = {inside}");
+            let err = check_domain(name, outside).unwrap_err();
+            assert_eq!((err.name.as_str(), err.value), (name, outside));
+            assert!(check_domain(name, f64::NAN).is_err(), "{name} = NaN");
+        }
+        assert_eq!(domain("k1").unwrap().to_string(), "> 0");
+        assert_eq!(domain("delta0").unwrap().to_string(), "in [0, 1]");
+        assert_eq!(domain("restitution").unwrap().to_string(), "in (0, 1]");
+    }
+
+    #[test]
+    fn an_override_outside_the_domain_is_refused_naming_the_parameter() {
+        let mut m = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
+        let before = m;
+        let err = m.apply_override("mu=-0.3").unwrap_err();
+        assert!(matches!(&err, OverrideError::OutOfDomain(e) if e.name == "mu"));
+        assert!(err.to_string().contains("`mu` = -0.3"), "{err}");
+        assert_eq!(m, before, "a refused override changes nothing");
     }
 
     #[test]

@@ -36,6 +36,8 @@ pub struct DemOedometerModel {
     pub stiffness: StiffnessScaling,
     /// Which path of the run is the curve.
     pub observable: Observable,
+    /// Wall-clock limit of one run.
+    pub timeout: std::time::Duration,
 }
 
 impl DemOedometerModel {
@@ -127,14 +129,21 @@ impl Model for DemOedometerModel {
             output_dir: None,
         };
         let cancel = ctx.cancel.clone();
-        let out = run(&job, &options, &mut |_| {
-            if cancel.is_cancelled() {
+        let started = std::time::Instant::now();
+        let mut timed_out = false;
+        let ran = run(&job, &options, &mut |_| {
+            timed_out = started.elapsed() > self.timeout;
+            if cancel.is_cancelled() || timed_out {
                 Flow::Cancel
             } else {
                 Flow::Continue
             }
-        })
-        .map_err(|e| match e {
+        });
+        let out = ran.map_err(|e| match e {
+            ProtocolError::Cancelled(_) if timed_out => ModelError::Failed(format!(
+                "dem_oedometer: still running after model.timeout_s = {} s",
+                self.timeout.as_secs()
+            )),
             ProtocolError::Cancelled(_) => ModelError::Cancelled,
             e => ModelError::Failed(format!("dem_oedometer: {e}")),
         })?;
@@ -274,6 +283,7 @@ mod tests {
             },
             strain_rate_scale: 10.0,
             stiffness: StiffnessScaling::Simulated,
+            timeout: std::time::Duration::from_secs(3600),
             observable: Observable {
                 stages: vec!["chemical".into()],
                 x: ObservableX::TimeS,
@@ -310,6 +320,7 @@ mod tests {
                 reference_k1: 100.0,
             },
             observable: Observable::default(),
+            timeout: std::time::Duration::from_secs(3600),
         };
         let input = |params: &[(&str, f64)]| RunInput {
             parameters: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
@@ -334,6 +345,7 @@ mod tests {
             strain_rate_scale: 1.0,
             stiffness: StiffnessScaling::Simulated,
             observable: Observable::default(),
+            timeout: std::time::Duration::from_secs(3600),
         };
         let input = RunInput {
             parameters: BTreeMap::from([("zeta".to_string(), 1.0)]),

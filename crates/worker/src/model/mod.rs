@@ -89,6 +89,7 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             strain_rate_scale,
             stiffness,
             observable,
+            timeout_s,
         } => Box::new(DemOedometerModel {
             preset: preset.clone(),
             sample: smectite_dem::sample::SampleSpec {
@@ -100,6 +101,7 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             strain_rate_scale: *strain_rate_scale,
             stiffness: *stiffness,
             observable: observable.clone(),
+            timeout: std::time::Duration::from_secs(*timeout_s),
         }),
     }
 }

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The OpenAPI document against the live coordinator: schemathesis (PyPI) with
+# all its checks, the user token on the user-scope routes, the worker token on
+# the worker-scope routes and no token on the public ones. Exits non-zero on
+# any failure. Bounded: at most ST_EXAMPLES cases per operation and
+# ST_MAX_TIME seconds per scope (three scopes; about 2 minutes on 2 cores).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+BIN="${SMECTITE_BIN:-${CARGO_TARGET_DIR:-target}/release/smectite}"
+EXAMPLES="${ST_EXAMPLES:-30}"
+MAX_TIME="${ST_MAX_TIME:-50}"
+PORT="${ST_PORT:-18089}"
+[ -x "$BIN" ] || { echo "$BIN not found: build it with cargo build --release -p smectite"; exit 1; }
+command -v schemathesis >/dev/null || python3 -m pip install --quiet schemathesis
+command -v schemathesis >/dev/null || { echo "schemathesis did not install"; exit 1; }
+
+tmp="$(mktemp -d)"
+server=""
+cleanup() {
+    [ -n "$server" ] && kill "$server" 2>/dev/null && wait "$server" 2>/dev/null
+    rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+user="st-user-$RANDOM$RANDOM"
+worker="st-worker-$RANDOM$RANDOM"
+SMECTITE_USER_TOKEN="$user" SMECTITE_WORKER_TOKEN="$worker" \
+    "$BIN" serve --db "$tmp/st.db" --listen "127.0.0.1:$PORT" >"$tmp/serve.log" 2>&1 &
+server=$!
+base="http://127.0.0.1:$PORT"
+for _ in $(seq 100); do
+    curl -fsS "$base/healthz" >/dev/null 2>&1 && break
+    sleep 0.1
+done
+curl -fsS "$base/healthz" >/dev/null || { cat "$tmp/serve.log"; exit 1; }
+
+status=0
+scope() { # scope TAG [TOKEN]
+    local tag="$1" token="${2:-}" auth=()
+    [ -n "$token" ] && auth=(--header "Authorization: Bearer $token")
+    echo "== schemathesis: tag $tag"
+    schemathesis run "$base/api/openapi.json" --url "$base" --checks all \
+        --include-tag "$tag" "${auth[@]}" --max-examples "$EXAMPLES" \
+        --max-time "$MAX_TIME" --seed 1 --workers 2 --no-color \
+        --report-dir "$tmp/report-$tag" || status=1
+}
+scope campaigns "$user"
+scope reads "$user"
+scope workers "$worker"
+scope ops
+if [ "$status" -ne 0 ]; then
+    echo "schemathesis reported failures; the server log:"
+    tail -n 50 "$tmp/serve.log"
+fi
+exit "$status"
