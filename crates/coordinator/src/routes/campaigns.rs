@@ -100,9 +100,7 @@ pub(crate) async fn extend(
     Path(id): Path<i64>,
     Json(r): Json<ExtendCampaign>,
 ) -> Result<axum::Json<CampaignView>, ApiError> {
-    if r.iterations == 0 {
-        return Err(ApiError::invalid("iterations: expected at least 1"));
-    }
+    validate::extend_iterations(r.iterations)?;
     let (spec, final_state, last) = s.store.extension_inputs(id).await?;
     let (state_json, jobs) = scheduler::off_runtime(move || {
         scheduler::plan_extend(&spec, &final_state, last + 1, r.iterations)
