@@ -42,6 +42,12 @@ pub struct SampleRecord {
     pub lease_expiries: i64,
     /// The last simulation error.
     pub last_error: Option<String>,
+    /// The worker whose result was accepted (or that holds the lease).
+    #[serde(default)]
+    pub worker_id: Option<i64>,
+    /// That worker's name, as it registered.
+    #[serde(default)]
+    pub worker_name: Option<String>,
 }
 
 /// A sample as the API shows it: the stored record and its posterior weight.

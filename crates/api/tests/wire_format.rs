@@ -73,6 +73,8 @@ fn a_sample_is_one_flat_object_with_its_weight() {
             failures: 0,
             lease_expiries: 0,
             last_error: None,
+            worker_id: Some(2),
+            worker_name: Some("w0".into()),
         },
         weight: Some(0.25),
     };
@@ -94,6 +96,8 @@ fn a_sample_is_one_flat_object_with_its_weight() {
         "seed",
         "state",
         "weight",
+        "worker_id",
+        "worker_name",
     ];
     assert_eq!(keys, expected, "no nested record object");
     assert_eq!(

@@ -7,6 +7,7 @@ mod calibrate;
 mod campaign;
 mod chemistry;
 mod compare;
+mod logging;
 mod report;
 mod serve;
 mod simulate;
@@ -41,8 +42,25 @@ enum Command {
     Worker(worker::WorkerArgs),
 }
 
+/// Restores the default SIGPIPE action, so that a command whose output is
+/// piped into `head` ends quietly when the reader stops (Rust ignores
+/// SIGPIPE, and printing then panics). Only for the commands that print
+/// tables: the daemons keep ignoring it.
+fn quiet_on_closed_pipe() {
+    // SAFETY: signal(2) with SIG_DFL installs no handler; no Rust code runs in it.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Command::Campaign(_) | Command::Compare(_) | Command::Report(_)
+    ) {
+        quiet_on_closed_pipe();
+    }
     match cli.command {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Campaign(args) => campaign::run(args),

@@ -60,12 +60,7 @@ impl ServeArgs {
 
 /// Runs the coordinator until SIGINT or SIGTERM.
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .init();
+    crate::logging::init();
     let config = args.config()?;
     if config.insecure_dev {
         tracing::warn!("--insecure-dev: every request is accepted without a token");

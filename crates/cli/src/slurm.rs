@@ -40,7 +40,7 @@ struct SubmitArgs {
     #[arg(long)]
     campaign: i64,
     /// The coordinator URL, as the compute nodes reach it.
-    #[arg(long, env = "SMECTITE_COORDINATOR")]
+    #[arg(long, env = "SMECTITE_COORDINATOR", hide_env_values = true)]
     coordinator: String,
     /// File holding the user-scope token, used when SMECTITE_USER_TOKEN is
     /// not set [default: $SMECTITE_CONFIG_DIR/user-token, else

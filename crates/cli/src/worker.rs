@@ -21,7 +21,7 @@ pub enum OnSigterm {
 #[derive(Debug, Args)]
 pub struct WorkerArgs {
     /// Coordinator base URL, e.g. http://login2:8080.
-    #[arg(long, env = "SMECTITE_COORDINATOR")]
+    #[arg(long, env = "SMECTITE_COORDINATOR", hide_env_values = true)]
     coordinator: String,
     /// Worker-scope token (prefer the environment variable: argv is visible in ps).
     #[arg(long, env = "SMECTITE_WORKER_TOKEN", hide_env_values = true)]
@@ -117,12 +117,7 @@ async fn termination() {
 
 /// Run the worker daemon.
 pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .init();
+    crate::logging::init();
     let config = args.config();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

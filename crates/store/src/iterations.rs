@@ -261,8 +261,13 @@ impl Store {
         iteration: i64,
     ) -> Result<Vec<SampleRecord>, StoreError> {
         let rows = sqlx::query(
-            "SELECT id, idx, state, parameters_json, seed, attempt, failures, lease_expiries, last_error
-             FROM jobs WHERE campaign_id = ? AND iteration = ? ORDER BY idx",
+            "SELECT j.id, j.idx, j.state, j.parameters_json, j.seed, j.attempt, j.failures,
+                    j.lease_expiries, j.last_error, w.id AS worker_id, w.name AS worker_name
+             FROM jobs j
+             LEFT JOIN workers w ON w.id = COALESCE(
+                 (SELECT r.worker_id FROM results r WHERE r.job_id = j.id AND r.accepted = 1),
+                 j.worker_id)
+             WHERE j.campaign_id = ? AND j.iteration = ? ORDER BY j.idx",
         )
         .bind(campaign_id)
         .bind(iteration)
@@ -280,6 +285,8 @@ impl Store {
                     failures: r.get("failures"),
                     lease_expiries: r.get("lease_expiries"),
                     last_error: r.get("last_error"),
+                    worker_id: r.get("worker_id"),
+                    worker_name: r.get("worker_name"),
                 })
             })
             .collect()

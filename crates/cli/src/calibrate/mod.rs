@@ -2,12 +2,13 @@
 //! machine. An embedded coordinator on `DIR/campaign.db` and local workers
 //! run the campaign to its end, then `DIR/posterior.{csv,md}` and
 //! `DIR/plots/` are written. Interrupted and run again on the same folder,
-//! it continues from the database.
+//! it continues from the database. With `--extend`, a file whose only
+//! change is a higher iteration limit extends the stored campaign.
 
 mod embedded;
-mod progress;
 
-use crate::campaign::{CampaignFile, Client, status_line};
+use crate::campaign::changes::{changes, only_more_iterations};
+use crate::campaign::{CampaignFile, Client, progress, status_line};
 use anyhow::{Context, bail};
 use clap::Args;
 use smectite_api::{CampaignStatus, CampaignView};
@@ -29,38 +30,103 @@ pub struct CalibrateArgs {
     /// Jobs run at once [default: the file's local.workers, else one per core].
     #[arg(long)]
     workers: Option<usize>,
+    /// Accept a file whose only change from the stored campaign is a higher
+    /// filter.max_iterations, and run the campaign up to that limit.
+    #[arg(long)]
+    extend: bool,
+}
+
+/// The stored campaign a run continues, and the iteration count it runs to
+/// when the file raised the limit (`--extend`).
+struct Continue {
+    view: CampaignView,
+    extend_to: Option<u64>,
+}
+
+/// Continues stored campaign `c`: a cancelled one is resumed.
+async fn resume(client: &Client, c: &CampaignView, dir: &Path) -> anyhow::Result<CampaignView> {
+    eprintln!(
+        "resuming from {}: {}",
+        dir.join(DATABASE).display(),
+        status_line(c)
+    );
+    Ok(match c.status {
+        CampaignStatus::Cancelled => client.resume(c.id).await?,
+        _ => c.clone(),
+    })
 }
 
 /// The campaign in `client`'s database that `spec` is, submitting it if the
-/// database has none; refuses a database holding another campaign.
+/// database has none; refuses a database holding another campaign, naming
+/// what differs.
 async fn find_or_submit(
     client: &Client,
     campaign: &CampaignFile,
     dir: &Path,
-) -> anyhow::Result<CampaignView> {
+    extend: bool,
+) -> anyhow::Result<Continue> {
     let existing = client.campaigns().await?;
     if let Some(c) = existing.iter().find(|c| c.spec == campaign.spec) {
-        eprintln!(
-            "resuming from {}: {}",
-            dir.join(DATABASE).display(),
-            status_line(c)
-        );
-        return Ok(match c.status {
-            CampaignStatus::Cancelled => client.resume(c.id).await?,
-            _ => c.clone(),
+        return Ok(Continue {
+            view: resume(client, c, dir).await?,
+            extend_to: None,
         });
     }
-    if let Some(other) = existing.first() {
-        bail!(
-            "{} holds campaign {} `{}`, submitted from another campaign file; choose another --out folder",
-            dir.join(DATABASE).display(),
-            other.id,
-            other.name
-        );
+    let Some(other) = existing.first() else {
+        let view = client.submit(&campaign.spec).await?;
+        eprintln!("submitted: {}", status_line(&view));
+        return Ok(Continue {
+            view,
+            extend_to: None,
+        });
+    };
+    let found = changes(&other.spec, &campaign.spec);
+    let grown = only_more_iterations(&found);
+    if let (true, Some((_, limit))) = (extend, grown) {
+        return Ok(Continue {
+            view: resume(client, other, dir).await?,
+            extend_to: Some(limit),
+        });
     }
-    let view = client.submit(&campaign.spec).await?;
-    eprintln!("submitted: {}", status_line(&view));
-    Ok(view)
+    let listed: Vec<String> = found.iter().map(|c| format!("  {c}")).collect();
+    let advice = match grown {
+        Some((old, new)) => format!(
+            "only the iteration limit grew ({old} → {new}): add --extend to run campaign {} up to {new} iterations, \
+             or choose another --out folder for a new campaign",
+            other.id
+        ),
+        None => "choose another --out folder to run it as a new campaign".to_string(),
+    };
+    bail!(
+        "{} holds campaign {} `{}`, submitted from a different campaign file:\n{}\n{advice}",
+        dir.join(DATABASE).display(),
+        other.id,
+        other.name,
+        listed.join("\n")
+    )
+}
+
+/// Extends a stopped campaign up to `limit` iterations in all, if it has
+/// fewer; returns its view (running again when extended).
+async fn extend_to(
+    client: &Client,
+    view: CampaignView,
+    limit: u64,
+) -> anyhow::Result<CampaignView> {
+    if !matches!(
+        view.status,
+        CampaignStatus::Finished | CampaignStatus::Converged
+    ) {
+        return Ok(view);
+    }
+    let ran = client.iterations(view.id).await?.len() as u64;
+    match u32::try_from(limit.saturating_sub(ran))? {
+        0 => Ok(view),
+        more => {
+            eprintln!("extending campaign {} by {more} iteration(s)", view.id);
+            client.extend(view.id, more).await
+        }
+    }
 }
 
 /// Resolves on Ctrl-C (never, if the handler cannot be installed).
@@ -70,25 +136,51 @@ async fn interrupted() {
     }
 }
 
-async fn calibrate(campaign: CampaignFile, dir: PathBuf, workers: usize) -> anyhow::Result<()> {
+/// Runs campaign `view` to its end with local workers (and, when asked,
+/// extends it and runs on); `None` when interrupted.
+async fn run_to_end(
+    client: &Client,
+    embedded: &mut Embedded,
+    campaign: &CampaignFile,
+    workers: usize,
+    start: Continue,
+) -> anyhow::Result<Option<CampaignView>> {
+    let mut view = start.view;
+    let mut started = false;
+    loop {
+        if let Some(limit) = start.extend_to {
+            view = extend_to(client, view, limit).await?;
+        }
+        if view.status != CampaignStatus::Running {
+            return Ok(Some(view));
+        }
+        if !started {
+            embedded.start_workers(workers, campaign.local.threads_per_job);
+            eprintln!(
+                "{workers} local job(s) at once, {} thread(s) each; Ctrl-C stops, the same command resumes",
+                campaign.local.threads_per_job
+            );
+            started = true;
+        }
+        view = tokio::select! {
+            v = progress::follow(client, view.id) => v?,
+            _ = interrupted() => return Ok(None),
+        };
+    }
+}
+
+async fn calibrate(
+    campaign: CampaignFile,
+    dir: PathBuf,
+    workers: usize,
+    extend: bool,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
     let mut embedded = Embedded::start(&dir.join(DATABASE)).await?;
     let client = Client::new(&embedded.url, &embedded.user_token)?;
-    let view = find_or_submit(&client, &campaign, &dir).await?;
-    let finished = if view.status == CampaignStatus::Running {
-        embedded.start_workers(workers, campaign.local.threads_per_job);
-        eprintln!(
-            "{workers} local job(s) at once, {} thread(s) each; Ctrl-C stops, the same command resumes",
-            campaign.local.threads_per_job
-        );
-        tokio::select! {
-            v = progress::follow(&client, view.id) => Some(v?),
-            _ = interrupted() => None,
-        }
-    } else {
-        Some(view)
-    };
+    let start = find_or_submit(&client, &campaign, &dir, extend).await?;
+    let finished = run_to_end(&client, &mut embedded, &campaign, workers, start).await?;
     let Some(view) = finished else {
         embedded.shutdown().await?;
         bail!(
@@ -98,7 +190,7 @@ async fn calibrate(campaign: CampaignFile, dir: PathBuf, workers: usize) -> anyh
     };
     embedded.shutdown().await?;
     eprintln!("{}", status_line(&view));
-    crate::report::print(&crate::report::write(&dir, Some(view.id)).await?);
+    crate::report::print(&crate::report::write(&dir.join(DATABASE), &dir, Some(view.id)).await?);
     Ok(())
 }
 
@@ -120,5 +212,5 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("could not start the async runtime")?;
-    runtime.block_on(calibrate(campaign, dir, workers))
+    runtime.block_on(calibrate(campaign, dir, workers, args.extend))
 }

@@ -3,7 +3,8 @@
 use anyhow::{Context, bail};
 use serde::de::DeserializeOwned;
 use smectite_api::{
-    API_PREFIX, CampaignView, CreateCampaign, ErrorBody, IterationView, PosteriorView,
+    API_PREFIX, CampaignView, CreateCampaign, Curve, ErrorBody, ExtendCampaign, IterationView,
+    PosteriorView, SampleView,
 };
 
 /// A coordinator and the token to talk to it.
@@ -85,6 +86,45 @@ impl Client {
         self.send(
             self.http.post(self.url(&format!("/campaigns/{id}/resume"))),
             &format!("resuming campaign {id}"),
+        )
+        .await
+    }
+
+    /// Stops handing out a campaign's jobs.
+    pub async fn cancel(&self, id: i64) -> anyhow::Result<CampaignView> {
+        self.send(
+            self.http.post(self.url(&format!("/campaigns/{id}/cancel"))),
+            &format!("cancelling campaign {id}"),
+        )
+        .await
+    }
+
+    /// Adds `iterations` to a converged or finished campaign.
+    pub async fn extend(&self, id: i64, iterations: u32) -> anyhow::Result<CampaignView> {
+        self.send(
+            self.http
+                .post(self.url(&format!("/campaigns/{id}/extend")))
+                .json(&ExtendCampaign { iterations }),
+            &format!("extending campaign {id}"),
+        )
+        .await
+    }
+
+    /// The parameter sets of one iteration with their weights.
+    pub async fn samples(&self, id: i64, iteration: i64) -> anyhow::Result<Vec<SampleView>> {
+        self.send(
+            self.http
+                .get(self.url(&format!("/campaigns/{id}/iterations/{iteration}/samples"))),
+            &format!("reading the samples of campaign {id}, iteration {iteration}"),
+        )
+        .await
+    }
+
+    /// The accepted curve of a job.
+    pub async fn curve(&self, job_id: i64) -> anyhow::Result<Curve> {
+        self.send(
+            self.http.get(self.url(&format!("/jobs/{job_id}/curve"))),
+            &format!("reading the curve of job {job_id}"),
         )
         .await
     }

@@ -39,10 +39,17 @@ impl CampaignData {
                 .with_context(|| format!("no campaign {id}"))?,
             None if campaigns.len() == 1 => campaigns.into_iter().next().expect("one campaign"),
             None if campaigns.is_empty() => bail!("the database holds no campaign"),
-            None => bail!(
-                "the database holds {} campaigns; name one with --campaign ID",
-                campaigns.len()
-            ),
+            None => {
+                let listed: Vec<String> = campaigns
+                    .iter()
+                    .map(|c| format!("  {} `{}` ({})", c.id, c.spec.name, c.status.as_str()))
+                    .collect();
+                bail!(
+                    "the database holds {} campaigns; name one with --campaign ID:\n{}",
+                    campaigns.len(),
+                    listed.join("\n")
+                )
+            }
         };
         let mut iterations = Vec::new();
         let mut curves = BTreeMap::new();

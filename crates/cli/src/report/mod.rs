@@ -1,5 +1,6 @@
-//! `smectite report DIR`: every output of a campaign folder regenerated from
-//! its database alone: `posterior.csv`, `posterior.md` and `plots/`.
+//! `smectite report PATH`: every output of a campaign regenerated from its
+//! database alone: `posterior.csv`, `posterior.md` and `plots/`. PATH is a
+//! campaign folder (holding campaign.db) or a coordinator's database file.
 
 mod axis;
 pub mod load;
@@ -18,11 +19,14 @@ use summary::Summary;
 /// Options of `smectite report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// The campaign folder (holding campaign.db).
-    dir: PathBuf,
-    /// The campaign, when the database holds several.
+    /// A campaign folder (holding campaign.db) or a database file (`smectite serve --db`).
+    path: PathBuf,
+    /// The campaign, when the database holds several (the error lists them).
     #[arg(long)]
     campaign: Option<i64>,
+    /// Where the outputs go [default: the campaign folder, or the database file's folder].
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 /// What a report wrote.
@@ -85,15 +89,8 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
 }
 
 /// Regenerates the outputs of campaign `id` (or the only one) of the
-/// database in `dir`.
-pub async fn write(dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
-    let db = dir.join(DATABASE);
-    if !db.is_file() {
-        bail!(
-            "{} does not exist: expected a folder written by `smectite calibrate`",
-            db.display()
-        );
-    }
+/// database `db` in `dir`.
+pub async fn write(db: &Path, dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
     let store = Store::open(&db)
         .await
         .with_context(|| format!("opening {}", db.display()))?;
@@ -152,7 +149,25 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("could not start the async runtime")?;
-    let written = runtime.block_on(write(&args.dir, args.campaign))?;
+    let (db, folder) = if args.path.is_dir() {
+        (args.path.join(DATABASE), args.path.clone())
+    } else {
+        let parent = args
+            .path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        (args.path.clone(), parent.to_path_buf())
+    };
+    if !db.is_file() {
+        bail!(
+            "{} does not exist: expected a folder written by `smectite calibrate` or a database file",
+            db.display()
+        );
+    }
+    let dir = args.out.unwrap_or(folder);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let written = runtime.block_on(write(&db, &dir, args.campaign))?;
     print(&written);
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! Terminal progress of a campaign: one bar per iteration (jobs done,
 //! running, queued, ETA), and the ESS and posterior as each iteration closes.
 
-use crate::campaign::{Client, format_seconds, posterior_text, status_line};
+use super::{Client, format_seconds, posterior_text, status_line};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use smectite_api::{CampaignStatus, CampaignView};
 use std::time::Duration;
