@@ -40,7 +40,7 @@ struct SubmitArgs {
     #[arg(long)]
     campaign: i64,
     /// The coordinator URL, as the compute nodes reach it.
-    #[arg(long, env = "SMECTITE_COORDINATOR")]
+    #[arg(long, env = "SMECTITE_COORDINATOR", hide_env_values = true)]
     coordinator: String,
     /// PEM file of the CA that signed an HTTPS coordinator's certificate,
     /// trusted here and handed to the workers (a path the compute nodes can
