@@ -6,12 +6,14 @@
 
 mod campaigns;
 mod model;
+mod monitor;
 mod reads;
 mod template;
 mod workers;
 
 pub use campaigns::*;
 pub use model::*;
+pub use monitor::*;
 pub use reads::*;
 pub use template::*;
 pub use workers::*;

@@ -114,7 +114,25 @@ fn calibrate_writes_outputs_consistent_with_its_database_and_resumes() {
     std::fs::write(&file, CAMPAIGN).unwrap();
     let dir = tmp.path().join("out");
     let (file_s, dir_s) = (file.to_str().unwrap(), dir.to_str().unwrap());
-    smectite(&["calibrate", file_s, "--out", dir_s]);
+    let first = smectite(&["calibrate", file_s, "--out", dir_s]);
+
+    // The dashboard's address is printed, its token left owner-only beside the database.
+    let stderr = String::from_utf8_lossy(&first.stderr);
+    assert!(stderr.contains("dashboard: http://127.0.0.1:"), "{stderr}");
+    let token = dir.join("user-token");
+    assert!(stderr.contains(&token.display().to_string()), "{stderr}");
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&token).unwrap().permissions().mode();
+        assert_eq!(
+            mode & 0o777,
+            0o600,
+            "user-token is readable by its owner only"
+        );
+        let text = std::fs::read_to_string(&token).unwrap();
+        assert_eq!(text.len(), 32, "128 random bits in hex");
+        assert!(!stderr.contains(&text), "the token itself is never printed");
+    }
 
     let db = stored(&dir);
     assert!(

@@ -8,6 +8,7 @@ mod auth;
 mod clock;
 mod config;
 mod csv_out;
+mod dashboard;
 mod error;
 mod extract;
 mod metrics;

@@ -23,6 +23,8 @@ const CONTRACT: &[(&str, &str)] = &[
     ("get", "/api/v1/campaigns/{id}/iterations/{n}/samples"),
     ("get", "/api/v1/campaigns/{id}/posterior"),
     ("get", "/api/v1/jobs/{job_id}/curve"),
+    ("get", "/api/v1/jobs/{job_id}"),
+    ("get", "/api/v1/workers"),
     ("get", "/api/openapi.json"),
     ("get", "/healthz"),
     ("get", "/metrics"),

@@ -203,6 +203,12 @@ impl Store {
         .bind(attempt)
         .fetch_optional(&self.writer)
         .await?;
+        if state.is_some() {
+            sqlx::query("UPDATE workers SET failures = failures + 1 WHERE id = ?")
+                .bind(worker_id)
+                .execute(&self.writer)
+                .await?;
+        }
         Ok(match state.as_deref() {
             Some("failed") => FailureStatus::Failed,
             Some(_) => FailureStatus::Requeued,

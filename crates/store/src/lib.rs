@@ -12,6 +12,7 @@ mod error;
 mod iterations;
 mod jobs;
 mod metrics;
+mod monitor;
 mod workers;
 
 pub use campaigns::{CampaignRow, NewJob};

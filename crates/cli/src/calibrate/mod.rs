@@ -17,6 +17,9 @@ pub use embedded::Embedded;
 
 /// The database file inside an output folder.
 pub const DATABASE: &str = "campaign.db";
+/// The embedded coordinator's user token, for the dashboard's sign-in
+/// (owner-only; a new token each run).
+pub const USER_TOKEN_FILE: &str = "user-token";
 
 /// Options of `smectite calibrate`.
 #[derive(Debug, Args)]
@@ -63,6 +66,24 @@ async fn find_or_submit(
     Ok(view)
 }
 
+/// Writes `text` to `path`, readable by its owner only.
+fn write_owner_only(path: &Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
+    let context = || format!("writing {}", path.display());
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o600)
+        .open(path)
+        .with_context(context)?;
+    // An existing file keeps its mode through open: narrow it too.
+    f.set_permissions(std::fs::Permissions::from_mode(0o600))
+        .with_context(context)?;
+    f.write_all(text.as_bytes()).with_context(context)
+}
+
 /// Resolves on Ctrl-C (never, if the handler cannot be installed).
 async fn interrupted() {
     if tokio::signal::ctrl_c().await.is_err() {
@@ -74,6 +95,13 @@ async fn calibrate(campaign: CampaignFile, dir: PathBuf, workers: usize) -> anyh
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
     let mut embedded = Embedded::start(&dir.join(DATABASE)).await?;
+    let token_file = dir.join(USER_TOKEN_FILE);
+    write_owner_only(&token_file, &embedded.user_token)?;
+    eprintln!(
+        "dashboard: {}/ (sign in with the token in {})",
+        embedded.url,
+        token_file.display()
+    );
     let client = Client::new(&embedded.url, &embedded.user_token)?;
     let view = find_or_submit(&client, &campaign, &dir).await?;
     let finished = if view.status == CampaignStatus::Running {

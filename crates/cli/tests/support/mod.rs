@@ -51,7 +51,7 @@ pub struct Proc {
 }
 
 impl Proc {
-    fn spawn(mut cmd: Command, log: PathBuf, stdout: Option<PathBuf>) -> Self {
+    pub fn spawn(mut cmd: Command, log: PathBuf, stdout: Option<PathBuf>) -> Self {
         let err = std::fs::File::create(&log).expect("log file");
         cmd.stdin(Stdio::null()).stderr(err);
         match stdout {

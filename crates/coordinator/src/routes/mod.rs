@@ -2,6 +2,7 @@
 //! handler registered once for both routing and the OpenAPI document.
 
 mod campaigns;
+mod monitor;
 mod ops;
 mod reads;
 mod workers;
@@ -32,6 +33,8 @@ pub(crate) fn split(state: AppState) -> (Router, OpenApi) {
         .routes(routes!(reads::samples))
         .routes(routes!(reads::posterior))
         .routes(routes!(reads::curve))
+        .routes(routes!(monitor::job))
+        .routes(routes!(monitor::workers))
         .route_layer(middleware::from_fn_with_state(state.clone(), require_user));
     let worker = OpenApiRouter::new()
         .routes(routes!(workers::register))
@@ -61,6 +64,7 @@ pub(crate) fn split(state: AppState) -> (Router, OpenApi) {
 pub(crate) fn router(state: AppState, body_limit_bytes: usize) -> Router {
     let (router, api) = split(state);
     router
+        .merge(crate::dashboard::routes())
         .fallback(no_route)
         .layer(axum::Extension(std::sync::Arc::new(api)))
         .layer(DefaultBodyLimit::disable())
