@@ -7,12 +7,14 @@
 mod campaigns;
 pub mod limits;
 mod model;
+mod monitor;
 mod reads;
 mod template;
 mod workers;
 
 pub use campaigns::*;
 pub use model::*;
+pub use monitor::*;
 pub use reads::*;
 pub use template::*;
 pub use workers::*;
