@@ -207,7 +207,13 @@ pub(crate) fn pair_elastic_energy<L: ContactModel>(
         return 0.0;
     }
     let overlap = input.overlap(pair, constants);
-    laws.elastic_energy(constants.class, overlap, output.normal_force, history)
+    laws.elastic_energy(
+        constants.class,
+        overlap,
+        constants.r_eff,
+        output.normal_force,
+        history,
+    )
 }
 
 /// For each particle, the pairs it belongs to, in increasing pair order:

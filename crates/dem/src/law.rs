@@ -31,12 +31,13 @@ pub trait ContactModel: Sync {
     ) -> ContactForce;
 
     /// The elastic energy of a contact right after the `contact_force` call
-    /// that left `history` and returned `normal_force` at `overlap`: equal to
-    /// that call's `elastic_energy`.
+    /// that left `history` and returned `normal_force` at `overlap` (effective
+    /// radius `r_eff`): equal to that call's `elastic_energy`.
     fn elastic_energy(
         &self,
         class: PairClass,
         overlap: f64,
+        r_eff: f64,
         normal_force: f64,
         history: &ContactHistory,
     ) -> f64;
@@ -59,10 +60,11 @@ impl ContactModel for ContactLaws {
         &self,
         class: PairClass,
         overlap: f64,
+        r_eff: f64,
         normal_force: f64,
         history: &ContactHistory,
     ) -> f64 {
         self.law(class.species_p, class.species_i, class.same_cluster)
-            .elastic_energy(overlap, normal_force, history)
+            .elastic_energy(overlap, r_eff, normal_force, history)
     }
 }

@@ -46,7 +46,7 @@ fn two_species() -> ContactLaws {
 fn phi(law: &ContactLaw) -> Option<f64> {
     match law.normal {
         NormalLaw::Hysteretic(h) => Some(h.params().penetration_depth_max),
-        NormalLaw::Linear(_) => None,
+        NormalLaw::Linear(_) | NormalLaw::Hertz(_) => None,
     }
 }
 

@@ -39,6 +39,11 @@ pub enum LawError {
         /// The two species.
         species: [u16; 2],
     },
+    /// A collision time was asked of a law whose collision time depends on the impact velocity.
+    #[error(
+        "the Hertzian law's collision time depends on the impact velocity: give the time step explicitly"
+    )]
+    VelocityDependentCollisionTime,
     /// A setter of the hysteretic law was called on a law with another normal force.
     #[error("the penetration depth max can only be set on a law with the hysteretic normal force")]
     NotHysteretic,

@@ -6,9 +6,10 @@
 //! engine applies the opposite force to I and the torques from the contact
 //! point `c = x_P - (r_P - δ/2) n`.
 //!
-//! A [`ContactLaw`] is a normal force ([`LinearNormal`] or Luding's
-//! [`HystereticNormal`]) plus optional [`SlidingFriction`] and
-//! [`RollingResistance`]; [`ContactLaws`] picks one per species pair and
+//! A [`ContactLaw`] is a normal force ([`LinearNormal`], Luding's
+//! [`HystereticNormal`] or [`HertzNormal`]) plus optional [`SlidingFriction`],
+//! rolling resistance ([`RollingResistance`], a spring, or
+//! [`ConstantTorqueRolling`]) and [`AreaCohesion`]; [`ContactLaws`] picks one per species pair and
 //! cluster membership. Every part validates its parameters when built or
 //! deserialised. In campaign files a law reads, e.g.
 //!
@@ -20,13 +21,27 @@
 //!  "spring_rotation": "first_order"}
 //! ```
 //!
+//! and a plain-sphere law as LIGGGHTS writes it (`hooke/stiffness`,
+//! `rolling_friction cdt`, `cohesion sjkr`)
+//!
+//! ```json
+//! {"normal": {"type": "linear", "stiffness": 1e3,
+//!             "damping": {"per_effective_mass": 3.7e6}},
+//!  "sliding": {"stiffness": 500.0, "friction": 0.3},
+//!  "rolling_torque": {"friction": 0.1}, "cohesion": {"energy_density": 1e5},
+//!  "spring_rotation": "projection"}
+//! ```
+//!
 //! and a table is a list of `{"species": [0, 0], "inter_cluster": law,
 //! "intra_cluster": law}` entries (intra defaults to inter).
 
+mod cohesion;
 mod collision;
+mod constant_torque;
 mod coulomb;
 mod damping;
 mod error;
+mod hertz;
 mod hysteretic;
 mod law;
 mod linear;
@@ -39,8 +54,11 @@ pub use collision::{
     STEPS_PER_COLLISION, collision_time, damping_for_restitution, recommended_time_step,
     restitution, stiffness_and_damping,
 };
+pub use cohesion::{AreaCohesion, CohesionParams};
+pub use constant_torque::{ConstantTorqueParams, ConstantTorqueRolling};
 pub use damping::Damping;
 pub use error::LawError;
+pub use hertz::{HertzNormal, HertzParams};
 pub use hysteretic::{HystereticNormal, HystereticParams};
 pub use law::{ContactLaw, NormalLaw};
 pub use linear::{LinearNormal, LinearParams};

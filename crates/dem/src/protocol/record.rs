@@ -44,7 +44,7 @@ fn aggregate_volumes(
 pub fn intra_cluster_delta0(laws: &ContactLaws) -> f64 {
     match laws.law(0, 0, true).normal {
         NormalLaw::Hysteretic(law) => law.params().penetration_depth_max,
-        NormalLaw::Linear(_) => 0.0,
+        NormalLaw::Linear(_) | NormalLaw::Hertz(_) => 0.0,
     }
 }
 

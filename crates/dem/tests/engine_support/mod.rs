@@ -21,7 +21,7 @@ impl ContactModel for NoForce {
         ContactForce::default()
     }
 
-    fn elastic_energy(&self, _: PairClass, _: f64, _: f64, _: &ContactHistory) -> f64 {
+    fn elastic_energy(&self, _: PairClass, _: f64, _: f64, _: f64, _: &ContactHistory) -> f64 {
         0.0
     }
 }
