@@ -18,6 +18,7 @@ pub mod protocol;
 pub mod sample;
 pub mod settings;
 pub mod simulation;
+pub mod spheres;
 
 pub use domain::{AxisControl, Domain, PeriodicBox};
 pub use error::DemError;

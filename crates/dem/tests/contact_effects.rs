@@ -112,13 +112,13 @@ fn hertz_collision_time_matches_the_analytic_value() {
     };
     // 400 steps per contact: velocity Verlet's O(dt²) error and the
     // interpolated exit leave ~1e-4; 1e-3 still catches a wrong exponent.
-    assert!(
-        rel_err(duration, tc) <= 1e-3,
-        "duration {duration} vs {tc}"
-    );
+    assert!(rel_err(duration, tc) <= 1e-3, "duration {duration} vs {tc}");
     assert!(rel_err(deepest, max_overlap) <= 1e-3);
     let p = sim.particles();
-    assert!(rel_err((p.velocity[1] - p.velocity[0]).x, speed) <= 1e-4, "elastic rebound");
+    assert!(
+        rel_err((p.velocity[1] - p.velocity[0]).x, speed) <= 1e-4,
+        "elastic rebound"
+    );
 }
 
 #[test]
@@ -126,7 +126,11 @@ fn cohesion_is_energy_density_times_the_intersection_area() {
     let (k, k_coh) = (1e3, 2e5);
     let law = ContactLaw::new(LinearNormal::new(k, Damping::NONE).unwrap())
         .with_cohesion(AreaCohesion::new(k_coh).unwrap());
-    for (r_p, r_i, overlap) in [(13e-6, 13e-6, 1e-7), (12e-6, 14.6e-6, 5e-7), (5e-6, 2e-5, 1e-6)] {
+    for (r_p, r_i, overlap) in [
+        (13e-6, 13e-6, 1e-7),
+        (12e-6, 14.6e-6, 5e-7),
+        (5e-6, 2e-5, 1e-6),
+    ] {
         let kin = unequal_spheres(r_p, r_i, overlap);
         let d = kin.distance;
         // The circle where the spheres' surfaces meet, at x from P's centre.
@@ -222,22 +226,34 @@ fn sphere_spinning_on_a_fixed_sphere_decelerates_at_the_cdt_rate() {
         assert!(spin(&sim).abs() <= alpha * dt * (1.0 + 1e-9));
     }
     let p = sim.particles();
-    assert!(rel_err(2.0 * r - p.position[top].z, overlap) <= 1e-9, "the load holds δ");
+    assert!(
+        rel_err(2.0 * r - p.position[top].z, overlap) <= 1e-9,
+        "the load holds δ"
+    );
 }
 
 #[test]
 fn effect_parameters_name_the_field_they_reject() {
     assert!(matches!(
         AreaCohesion::new(0.0),
-        Err(LawError::Parameter { name: "cohesion.energy_density", .. })
+        Err(LawError::Parameter {
+            name: "cohesion.energy_density",
+            ..
+        })
     ));
     assert!(matches!(
         ConstantTorqueRolling::new(-0.1),
-        Err(LawError::Parameter { name: "rolling_torque.friction", .. })
+        Err(LawError::Parameter {
+            name: "rolling_torque.friction",
+            ..
+        })
     ));
     assert!(matches!(
         HertzNormal::new(f64::NAN, Damping::NONE),
-        Err(LawError::Parameter { name: "normal.stiffness", .. })
+        Err(LawError::Parameter {
+            name: "normal.stiffness",
+            ..
+        })
     ));
     let hertz = ContactLaw::new(HertzNormal::new(1e8, Damping::NONE).unwrap());
     assert_eq!(

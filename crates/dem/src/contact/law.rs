@@ -197,7 +197,10 @@ impl ContactLaw {
         // LIGGGHTS's torque follows the elastic normal force alone, also
         // where cohesion or damping make the net force vanish.
         if let Some(rolling_torque) = &self.rolling_torque {
-            torque += rolling_torque.torque(kin, self.elastic_normal_force(overlap, kin.r_eff, normal_force));
+            torque += rolling_torque.torque(
+                kin,
+                self.elastic_normal_force(overlap, kin.r_eff, normal_force),
+            );
         }
         ContactForce {
             force,

@@ -40,7 +40,7 @@ mod collision;
 mod constant_torque;
 mod coulomb;
 mod damping;
-mod error;
+pub(crate) mod error;
 mod hertz;
 mod hysteretic;
 mod law;
@@ -50,11 +50,11 @@ mod sliding;
 mod spring;
 mod table;
 
+pub use cohesion::{AreaCohesion, CohesionParams};
 pub use collision::{
     STEPS_PER_COLLISION, collision_time, damping_for_restitution, recommended_time_step,
     restitution, stiffness_and_damping,
 };
-pub use cohesion::{AreaCohesion, CohesionParams};
 pub use constant_torque::{ConstantTorqueParams, ConstantTorqueRolling};
 pub use damping::Damping;
 pub use error::LawError;

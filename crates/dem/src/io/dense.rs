@@ -1,7 +1,7 @@
 //! The peers' packing format (`bench/dem-peers/dense_N*.txt`): a first line
 //! `box Lx Ly Lz`, then one `x y z radius` line per particle, SI units.
 
-use super::io_error;
+use super::{io_error, numbers};
 use crate::Vec3;
 use crate::domain::PeriodicBox;
 use crate::error::DemError;
@@ -73,20 +73,4 @@ pub fn parse_packing(text: &str, name: &str) -> Result<Packing, DemError> {
         position,
         radius,
     })
-}
-
-fn numbers<const N: usize>(
-    fields: &[&str],
-    line: usize,
-    error: &impl Fn(usize, String) -> DemError,
-) -> Result<[f64; N], DemError> {
-    let mut out = [0.0; N];
-    for (k, f) in fields.iter().enumerate() {
-        out[k] = f
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| error(line, format!("`{f}` is not a finite number")))?;
-    }
-    Ok(out)
 }

@@ -1,6 +1,7 @@
-//! Files: the peers' packing format, restart states, and VTK for ParaView.
+//! Files: the peers' packing format, LAMMPS data files, restart states, and VTK for ParaView.
 
 pub mod dense;
+pub mod lammps_data;
 pub mod restart;
 pub mod vtk;
 
@@ -13,4 +14,21 @@ pub(crate) fn io_error(path: &Path, source: std::io::Error) -> DemError {
         path: path.display().to_string(),
         source,
     }
+}
+
+/// The first N fields as finite numbers, or an error naming the line.
+pub(crate) fn numbers<const N: usize>(
+    fields: &[&str],
+    line: usize,
+    error: &impl Fn(usize, String) -> DemError,
+) -> Result<[f64; N], DemError> {
+    let mut out = [0.0; N];
+    for (k, f) in fields.iter().enumerate() {
+        out[k] = f
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| error(line, format!("`{f}` is not a finite number")))?;
+    }
+    Ok(out)
 }

@@ -224,6 +224,7 @@ fn holds(
         StopCondition::VoidRatioAtMost(e) => now.e <= e,
         StopCondition::VoidRatioAtLeast(e) => now.e >= e,
         StopCondition::StressAtLeast { measure, pa } => stress_of(now, measure) >= pa,
+        StopCondition::StressAtMost { measure, pa } => stress_of(now, measure) <= pa,
         StopCondition::StressFactorAtLeast { measure, factor } => {
             stress_of(now, measure) >= factor * stress_of(start, measure)
         }
@@ -287,7 +288,8 @@ fn fraction(
         StopCondition::VoidRatioAtMost(e) | StopCondition::VoidRatioAtLeast(e) => {
             linear(start.e, e, now.e)
         }
-        StopCondition::StressAtLeast { measure, pa } => {
+        StopCondition::StressAtLeast { measure, pa }
+        | StopCondition::StressAtMost { measure, pa } => {
             log(stress_of(start, measure), pa, stress_of(now, measure))
         }
         StopCondition::StressFactorAtLeast { measure, factor }
@@ -311,18 +313,19 @@ fn axis_stress(record: &CurveRecord, axis: usize) -> f64 {
 }
 
 /// The engine's control of `axis` for `drive`, given the records before the
-/// stage (`start` if there are none) and the time step (a held stress
-/// becomes a servo on its mean).
+/// stage (`start` if there are none), the side's length at the stage's
+/// start and the time step (a held stress becomes a servo on its mean).
 fn control(
     drive: AxisDrive,
     axis: usize,
     (before, start): (&[CurveRecord], &CurveRecord),
-    dt: f64,
+    (length, dt): (f64, f64),
     stage: &str,
 ) -> Result<AxisControl, ProtocolError> {
     Ok(match drive {
         AxisDrive::Fixed => AxisControl::Fixed,
         AxisDrive::StrainPerStep(e) => AxisControl::StrainPerStep(e),
+        AxisDrive::EngineeringStrainPerStep(e) => AxisControl::LengthPerStep(e * length),
         AxisDrive::StressServo { target_pa, gain } => AxisControl::StressServo { target_pa, gain },
         AxisDrive::HoldStress {
             strain_per_step,
@@ -433,10 +436,33 @@ pub fn run(
     )?);
     let mut sim = Simulation::new(sample.particles.clone(), laws, domain, settings)?;
     seed_bonds(&mut sim, &sample.bonds);
+    run_stages(
+        &mut sim,
+        &sample,
+        &job.protocol,
+        options,
+        progress,
+        (started, assembly_wall_time_s),
+    )
+}
+
+/// Runs the stages of `protocol` on a simulation set up with its sample
+/// (`sample` describes its aggregates), writing stage files where
+/// `options` asks; `started` is when the run began and how long assembling
+/// the sample took [s].
+pub(crate) fn run_stages(
+    sim: &mut Simulation<ContactLaws>,
+    sample: &crate::sample::assemble::Sample,
+    protocol: &Protocol,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress) -> Flow,
+    (started, assembly_wall_time_s): (Instant, f64),
+) -> Result<RunOutput, ProtocolError> {
+    protocol.validate()?;
     if let Some(dir) = &options.output_dir {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-
+    let n = sim.particles().len();
     let mut curve = Curve::default();
     let mut diagnostics = Diagnostics {
         wall_time_s: 0.0,
@@ -446,23 +472,23 @@ pub fn run(
         warnings: Vec::new(),
         stages: Vec::new(),
     };
-    let stage_count = job.protocol.stages.len();
-    for (index, stage) in job.protocol.stages.iter().enumerate() {
+    let stage_count = protocol.stages.len();
+    for (index, stage) in protocol.stages.iter().enumerate() {
         let summary = run_stage(
-            &mut sim,
-            &sample,
-            &job.protocol,
+            sim,
+            sample,
+            protocol,
             stage,
             index,
             stage_count,
             &mut curve,
             progress,
         )?;
-        quasi_static_warnings(&job.protocol, &summary, &mut diagnostics.warnings);
+        quasi_static_warnings(protocol, &summary, &mut diagnostics.warnings);
         diagnostics.particle_steps += summary.steps * n as u64;
         diagnostics.stages.push(summary);
         if let Some(dir) = &options.output_dir {
-            write_stage_files(&sim, dir, index, &stage.name)?;
+            write_stage_files(sim, dir, index, &stage.name)?;
         }
     }
     diagnostics.wall_time_s = started.elapsed().as_secs_f64();
@@ -483,9 +509,15 @@ fn run_stage(
     let stage_started = Instant::now();
     let start = record(sim, sample, &stage.name);
     let dt = sim.settings().dt;
+    let lengths = sim
+        .domain()
+        .periodic_box()
+        .map(|b| b.lengths)
+        .unwrap_or_default();
     for (axis, drive) in stage.axes.iter().enumerate() {
         let history = (curve.records.as_slice(), &start);
-        sim.set_control(axis, control(*drive, axis, history, dt, &stage.name)?)?;
+        let drive = control(*drive, axis, history, (lengths[axis], dt), &stage.name)?;
+        sim.set_control(axis, drive)?;
     }
     if let Some(ramp) = &stage.chemical {
         check_ramp(sim.laws(), ramp, &stage.name)?;

@@ -12,6 +12,10 @@ pub enum AxisDrive {
     Fixed,
     /// Relative length change per step, (L^{n+1} − L^n)/L^n (thesis §3.2.2); negative compresses.
     StrainPerStep(f64),
+    /// Length change per step relative to the side at the stage's start,
+    /// L^n = L^0 (1 + rate·n): a constant boundary velocity, as LAMMPS and
+    /// LIGGGHTS `fix deform ... erate` (rate = erate·dt); negative compresses.
+    EngineeringStrainPerStep(f64),
     /// Servo on the normal stress of the axis, compressive positive (mercurydpm-algorithms.md §4.3).
     StressServo {
         /// Target normal stress [Pa].
@@ -92,6 +96,13 @@ pub enum StopCondition {
     VoidRatioAtLeast(f64),
     /// The stress measure has reached this value [Pa].
     StressAtLeast {
+        /// Which stress.
+        measure: StressMeasure,
+        /// Threshold [Pa].
+        pa: f64,
+    },
+    /// The stress measure has fallen to this value [Pa] (unloading).
+    StressAtMost {
         /// Which stress.
         measure: StressMeasure,
         /// Threshold [Pa].
@@ -224,6 +235,7 @@ impl Protocol {
             for axis in &mut stage.axes {
                 match axis {
                     AxisDrive::StrainPerStep(rate)
+                    | AxisDrive::EngineeringStrainPerStep(rate)
                     | AxisDrive::HoldStress {
                         strain_per_step: rate,
                         ..
@@ -265,7 +277,7 @@ impl Stage {
             let field = format!("{at}.axes[{a}]");
             match *axis {
                 AxisDrive::Fixed => {}
-                AxisDrive::StrainPerStep(rate) => {
+                AxisDrive::StrainPerStep(rate) | AxisDrive::EngineeringStrainPerStep(rate) => {
                     if !rate.is_finite() || rate.abs() >= 0.01 {
                         return Err(invalid(
                             field,
@@ -326,7 +338,8 @@ impl Stage {
                 StopCondition::VoidRatioAtMost(e) | StopCondition::VoidRatioAtLeast(e) => {
                     e.is_finite() && e > 0.0
                 }
-                StopCondition::StressAtLeast { pa, .. } => pa.is_finite(),
+                StopCondition::StressAtLeast { pa, .. }
+                | StopCondition::StressAtMost { pa, .. } => pa.is_finite(),
                 StopCondition::StressFactorAtLeast { factor, .. }
                 | StopCondition::StressFactorAtMost { factor, .. } => {
                     factor.is_finite() && factor > 0.0
