@@ -253,6 +253,8 @@ cat >"$work/slow.json" <<EOF
 }
 EOF
 started=$SECONDS
+# Workers start only the programs they are allowed (sbatch exports this).
+export SMECTITE_ALLOW_COMMAND=$work/slow-model.sh
 c2=$(create_campaign "$work/slow.json") || fail "POST /campaigns (command) was refused"
 log "campaign $c2 (slow command) created"
 submit_out=$("$SMECTITE_BIN" slurm submit --campaign "$c2" --token-file "$SMECTITE_CONFIG_DIR/user-token" --slots 1 --max-tasks 3 \

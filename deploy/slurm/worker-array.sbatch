@@ -15,6 +15,8 @@
 #                             gets SLURM_CPUS_PER_TASK / SMECTITE_SLOTS threads
 #   SMECTITE_IDLE_TIMEOUT     seconds without work before the task ends (default 300)
 #   SMECTITE_MAX_RUN_TIME     seconds before the worker stops taking work (optional)
+#   SMECTITE_ALLOW_COMMAND    the programs `command` jobs may start, `:`-separated
+#                             (optional; without it `command` jobs are refused)
 #   SMECTITE_WORKER_ARGS      further `smectite worker` options, split on spaces
 #                             (e.g. "--poll-interval 1 --on-sigterm finish")
 #

@@ -20,11 +20,20 @@ pub struct RegisterWorker {
     pub labels: BTreeMap<String, String>,
 }
 
+/// The header carrying a worker's secret on every request after registration
+/// (lease, heartbeat, result, failure, release), beside the worker token.
+pub const WORKER_SECRET_HEADER: &str = "x-smectite-worker-secret";
+
 /// 201 reply to [`RegisterWorker`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct WorkerRegistered {
     /// The id to quote in every later worker request.
     pub worker_id: i64,
+    /// This worker's secret: 64 hex digits, answered once and stored only as
+    /// a SHA-256 digest. Send it in the `X-Smectite-Worker-Secret` header of
+    /// every later worker request; it proves the request comes from
+    /// `worker_id`.
+    pub worker_secret: String,
 }
 
 /// `POST /api/v1/leases`.
@@ -102,7 +111,9 @@ pub struct JobResult {
     pub diagnostics: Diagnostics,
 }
 
-/// How a posted result was taken.
+/// How a posted result was taken. An attempt that no longer holds the job
+/// (its lease expired, or another attempt finished first) gets 409 and is not
+/// stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ResultStatus {
@@ -110,9 +121,6 @@ pub enum ResultStatus {
     Accepted,
     /// This (job, attempt) had already been accepted; nothing changed.
     Duplicate,
-    /// The attempt no longer holds the job (its lease expired, or another
-    /// attempt finished first); recorded as stale, not as a result.
-    Stale,
 }
 
 /// Reply to [`JobResult`].
@@ -122,7 +130,8 @@ pub struct ResultResponse {
     pub status: ResultStatus,
 }
 
-/// `POST /api/v1/jobs/{job_id}/failure`: the simulation itself failed.
+/// `POST /api/v1/jobs/{job_id}/failure`: the simulation itself failed, or
+/// the worker refused to run it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JobFailure {
@@ -132,18 +141,35 @@ pub struct JobFailure {
     pub attempt: i64,
     /// What went wrong (kept as the job's last error).
     pub error: String,
+    /// Why there is no curve; `simulation` when absent.
+    #[serde(default)]
+    pub kind: FailureKind,
 }
 
-/// What a reported failure did to the job.
+/// Why a job produced no curve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// The run failed; the job is retried up to the campaign's `max_attempts`.
+    #[default]
+    Simulation,
+    /// The worker refused the job's program (`command` not on its
+    /// allowlist). Every job of a campaign runs the same program, so the job
+    /// is failed at once and its campaign with it (`stop_reason` says why),
+    /// instead of being retried on other workers.
+    NotAllowed,
+}
+
+/// What a reported failure did to the job (409 when the attempt no longer
+/// holds the job).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureStatus {
     /// Back in the queue for another attempt.
     Requeued,
-    /// Out of attempts: the job is failed and its iteration goes on without it.
+    /// Out of attempts, or refused by the worker: the job is failed (and,
+    /// when refused, its campaign too).
     Failed,
-    /// The attempt no longer holds the job; nothing changed.
-    Stale,
 }
 
 /// Reply to [`JobFailure`].
@@ -155,14 +181,12 @@ pub struct FailureResponse {
     pub will_retry: bool,
 }
 
-/// What a release did.
+/// What a release did (409 when the attempt no longer holds the job).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ReleaseStatus {
     /// Back in the queue; no attempt was counted against the job.
     Released,
-    /// The attempt no longer holds the job; nothing changed.
-    Stale,
 }
 
 /// Reply to a release.

@@ -30,6 +30,9 @@ pub struct ServeArgs {
     /// Largest request body accepted, bytes.
     #[arg(long, default_value_t = 4 << 20)]
     body_limit_bytes: usize,
+    /// Refuse campaigns whose model.kind is `command` (422).
+    #[arg(long, env = "SMECTITE_REFUSE_COMMAND_MODELS")]
+    refuse_command_models: bool,
 }
 
 #[derive(serde::Deserialize)]
@@ -54,6 +57,7 @@ impl ServeArgs {
         }
         config.insecure_dev = self.insecure_dev;
         config.body_limit_bytes = self.body_limit_bytes;
+        config.refuse_command_models = self.refuse_command_models;
         Ok(config)
     }
 }

@@ -1,7 +1,10 @@
 //! `smectite worker`: the worker daemon on the command line. Runs until
 //! SIGTERM/SIGINT, the idle timeout or the maximum run time, then exits 0 and
-//! prints its summary as one JSON line on stdout.
+//! prints its summary as one JSON line on stdout. `command` jobs run only the
+//! programs given with `--allow-command`; the process is made non-dumpable
+//! first, so those programs cannot read its token from /proc.
 
+use std::collections::BTreeSet;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -32,6 +35,16 @@ pub struct WorkerArgs {
     /// Threads each job may use.
     #[arg(long, default_value_t = 1)]
     threads_per_job: usize,
+    /// A program `command` jobs may start, exactly as campaigns write
+    /// `model.program` (repeat for several; the environment variable takes a
+    /// `:`-separated list). None: `command` jobs are refused as not allowed.
+    #[arg(
+        long = "allow-command",
+        value_name = "PATH",
+        env = "SMECTITE_ALLOW_COMMAND",
+        value_delimiter = ':'
+    )]
+    allow_command: Vec<String>,
     /// Seconds with no job running and none to lease before exiting.
     #[arg(long, default_value = "600", value_parser = seconds)]
     idle_timeout: Duration,
@@ -74,6 +87,7 @@ impl WorkerArgs {
         let mut c = WorkerConfig::new(&self.coordinator, &self.token);
         c.labels = smectite_worker::labels::from_environment();
         c.threads_per_job = self.threads_per_job;
+        c.allowed_commands = self.allow_command.into_iter().collect::<BTreeSet<String>>();
         c.slots = self.slots.unwrap_or_else(|| {
             (smectite_worker::available_cores() / self.threads_per_job.max(1)).max(1)
         });
@@ -123,6 +137,8 @@ pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
         )
         .init();
+    smectite_worker::secrets::protect_from_children()
+        .context("could not make the worker non-dumpable (prctl PR_SET_DUMPABLE)")?;
     let config = args.config();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

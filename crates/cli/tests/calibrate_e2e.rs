@@ -200,3 +200,67 @@ fn calibrate_writes_outputs_consistent_with_its_database_and_resumes() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("resuming"));
     assert_eq!(stored(&dir).jobs, db.jobs);
 }
+
+/// A one-parameter `command` model: e = 1 - k ln(σ / 100 kPa) at three
+/// stresses, so the campaign's best k is known (0.05).
+const LINE_MODEL: &str = r#"#!/bin/sh
+awk -v k="$1" 'BEGIN { print "sigma_zz_pa,e"; for (i = 1; i <= 3; i++) { s = 1e5 * 2 ^ i; print s "," 1 - k * log(s / 1e5) } }' > "$2"
+"#;
+
+#[test]
+fn calibrate_runs_the_campaign_files_own_command_without_extra_flags() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let program = tmp.path().join("line-model.sh");
+    std::fs::write(&program, LINE_MODEL).unwrap();
+    std::fs::set_permissions(&program, std::fs::Permissions::from_mode(0o755)).unwrap();
+    // The target is the model at k = 0.05: e = 1 - 0.05 ln 2^i.
+    let campaign = format!(
+        r#"
+name = "line"
+seed = 5
+lease_seconds = 30.0
+
+[model]
+kind = "command"
+program = "{}"
+args = ["{{k}}", "{{out}}"]
+x_column = "sigma_zz_pa"
+y_column = "e"
+
+[[parameters]]
+name = "k"
+lo = 0.0
+hi = 0.2
+
+[target]
+stress_kpa = [200.0, 400.0, 800.0]
+void_ratio = [0.9653426, 0.9306853, 0.8960279]
+
+[filter]
+samples_per_iteration = 6
+max_iterations = 1
+
+[local]
+workers = 2
+"#,
+        program.display()
+    );
+    let file = tmp.path().join("line.toml");
+    std::fs::write(&file, campaign).unwrap();
+    let dir = tmp.path().join("out");
+    smectite(&[
+        "calibrate",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let db = stored(&dir);
+    assert!(
+        db.status == "finished" || db.status == "converged",
+        "status {}: the embedded workers ran the file's program",
+        db.status
+    );
+    assert_eq!(db.jobs, 6, "every job of the one iteration ran");
+    assert!(dir.join("posterior.csv").is_file());
+}

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use smectite_api::{
     Curve, Diagnostics, JobResult, LeaseRequest, LeaseResponse, RegisterWorker, ResultResponse,
-    ResultStatus, WorkerRegistered,
+    ResultStatus, WORKER_SECRET_HEADER, WorkerRegistered,
 };
 use support::*;
 
@@ -37,15 +37,18 @@ struct Ledger {
     double_leases: Vec<(i64, usize, usize)>,
 }
 
+/// POSTs `body` with the worker token and, once registered, the worker's secret.
 async fn post<B: serde::Serialize, R: serde::de::DeserializeOwned>(
     http: &reqwest::Client,
     url: &str,
+    secret: Option<&str>,
     body: &B,
 ) -> R {
-    let reply = http
-        .post(url)
-        .bearer_auth(WORKER_TOKEN)
-        .json(body)
+    let mut request = http.post(url).bearer_auth(WORKER_TOKEN).json(body);
+    if let Some(secret) = secret {
+        request = request.header(WORKER_SECRET_HEADER, secret);
+    }
+    let reply = request
         .send()
         .await
         .unwrap_or_else(|e| panic!("POST {url}: {e}"));
@@ -61,6 +64,7 @@ async fn simulated_worker(me: usize, base: String, ledger: Arc<Mutex<Ledger>>, s
     let reg: WorkerRegistered = post(
         &http,
         &format!("{api}/workers"),
+        None,
         &RegisterWorker {
             name: format!("sim-{me}"),
             host: "loopback".into(),
@@ -77,6 +81,7 @@ async fn simulated_worker(me: usize, base: String, ledger: Arc<Mutex<Ledger>>, s
         let lease: LeaseResponse = post(
             &http,
             &format!("{api}/leases"),
+            Some(&reg.worker_secret),
             &LeaseRequest {
                 worker_id: reg.worker_id,
                 max_jobs: 1,
@@ -104,6 +109,7 @@ async fn simulated_worker(me: usize, base: String, ledger: Arc<Mutex<Ledger>>, s
             let reply: ResultResponse = post(
                 &http,
                 &format!("{api}/jobs/{}/result", job.job_id),
+                Some(&reg.worker_secret),
                 &JobResult {
                     worker_id: reg.worker_id,
                     attempt: job.attempt,

@@ -36,7 +36,7 @@ fn two_workers_run_a_campaign_whose_posterior_replays_exactly() {
     let api = server.api();
     let spec = synthetic_campaign(20, 3, 2024, 30.0);
     let id = api.submit(&spec);
-    let mut workers = start_workers(&server, dir.path(), 2);
+    let mut workers = start_workers(&server, dir.path(), 2, &WorkerOpts::default());
 
     let campaign = wait_finished(&api, id, Duration::from_secs(120));
     assert!(
@@ -75,14 +75,15 @@ fn a_worker_killed_mid_job_loses_its_lease_to_another() {
     let id = api.submit(&spec);
     let one_slot = WorkerOpts {
         slots: 1,
-        ..WorkerOpts::default()
+        ..WorkerOpts::allowing(&spec)
     };
     let victim = Worker::start(&server.url(), dir.path(), "victim", &one_slot);
     wait_leased(&api, id, 1, Duration::from_secs(20));
     victim.proc.signal(libc::SIGKILL);
     drop(victim);
 
-    let mut rescuer = Worker::start(&server.url(), dir.path(), "rescuer", &WorkerOpts::default());
+    let rescue = WorkerOpts::allowing(&spec);
+    let mut rescuer = Worker::start(&server.url(), dir.path(), "rescuer", &rescue);
     let campaign = wait_finished(&api, id, Duration::from_secs(60));
     assert_one_result_per_job(&api, &campaign, 4);
     let samples = api.samples(id, 0);
@@ -104,6 +105,7 @@ fn a_worker_killed_mid_job_loses_its_lease_to_another() {
     let summary = rescuer.terminate(Duration::from_secs(20));
     assert_eq!(summary["completed"].as_u64(), Some(4), "{summary}");
     assert_eq!(metric(&api, "smectite_stale_results_total"), 0.0);
+    assert_eq!(summary["stale"].as_u64(), Some(0), "{summary}");
 }
 
 #[test]
@@ -114,7 +116,7 @@ fn a_coordinator_killed_mid_iteration_restarts_and_the_campaign_completes() {
     let api = server.api();
     let spec = line_campaign(dir.path(), 10, 2, 0.3, 30.0);
     let id = api.submit(&spec);
-    let mut workers = start_workers(&server, dir.path(), 2);
+    let mut workers = start_workers(&server, dir.path(), 2, &WorkerOpts::allowing(&spec));
     wait_for(
         "some results of iteration 0",
         Duration::from_secs(30),
@@ -153,8 +155,9 @@ fn sigterm_hands_running_leases_back_and_exits_zero() {
     let dir = tempfile::tempdir().unwrap();
     let server = Server::start(dir.path(), free_port());
     let api = server.api();
-    let id = api.submit(&line_campaign(dir.path(), 2, 1, 30.0, 60.0));
-    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
+    let spec = line_campaign(dir.path(), 2, 1, 30.0, 60.0);
+    let id = api.submit(&spec);
+    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::allowing(&spec));
     wait_leased(&api, id, 2, Duration::from_secs(20));
     let summary = worker.terminate(Duration::from_secs(20));
     assert_eq!(summary["released"].as_u64(), Some(2), "{summary}");
@@ -299,7 +302,7 @@ fn heartbeats_keep_a_run_longer_than_its_lease_and_finish_policy_completes_it() 
     let id = api.submit(&spec);
     let finish = WorkerOpts {
         on_sigterm: "finish",
-        ..WorkerOpts::default()
+        ..WorkerOpts::allowing(&spec)
     };
     let mut worker = Worker::start(&server.url(), dir.path(), "w", &finish);
     wait_leased(&api, id, 2, Duration::from_secs(20));
@@ -320,7 +323,7 @@ fn failing_runs_are_reported_with_stderr_and_the_campaign_goes_on_without_them()
     spec["model"] = sleepy_line_model(dir.path(), 0.0, Some(0.15));
     spec["max_attempts"] = serde_json::json!(2);
     let id = api.submit(&spec);
-    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::default());
+    let mut worker = Worker::start(&server.url(), dir.path(), "w", &WorkerOpts::allowing(&spec));
     let campaign = wait_finished(&api, id, Duration::from_secs(60));
     assert!(
         matches!(campaign["status"].as_str(), Some("finished" | "converged")),

@@ -1,12 +1,20 @@
-//! Bearer tokens with two scopes. Only SHA-256 digests are kept, and they
-//! are compared in constant time.
+//! Bearer tokens with two scopes, and per-worker secrets: a worker-scope
+//! request after registration must also carry, in `X-Smectite-Worker-Secret`,
+//! the secret of the `worker_id` it names, so one worker cannot act on
+//! another's leases. Only SHA-256 digests are kept, and they are compared in
+//! constant time.
 
 use crate::{ApiError, AppState};
 use axum::extract::{Request, State};
-use axum::http::{StatusCode, header};
+use axum::http::{HeaderMap, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::Response;
 use sha2::{Digest, Sha256};
+use smectite_api::WORKER_SECRET_HEADER;
+use std::fmt::Write;
+
+/// Random bytes in a worker secret.
+const WORKER_SECRET_BYTES: usize = 32;
 
 /// Who a token speaks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +96,58 @@ impl Tokens {
     }
 }
 
+/// A fresh worker secret (hex) and its digest, from the operating system's
+/// random source.
+pub(crate) fn new_worker_secret() -> Result<(String, [u8; 32]), ApiError> {
+    let mut bytes = [0u8; WORKER_SECRET_BYTES];
+    getrandom::fill(&mut bytes).map_err(|e| {
+        ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("no randomness for a worker secret: {e}"),
+        )
+    })?;
+    let secret = bytes.iter().fold(String::new(), |mut hex, b| {
+        let _ = write!(hex, "{b:02x}");
+        hex
+    });
+    let d = digest(&secret);
+    Ok((secret, d))
+}
+
+/// Checks that `headers` carry the secret of `worker_id`: 401 when the header
+/// is missing (or the worker registered before secrets existed), 404 when the
+/// worker never registered, 409 when the secret is another worker's.
+pub(crate) async fn check_worker_secret(
+    state: &AppState,
+    headers: &HeaderMap,
+    worker_id: i64,
+) -> Result<(), ApiError> {
+    let unauthorized = |m: String| ApiError::new(StatusCode::UNAUTHORIZED, m);
+    let secret = headers
+        .get(WORKER_SECRET_HEADER)
+        .and_then(|v| v.to_str().ok())
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .ok_or_else(|| {
+            unauthorized(format!(
+                "missing {WORKER_SECRET_HEADER} header: expected the worker_secret answered by POST /api/v1/workers"
+            ))
+        })?;
+    let stored = state.store.worker_secret_digest(worker_id).await?;
+    let Some(stored) = stored.and_then(|d| <[u8; 32]>::try_from(d).ok()) else {
+        return Err(unauthorized(format!(
+            "worker_id {worker_id} has no secret (registered by an older coordinator): register again"
+        )));
+    };
+    if !ct_eq(&digest(secret), &stored) {
+        return Err(ApiError::conflict(format!(
+            "worker_id {worker_id}: the {WORKER_SECRET_HEADER} is not this worker's; \
+             a worker acts only on its own leases, and nothing was done"
+        )));
+    }
+    Ok(())
+}
+
 fn digest(token: &str) -> [u8; 32] {
     Sha256::digest(token.as_bytes()).into()
 }
@@ -159,5 +219,16 @@ mod tests {
         );
         assert!(Tokens::new("same", "same").is_err());
         assert!(Tokens::insecure().check(None, Scope::User).is_ok());
+    }
+
+    #[test]
+    fn worker_secrets_are_fresh_hex_and_hashed() {
+        let (a, da) = new_worker_secret().unwrap();
+        let (b, db) = new_worker_secret().unwrap();
+        assert_eq!(a.len(), 2 * WORKER_SECRET_BYTES);
+        assert!(a.bytes().all(|c| c.is_ascii_hexdigit()), "{a}");
+        assert_ne!(a, b, "two registrations never share a secret");
+        assert_eq!(da, digest(&a));
+        assert!(!ct_eq(&da, &db));
     }
 }

@@ -19,10 +19,14 @@ pub struct ServeConfig {
     pub body_limit_bytes: usize,
     /// How often the scheduler expires leases and checks iterations.
     pub tick: Duration,
+    /// Refuse campaigns whose `model.kind` is `command` (422), so no user
+    /// token can ask workers to start an external program.
+    pub refuse_command_models: bool,
 }
 
 impl ServeConfig {
-    /// Defaults for a database path: no tokens, 4 MiB bodies, 1 s tick.
+    /// Defaults for a database path: no tokens, 4 MiB bodies, 1 s tick,
+    /// `command` campaigns accepted.
     pub fn new(db: impl Into<PathBuf>) -> Self {
         Self {
             db: db.into(),
@@ -31,6 +35,7 @@ impl ServeConfig {
             insecure_dev: false,
             body_limit_bytes: 4 << 20,
             tick: Duration::from_secs(1),
+            refuse_command_models: false,
         }
     }
 

@@ -26,6 +26,7 @@ pub use seeds::job_seed;
 
 use smectite_store::Store;
 use std::sync::Arc;
+use std::sync::atomic::AtomicU64;
 use tokio::net::TcpListener;
 use tokio::sync::{Notify, watch};
 
@@ -37,6 +38,10 @@ pub(crate) struct AppState {
     clock: Clock,
     /// Poked when a job finishes, so the scheduler checks its iteration now.
     wake: Arc<Notify>,
+    /// Results refused (409) since start: their attempt did not hold the job.
+    refused_results: Arc<AtomicU64>,
+    /// Campaigns of the `command` model kind are refused at submission.
+    refuse_command_models: bool,
 }
 
 /// An opened coordinator: the database, the tokens and the clock.
@@ -63,6 +68,8 @@ impl Coordinator {
                 tokens: Arc::new(tokens),
                 clock,
                 wake: Arc::new(Notify::new()),
+                refused_results: Arc::new(AtomicU64::new(0)),
+                refuse_command_models: config.refuse_command_models,
             },
             body_limit_bytes: config.body_limit_bytes,
             tick: config.tick,

@@ -6,8 +6,9 @@ use std::fmt::Write;
 /// Upper bounds of the iteration-duration histogram, seconds.
 const DURATION_BUCKETS: [f64; 8] = [1.0, 10.0, 60.0, 300.0, 1800.0, 3600.0, 21600.0, 86400.0];
 
-/// Renders the snapshot in the Prometheus text format (version 0.0.4).
-pub(crate) fn render(m: &MetricsSnapshot) -> String {
+/// Renders the snapshot, with the count of results refused since start, in
+/// the Prometheus text format (version 0.0.4).
+pub(crate) fn render(m: &MetricsSnapshot, refused_results: u64) -> String {
     let mut out = String::new();
     let mut metric = |name: &str, kind: &str, help: &str, lines: &[(String, f64)]| {
         let _ = writeln!(out, "# HELP {name} {help}\n# TYPE {name} {kind}");
@@ -41,8 +42,8 @@ pub(crate) fn render(m: &MetricsSnapshot) -> String {
         (
             "smectite_stale_results_total",
             "counter",
-            "Results posted by an attempt that no longer held the job.",
-            m.stale_results_total,
+            "Results refused (409, not stored) since start: their attempt did not hold the job.",
+            i64::try_from(refused_results).unwrap_or(i64::MAX),
         ),
         (
             "smectite_results_last_minute",
@@ -86,7 +87,7 @@ mod tests {
             iteration_durations_s: vec![0.5, 20.0, 100_000.0],
             ..Default::default()
         };
-        let text = render(&m);
+        let text = render(&m, 0);
         assert!(
             text.contains("smectite_iteration_duration_seconds_bucket{le=\"1\"} 1\n"),
             "{text}"

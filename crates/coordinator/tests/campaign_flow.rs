@@ -1,5 +1,5 @@
 //! Campaigns end to end through the router: the filter loop, failures,
-//! expired leases, stale and duplicate results, cancel/resume, restart.
+//! expired leases, refused stale and duplicate results, cancel/resume, restart.
 
 mod common;
 
@@ -29,7 +29,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
         if status(&c, id).await["status"] != "running" {
             break;
         }
-        for job in lease(&c, w, 100).await {
+        for job in lease(&c, &w, 100).await {
             let key = (
                 job["iteration"].as_i64().unwrap(),
                 job["index"].as_i64().unwrap(),
@@ -37,8 +37,9 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
             proposals.insert(key, job["parameters"].clone());
             if key == (0, 1) {
                 let uri = format!("/api/v1/jobs/{}/failure", job["job_id"]);
-                let body = json!({"worker_id": w, "attempt": job["attempt"], "error": "diverged"});
-                let (s, v) = call(&c, "POST", &uri, Some(WORKER), Some(body)).await;
+                let body =
+                    json!({"worker_id": w.id, "attempt": job["attempt"], "error": "diverged"});
+                let (s, v) = post_as_worker(&c, &w, &uri, body).await;
                 assert_eq!(s, StatusCode::OK);
                 // max_attempts = 2: the first failure retries, the second does not.
                 assert_eq!(v["will_retry"], json!(job["attempt"] == 1), "{v}");
@@ -46,9 +47,9 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
                 continue;
             }
             let curve = simulate(&job);
-            let (s, v) = post_result(&c, w, &job, curve.clone()).await;
+            let (s, v) = post_result(&c, &w, &job, curve.clone()).await;
             assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("accepted")));
-            let (_, v) = post_result(&c, w, &job, curve.clone()).await;
+            let (_, v) = post_result(&c, &w, &job, curve.clone()).await;
             assert_eq!(v["status"], "duplicate", "the same (job, attempt) twice");
             let sim: SimCurve = serde_json::from_value(curve).unwrap();
             posted.insert(key, Some(sim));
@@ -142,20 +143,20 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
 }
 
 #[tokio::test]
-async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_result_is_stale() {
+async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_result_is_refused() {
     let clock = ManualClock::new(1000.0);
     let (_dir, c) = open_temp(&clock).await;
     let id = submit_ok(&c, campaign(2, 1, 1)).await;
     let (a, b) = (register(&c).await, register(&c).await);
-    let first = lease(&c, a, 1).await.remove(0);
-    let hb = |w: i64, job: &Value| {
+    let first = lease(&c, &a, 1).await.remove(0);
+    let hb = |w: &Registered, job: &Value| {
         let uri = format!("/api/v1/jobs/{}/heartbeat", job["job_id"]);
-        let body = json!({"worker_id": w, "attempt": job["attempt"]});
-        let c = c.clone();
-        async move { call(&c, "POST", &uri, Some(WORKER), Some(body)).await }
+        let body = json!({"worker_id": w.id, "attempt": job["attempt"]});
+        let (c, w) = (c.clone(), w.clone());
+        async move { post_as_worker(&c, &w, &uri, body).await }
     };
     clock.advance(20.0);
-    let (s, v) = hb(a, &first).await;
+    let (s, v) = hb(&a, &first).await;
     assert_eq!(s, StatusCode::OK);
     assert_eq!(
         v["lease_expires_at"], 1050.0,
@@ -163,9 +164,9 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
     );
     clock.advance(31.0);
     c.schedule_once().await.unwrap();
-    let (s, _) = hb(a, &first).await;
+    let (s, _) = hb(&a, &first).await;
     assert_eq!(s, StatusCode::CONFLICT, "the expired lease is gone");
-    let jobs = lease(&c, b, 5).await;
+    let jobs = lease(&c, &b, 5).await;
     assert_eq!(jobs.len(), 2);
     let second = jobs
         .iter()
@@ -185,14 +186,15 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
     );
 
     // max_attempts = 1, but an expiry is not a simulation failure: the job ran again.
-    let (_, v) = post_result(&c, a, &first, simulate(&first)).await;
-    assert_eq!(v["status"], "stale");
-    let (_, v) = post_result(&c, b, second, simulate(second)).await;
+    let (s, v) = post_result(&c, &a, &first, simulate(&first)).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    let (_, v) = post_result(&c, &b, second, simulate(second)).await;
     assert_eq!(v["status"], "accepted");
-    let (_, v) = post_result(&c, a, &first, simulate(&first)).await;
+    let (s, v) = post_result(&c, &a, &first, simulate(&first)).await;
     assert_eq!(
-        v["status"], "stale",
-        "a late result never replaces the accepted one"
+        s,
+        StatusCode::CONFLICT,
+        "a late result never replaces the accepted one: {v}"
     );
     let (_, m) = call(&c, "GET", "/metrics", None, None).await;
     let m = m.as_str().unwrap();
@@ -201,8 +203,8 @@ async fn an_expired_lease_is_requeued_as_an_infrastructure_retry_and_its_late_re
         "only a's one lease expired: {m}"
     );
     assert!(
-        m.contains("smectite_stale_results_total 1\n"),
-        "one stale row per (job, attempt): {m}"
+        m.contains("smectite_stale_results_total 2\n"),
+        "each refused post is counted: {m}"
     );
     assert!(m.contains("smectite_results_total 1\n"), "{m}");
 }
@@ -213,21 +215,21 @@ async fn cancel_stops_the_queue_and_resume_restarts_it() {
     let (_dir, c) = open_temp(&clock).await;
     let id = submit_ok(&c, campaign(3, 1, 1)).await;
     let w = register(&c).await;
-    let held = lease(&c, w, 1).await.remove(0);
+    let held = lease(&c, &w, 1).await.remove(0);
     let (s, v) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/cancel"), None).await;
     assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("cancelled")));
     assert_eq!(v["jobs"]["leased"], 0, "leases return to the queue");
     assert!(
-        lease(&c, w, 10).await.is_empty(),
+        lease(&c, &w, 10).await.is_empty(),
         "a cancelled campaign hands out nothing"
     );
-    let (_, r) = post_result(&c, w, &held, simulate(&held)).await;
-    assert_eq!(r["status"], "stale");
+    let (s, r) = post_result(&c, &w, &held, simulate(&held)).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{r}");
     let (s, _) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/cancel"), None).await;
     assert_eq!(s, StatusCode::CONFLICT);
     let (s, v) = post_as_user(&c, &format!("/api/v1/campaigns/{id}/resume"), None).await;
     assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("running")));
-    assert_eq!(lease(&c, w, 10).await.len(), 3);
+    assert_eq!(lease(&c, &w, 10).await.len(), 3);
 }
 
 #[tokio::test]
@@ -238,9 +240,9 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
     let c = open(&db, &clock).await;
     let id = submit_ok(&c, campaign(4, 2, 1)).await;
     let w = register(&c).await;
-    let jobs = lease(&c, w, 10).await;
+    let jobs = lease(&c, &w, 10).await;
     for job in &jobs[..2] {
-        post_result(&c, w, job, simulate(job)).await;
+        post_result(&c, &w, job, simulate(job)).await;
     }
     c.close().await;
     drop(c);
@@ -248,11 +250,11 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
     let c = open(&db, &clock).await;
     // The worker's leases survived the restart.
     for job in &jobs[2..] {
-        let (_, v) = post_result(&c, w, job, simulate(job)).await;
+        let (_, v) = post_result(&c, &w, job, simulate(job)).await;
         assert_eq!(v["status"], "accepted");
     }
     for job in &jobs[..2] {
-        let (_, v) = post_result(&c, w, job, simulate(job)).await;
+        let (_, v) = post_result(&c, &w, job, simulate(job)).await;
         assert_eq!(
             v["status"], "duplicate",
             "a retry after the restart is harmless"
@@ -260,8 +262,8 @@ async fn a_restarted_coordinator_carries_on_with_nothing_lost_or_duplicated() {
     }
     assert_eq!(c.schedule_once().await.unwrap(), 1);
     assert_eq!(status(&c, id).await["iteration"], 1);
-    for job in lease(&c, w, 10).await {
-        post_result(&c, w, &job, simulate(&job)).await;
+    for job in lease(&c, &w, 10).await {
+        post_result(&c, &w, &job, simulate(&job)).await;
     }
     c.schedule_once().await.unwrap();
     let end = status(&c, id).await;

@@ -28,7 +28,7 @@ async fn concurrent_workers_never_share_a_job() {
         tasks.push(tokio::spawn(async move {
             let w = register(&c).await;
             loop {
-                let jobs = lease(&c, w, 3).await;
+                let jobs = lease(&c, &w, 3).await;
                 if jobs.is_empty() {
                     return;
                 }
@@ -38,8 +38,8 @@ async fn concurrent_workers_never_share_a_job() {
                         .unwrap()
                         .entry(job["job_id"].as_i64().unwrap())
                         .or_default()
-                        .push(w);
-                    let (_, r) = post_result(&c, w, &job, simulate(&job)).await;
+                        .push(w.id);
+                    let (_, r) = post_result(&c, &w, &job, simulate(&job)).await;
                     assert_eq!(r["status"], "accepted");
                 }
             }

@@ -89,7 +89,16 @@ async fn each_bad_request_gets_its_status_and_a_message_naming_the_problem() {
     assert_refused(nowhere, StatusCode::NOT_FOUND, &["/api/v1/nowhere"]);
     let delete = call(&c, "DELETE", "/api/v1/campaigns", Some(USER), None).await;
     assert_refused(delete, StatusCode::METHOD_NOT_ALLOWED, &["DELETE"]);
-    let unknown_worker = call(&c, "POST", "/api/v1/leases", Some(WORKER), lease_body(77)).await;
+    let unknown_body = lease_body(77).map(|b| b.to_string());
+    let unknown_worker = send(
+        &c,
+        "POST",
+        "/api/v1/leases",
+        Some(WORKER),
+        Some("s"),
+        unknown_body,
+    )
+    .await;
     assert_refused(unknown_worker, StatusCode::NOT_FOUND, &["worker_id 77"]);
 
     // Nothing was stored, and the server still answers.

@@ -2,7 +2,7 @@
 //! heartbeats, results, failures, releases and lease expiry.
 
 use crate::{Store, StoreError, seed_from_db};
-use smectite_api::{Curve, Diagnostics, FailureStatus, ReleaseStatus, ResultStatus};
+use smectite_api::{Curve, Diagnostics, FailureKind, FailureStatus, ReleaseStatus, ResultStatus};
 use sqlx::Row;
 use std::collections::BTreeMap;
 
@@ -126,7 +126,7 @@ impl Store {
 
     /// Records a posted result. Only the attempt holding the lease is
     /// accepted; the same (job, attempt) posted again is a duplicate; any
-    /// other is kept as stale and never replaces the accepted one.
+    /// other attempt is refused (`Conflict`) and nothing is stored.
     pub async fn post_result(
         &self,
         job_id: i64,
@@ -144,76 +144,93 @@ impl Store {
         .bind(job_id)
         .fetch_optional(&mut *tx)
         .await?;
-        let status = match accepted {
-            Some(prior) if prior == (attempt, worker_id) => ResultStatus::Duplicate,
-            None if holder.holds(worker_id, attempt) => ResultStatus::Accepted,
-            _ => ResultStatus::Stale,
-        };
-        if status != ResultStatus::Duplicate {
-            sqlx::query(
-                "INSERT INTO results (job_id, attempt, worker_id, accepted, curve_json, diagnostics_json, received_at)
-                 VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT (job_id, attempt) DO NOTHING",
-            )
-            .bind(job_id)
-            .bind(attempt)
-            .bind(worker_id)
-            .bind(status == ResultStatus::Accepted)
-            .bind(serde_json::to_string(curve)?)
-            .bind(serde_json::to_string(diagnostics)?)
-            .bind(now)
-            .execute(&mut *tx)
-            .await?;
+        match accepted {
+            Some(prior) if prior == (attempt, worker_id) => return Ok(ResultStatus::Duplicate),
+            None if holder.holds(worker_id, attempt) => {}
+            _ => return Err(not_holding(job_id, worker_id, attempt)),
         }
-        if status == ResultStatus::Accepted {
-            sqlx::query(
-                "UPDATE jobs SET state = 'done', finished_at = ?, worker_id = NULL, lease_expires_at = NULL
-                 WHERE id = ?",
-            )
-            .bind(now)
-            .bind(job_id)
-            .execute(&mut *tx)
-            .await?;
-        }
+        sqlx::query(
+            "INSERT INTO results (job_id, attempt, worker_id, accepted, curve_json, diagnostics_json, received_at)
+             VALUES (?, ?, ?, 1, ?, ?, ?)",
+        )
+        .bind(job_id)
+        .bind(attempt)
+        .bind(worker_id)
+        .bind(serde_json::to_string(curve)?)
+        .bind(serde_json::to_string(diagnostics)?)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?;
+        sqlx::query(
+            "UPDATE jobs SET state = 'done', finished_at = ?, worker_id = NULL, lease_expires_at = NULL
+             WHERE id = ?",
+        )
+        .bind(now)
+        .bind(job_id)
+        .execute(&mut *tx)
+        .await?;
         tx.commit().await?;
-        Ok(status)
+        Ok(ResultStatus::Accepted)
     }
 
-    /// Records a simulation error: the job is requeued, or failed once it has
-    /// failed `max_attempts` times.
+    /// Records a failure of the attempt holding the lease. A simulation
+    /// error requeues the job, or fails it once it has failed `max_attempts`
+    /// times; a refusal ([`FailureKind::NotAllowed`]) fails the job at once
+    /// and its campaign with it, since every job of a campaign runs the same
+    /// program. Any other attempt is refused (`Conflict`).
     pub async fn post_failure(
         &self,
         job_id: i64,
         worker_id: i64,
         attempt: i64,
         error: &str,
+        kind: FailureKind,
         now: f64,
     ) -> Result<FailureStatus, StoreError> {
-        let state: Option<String> = sqlx::query_scalar(
-            "UPDATE jobs SET failures = failures + 1, last_error = ?1, worker_id = NULL, lease_expires_at = NULL,
-                 state = CASE WHEN failures + 1 >= (SELECT max_attempts FROM campaigns c WHERE c.id = jobs.campaign_id)
+        let mut tx = self.writer.begin().await?;
+        let row = sqlx::query(
+            "UPDATE jobs SET failures = failures + CASE WHEN ?6 THEN 0 ELSE 1 END, last_error = ?1, worker_id = NULL, lease_expires_at = NULL,
+                 state = CASE WHEN ?6 OR failures + 1 >= (SELECT max_attempts FROM campaigns c WHERE c.id = jobs.campaign_id)
                               THEN 'failed' ELSE 'queued' END,
                  finished_at = ?2
              WHERE id = ?3 AND state = 'leased' AND worker_id = ?4 AND attempt = ?5
-             RETURNING state",
+             RETURNING state, campaign_id",
         )
         .bind(error)
         .bind(now)
         .bind(job_id)
         .bind(worker_id)
         .bind(attempt)
-        .fetch_optional(&self.writer)
+        .bind(kind == FailureKind::NotAllowed)
+        .fetch_optional(&mut *tx)
         .await?;
-        Ok(match state.as_deref() {
-            Some("failed") => FailureStatus::Failed,
-            Some(_) => FailureStatus::Requeued,
-            None => {
-                self.require_job(job_id).await?;
-                FailureStatus::Stale
-            }
+        let Some(row) = row else {
+            tx.rollback().await?;
+            self.require_job(job_id).await?;
+            return Err(not_holding(job_id, worker_id, attempt));
+        };
+        if kind == FailureKind::NotAllowed {
+            sqlx::query(
+                "UPDATE campaigns SET status = 'failed', stop_reason = ?, updated_at = ?
+                 WHERE id = ? AND status = 'running'",
+            )
+            .bind(format!(
+                "job {job_id} was refused by worker {worker_id}: {error}"
+            ))
+            .bind(now)
+            .bind(row.get::<i64, _>("campaign_id"))
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(match row.get::<String, _>("state").as_str() {
+            "failed" => FailureStatus::Failed,
+            _ => FailureStatus::Requeued,
         })
     }
 
-    /// Hands a lease back (worker shutdown): requeued, nothing counted.
+    /// Hands a lease back (worker shutdown): requeued, nothing counted. An
+    /// attempt that no longer holds the job is refused (`Conflict`).
     pub async fn release(
         &self,
         job_id: i64,
@@ -232,7 +249,7 @@ impl Store {
         .rows_affected();
         if done == 0 {
             self.require_job(job_id).await?;
-            return Ok(ReleaseStatus::Stale);
+            return Err(not_holding(job_id, worker_id, attempt));
         }
         Ok(ReleaseStatus::Released)
     }
@@ -284,6 +301,14 @@ impl Store {
             .await?
             .ok_or_else(|| StoreError::NotFound(format!("job {job_id} does not exist")))
     }
+}
+
+/// The refusal of an attempt that does not hold the job's lease.
+fn not_holding(job_id: i64, worker_id: i64, attempt: i64) -> StoreError {
+    StoreError::Conflict(format!(
+        "job {job_id}: attempt {attempt} of worker {worker_id} does not hold the lease \
+         (expired, released, finished, cancelled, or another worker's); nothing was stored"
+    ))
 }
 
 async fn holder(conn: &mut sqlx::SqliteConnection, job_id: i64) -> Result<Holder, StoreError> {

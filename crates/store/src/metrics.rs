@@ -15,8 +15,6 @@ pub struct MetricsSnapshot {
     pub results_total: i64,
     /// Accepted results in the last 60 s.
     pub results_last_minute: i64,
-    /// Stale results recorded over all time.
-    pub stale_results_total: i64,
     /// Durations of finished iterations, seconds.
     pub iteration_durations_s: Vec<f64>,
 }
@@ -36,14 +34,13 @@ impl Store {
                 .fetch_one(&self.reader)
                 .await?;
         let r = sqlx::query(
-            "SELECT COALESCE(SUM(accepted), 0) AS accepted, COALESCE(SUM(1 - accepted), 0) AS stale,
+            "SELECT COALESCE(SUM(accepted), 0) AS accepted,
                     COALESCE(SUM(accepted AND received_at >= ?), 0) AS recent FROM results",
         )
         .bind(now - 60.0)
         .fetch_one(&self.reader)
         .await?;
         m.results_total = r.get("accepted");
-        m.stale_results_total = r.get("stale");
         m.results_last_minute = r.get("recent");
         m.iteration_durations_s = sqlx::query_scalar(
             "SELECT finished_at - started_at FROM iterations WHERE finished_at IS NOT NULL",

@@ -3,7 +3,7 @@
 //! test sleeps.
 
 use smectite_api::*;
-use smectite_store::{Decision, NewJob, Store};
+use smectite_store::{Decision, NewJob, Store, StoreError};
 use std::collections::BTreeMap;
 
 fn spec(max_attempts: u32, max_lease_expiries: u32) -> CreateCampaign {
@@ -54,7 +54,8 @@ fn diag() -> Diagnostics {
     }
 }
 
-/// Registers a one-slot worker named `name` at t = 0.
+/// Registers a one-slot worker named `name` at t = 0, with a secret digest
+/// made of its name's first byte.
 async fn register(store: &Store, name: &str) -> i64 {
     let worker = RegisterWorker {
         name: name.into(),
@@ -62,7 +63,19 @@ async fn register(store: &Store, name: &str) -> i64 {
         slots: 1,
         labels: BTreeMap::new(),
     };
-    store.register_worker(&worker, 0.0).await.unwrap()
+    store
+        .register_worker(&worker, &[name.as_bytes()[0]; 32], 0.0)
+        .await
+        .unwrap()
+}
+
+/// Asserts that a store call was refused because the attempt does not hold
+/// the lease.
+fn assert_not_holding<T: std::fmt::Debug>(r: Result<T, StoreError>) {
+    match r {
+        Err(StoreError::Conflict(m)) => assert!(m.contains("does not hold the lease"), "{m}"),
+        other => panic!("expected a conflict, got {other:?}"),
+    }
 }
 
 /// A campaign of `n` jobs whose filter state is `state_json`, and a worker:
@@ -96,14 +109,14 @@ async fn post(
     attempt: i64,
     curve: &Curve,
     now: f64,
-) -> ResultStatus {
+) -> Result<ResultStatus, StoreError> {
     store
         .post_result(job, worker, attempt, curve, &diag(), now)
         .await
-        .unwrap()
 }
 
-/// Posts a failure of attempt `attempt` of `job` from `worker` at time `now`.
+/// Posts a simulation failure of attempt `attempt` of `job` from `worker` at
+/// time `now`.
 async fn fail(
     store: &Store,
     job: i64,
@@ -111,11 +124,10 @@ async fn fail(
     attempt: i64,
     error: &str,
     now: f64,
-) -> FailureStatus {
+) -> Result<FailureStatus, StoreError> {
     store
-        .post_failure(job, worker, attempt, error, now)
+        .post_failure(job, worker, attempt, error, FailureKind::Simulation, now)
         .await
-        .unwrap()
 }
 
 /// The first sample of a campaign's first iteration.
@@ -194,12 +206,11 @@ async fn simulation_failures_requeue_until_max_attempts() {
     let (_d, store, c, w) = setup(1, 2, 5).await;
     let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
     let requeued = fail(&store, j.job_id, w, 1, "diverged", 1.0).await;
-    assert_eq!(requeued, FailureStatus::Requeued);
-    let again = fail(&store, j.job_id, w, 1, "again", 1.0).await;
-    assert_eq!(again, FailureStatus::Stale);
+    assert_eq!(requeued.unwrap(), FailureStatus::Requeued);
+    assert_not_holding(fail(&store, j.job_id, w, 1, "again", 1.0).await);
     let j2 = store.claim(w, 1, 2.0).await.unwrap().remove(0);
     let last = fail(&store, j2.job_id, w, 2, "nan", 3.0).await;
-    assert_eq!(last, FailureStatus::Failed);
+    assert_eq!(last.unwrap(), FailureStatus::Failed);
     let s = first_sample(&store, c).await;
     assert_eq!(
         (s.state.as_str(), s.failures, s.last_error.as_deref()),
@@ -208,7 +219,7 @@ async fn simulation_failures_requeue_until_max_attempts() {
 }
 
 #[tokio::test]
-async fn results_are_accepted_once_and_stale_attempts_never_replace_them() {
+async fn results_are_accepted_once_and_stale_attempts_are_refused_unstored() {
     let (_d, store, c, w) = setup(1, 3, 3).await;
     let w2 = register(&store, "b").await;
     let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
@@ -216,14 +227,14 @@ async fn results_are_accepted_once_and_stale_attempts_never_replace_them() {
     let j2 = store.claim(w2, 1, 21.0).await.unwrap().remove(0);
     let mut other = curve();
     other.y[0] = 9.0;
-    let early_stale = post(&store, j.job_id, w, 1, &other, 22.0).await;
-    assert_eq!(early_stale, ResultStatus::Stale);
+    assert_not_holding(post(&store, j.job_id, w, 1, &other, 22.0).await);
+    // The holder's attempt number from another worker is not the holder either.
+    assert_not_holding(post(&store, j.job_id, w, 2, &other, 22.5).await);
     let accepted = post(&store, j.job_id, w2, 2, &curve(), 23.0).await;
-    assert_eq!(accepted, ResultStatus::Accepted);
+    assert_eq!(accepted.unwrap(), ResultStatus::Accepted);
     let duplicate = post(&store, j.job_id, w2, 2, &curve(), 24.0).await;
-    assert_eq!(duplicate, ResultStatus::Duplicate);
-    let late_stale = post(&store, j.job_id, w, 1, &other, 25.0).await;
-    assert_eq!(late_stale, ResultStatus::Stale);
+    assert_eq!(duplicate.unwrap(), ResultStatus::Duplicate);
+    assert_not_holding(post(&store, j.job_id, w, 1, &other, 25.0).await);
     assert_eq!(j2.attempt, 2);
     assert_eq!(
         store.curve(j.job_id).await.unwrap(),
@@ -232,14 +243,63 @@ async fn results_are_accepted_once_and_stale_attempts_never_replace_them() {
     );
     let m = store.metrics(30.0).await.unwrap();
     assert_eq!(
-        (
-            m.results_total,
-            m.stale_results_total,
-            m.leases_expired_total
-        ),
-        (1, 1, 1)
+        (m.results_total, m.leases_expired_total),
+        (1, 1),
+        "one result row: refused attempts store nothing"
     );
     assert_eq!(store.job_counts(c, None).await.unwrap().done, 1);
+}
+
+#[tokio::test]
+async fn a_refused_job_fails_at_once_and_fails_its_campaign() {
+    let (_d, store, c, w) = setup(3, 5, 3).await;
+    let j = store.claim(w, 1, 0.0).await.unwrap().remove(0);
+    let refused = store
+        .post_failure(
+            j.job_id,
+            w,
+            1,
+            "model.program \"/bin/sh\" is not allowed on this worker",
+            FailureKind::NotAllowed,
+            1.0,
+        )
+        .await
+        .unwrap();
+    assert_eq!(refused, FailureStatus::Failed, "no retry, max_attempts = 5");
+    let s = first_sample(&store, c).await;
+    assert_eq!(
+        (s.state.as_str(), s.failures),
+        ("failed", 0),
+        "a refusal is not a simulation failure"
+    );
+    let row = store.campaign(c).await.unwrap().unwrap();
+    assert_eq!(row.status, CampaignStatus::Failed);
+    let reason = row.stop_reason.unwrap();
+    assert!(
+        reason.contains("not allowed on this worker")
+            && reason.contains(&format!("job {}", j.job_id)),
+        "{reason}"
+    );
+    assert!(
+        store.claim(w, 5, 2.0).await.unwrap().is_empty(),
+        "no other job of the campaign goes to another worker to be refused again"
+    );
+}
+
+#[tokio::test]
+async fn a_worker_secret_digest_is_kept_per_worker() {
+    let (_d, store, _c, w) = setup(1, 3, 3).await;
+    let w2 = register(&store, "b").await;
+    assert_eq!(
+        store.worker_secret_digest(w).await.unwrap(),
+        Some(vec![b'w'; 32])
+    );
+    assert_eq!(
+        store.worker_secret_digest(w2).await.unwrap(),
+        Some(vec![b'b'; 32])
+    );
+    let err = store.worker_secret_digest(999).await.unwrap_err();
+    assert!(err.to_string().contains("worker_id 999"), "{err}");
 }
 
 #[tokio::test]
@@ -250,10 +310,7 @@ async fn release_requeues_without_counting() {
         store.release(j.job_id, w, 1).await.unwrap(),
         ReleaseStatus::Released
     );
-    assert_eq!(
-        store.release(j.job_id, w, 1).await.unwrap(),
-        ReleaseStatus::Stale
-    );
+    assert_not_holding(store.release(j.job_id, w, 1).await);
     let s = first_sample(&store, c).await;
     assert_eq!(
         (s.state.as_str(), s.failures, s.lease_expiries),
@@ -269,13 +326,15 @@ async fn advance_waits_for_all_jobs_then_moves_on_atomically_and_survives_reopen
         let store = Store::open(&path).await.unwrap();
         let (c, w) = populate(&store, 2, 1, 3, "state0").await;
         let js = store.claim(w, 2, 0.0).await.unwrap();
-        post(&store, js[0].job_id, w, 1, &curve(), 1.0).await;
+        post(&store, js[0].job_id, w, 1, &curve(), 1.0)
+            .await
+            .unwrap();
         let advanced = store
             .advance(c, 1.0, |_| panic!("not complete yet"))
             .await
             .unwrap();
         assert!(!advanced);
-        fail(&store, js[1].job_id, w, 1, "boom", 2.0).await;
+        fail(&store, js[1].job_id, w, 1, "boom", 2.0).await.unwrap();
         store.close().await;
         (c, w)
     };

@@ -7,7 +7,8 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use smectite_api::{
     API_PREFIX, ErrorBody, FailureResponse, HeartbeatResponse, JobFailure, JobResult, LeaseRef,
-    LeaseRequest, LeaseResponse, RegisterWorker, ReleaseResponse, ResultResponse, WorkerRegistered,
+    LeaseRequest, LeaseResponse, RegisterWorker, ReleaseResponse, ResultResponse,
+    WORKER_SECRET_HEADER, WorkerRegistered,
 };
 use thiserror::Error;
 
@@ -64,12 +65,22 @@ impl ClientError {
 /// Longest error text kept from a non-JSON error reply.
 const MAX_ERROR_TEXT: usize = 500;
 
-/// A client of one coordinator, authenticated with a worker-scope token.
-#[derive(Debug, Clone)]
+/// A client of one coordinator, authenticated with a worker-scope token and,
+/// once registered, the worker's own secret. Its `Debug` form shows neither.
+#[derive(Clone)]
 pub struct Client {
     http: reqwest::Client,
     base: String,
     token: String,
+    worker_secret: Option<String>,
+}
+
+impl std::fmt::Debug for Client {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Client")
+            .field("base", &self.base)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Client {
@@ -87,7 +98,17 @@ impl Client {
             http,
             base: base_url.trim_end_matches('/').to_string(),
             token: token.to_string(),
+            worker_secret: None,
         })
+    }
+
+    /// This client, sending `secret` (from [`Client::register`]) in the
+    /// `X-Smectite-Worker-Secret` header of every request.
+    pub fn with_worker_secret(&self, secret: &str) -> Self {
+        Self {
+            worker_secret: Some(secret.to_string()),
+            ..self.clone()
+        }
     }
 
     async fn post<B: Serialize, R: DeserializeOwned>(
@@ -100,14 +121,11 @@ impl Client {
             path: path.to_string(),
             source,
         };
-        let reply = self
-            .http
-            .post(&url)
-            .bearer_auth(&self.token)
-            .json(body)
-            .send()
-            .await
-            .map_err(transport)?;
+        let mut request = self.http.post(&url).bearer_auth(&self.token).json(body);
+        if let Some(secret) = &self.worker_secret {
+            request = request.header(WORKER_SECRET_HEADER, secret);
+        }
+        let reply = request.send().await.map_err(transport)?;
         let status = reply.status();
         if !status.is_success() {
             let text = reply.text().await.map_err(transport)?;
@@ -151,7 +169,7 @@ impl Client {
         self.post(&format!("/jobs/{job_id}/heartbeat"), body).await
     }
 
-    /// `POST /jobs/{id}/result`.
+    /// `POST /jobs/{id}/result`; 409 when the attempt no longer holds the job.
     pub async fn result(
         &self,
         job_id: i64,
@@ -160,7 +178,7 @@ impl Client {
         self.post(&format!("/jobs/{job_id}/result"), body).await
     }
 
-    /// `POST /jobs/{id}/failure`.
+    /// `POST /jobs/{id}/failure`; 409 when the attempt no longer holds the job.
     pub async fn failure(
         &self,
         job_id: i64,
@@ -169,7 +187,7 @@ impl Client {
         self.post(&format!("/jobs/{job_id}/failure"), body).await
     }
 
-    /// `POST /jobs/{id}/release`.
+    /// `POST /jobs/{id}/release`; 409 when the attempt no longer holds the job.
     pub async fn release(
         &self,
         job_id: i64,

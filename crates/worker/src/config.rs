@@ -1,7 +1,7 @@
 //! The worker's settings, with the defaults a cluster deployment wants; tests
 //! shorten the intervals.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
 use thiserror::Error;
@@ -45,6 +45,9 @@ pub struct WorkerConfig {
     pub slots: usize,
     /// Threads each job may use.
     pub threads_per_job: usize,
+    /// Programs `command` jobs may start (`--allow-command`), matched exactly
+    /// as a campaign writes `model.program`; empty refuses the `command` kind.
+    pub allowed_commands: BTreeSet<String>,
     /// Exit after this long with no job running and none to lease.
     pub idle_timeout: Duration,
     /// Stop taking work after this long (then drain as on SIGTERM).
@@ -88,7 +91,8 @@ pub fn host_name() -> String {
 
 impl WorkerConfig {
     /// Defaults for a worker of `coordinator` using `token`: one job per core,
-    /// ten minutes of idleness, releasing leases on shutdown.
+    /// ten minutes of idleness, releasing leases on shutdown, no `command`
+    /// program allowed.
     pub fn new(coordinator: &str, token: &str) -> Self {
         let host = host_name();
         Self {
@@ -99,6 +103,7 @@ impl WorkerConfig {
             labels: BTreeMap::new(),
             slots: available_cores(),
             threads_per_job: 1,
+            allowed_commands: BTreeSet::new(),
             idle_timeout: Duration::from_secs(600),
             max_run_time: None,
             on_shutdown: ShutdownPolicy::Release,
@@ -132,6 +137,9 @@ impl WorkerConfig {
         }
         if self.threads_per_job == 0 {
             return err("threads_per_job", "at least 1");
+        }
+        if self.allowed_commands.iter().any(|p| p.trim().is_empty()) {
+            return err("allow_command", "non-empty program paths");
         }
         if !(self.heartbeat_fraction > 0.0 && self.heartbeat_fraction < 1.0) {
             return err("heartbeat_fraction", "a fraction strictly between 0 and 1");
@@ -169,10 +177,13 @@ mod tests {
     fn each_bad_setting_is_named() {
         let base = WorkerConfig::new("http://127.0.0.1:8080", "t");
         type Spoil = fn(&mut WorkerConfig);
-        let cases: [(&str, Spoil); 6] = [
+        let cases: [(&str, Spoil); 7] = [
             ("coordinator", |c| c.coordinator = "127.0.0.1:8080".into()),
             ("token", |c| c.token.clear()),
             ("slots", |c| c.slots = 0),
+            ("allow_command", |c| {
+                c.allowed_commands.insert(" ".into());
+            }),
             ("heartbeat_fraction", |c| c.heartbeat_fraction = 1.0),
             ("idle_timeout", |c| c.idle_timeout = Duration::ZERO),
             ("backoff_cap", |c| c.backoff_cap = Duration::from_millis(1)),

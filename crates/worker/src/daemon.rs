@@ -16,7 +16,9 @@ use crate::backoff::Backoff;
 use crate::client::{Client, ClientError};
 use crate::config::{ConfigError, ShutdownPolicy, WorkerConfig};
 use crate::job::{self, JobEnv, JobOutcome};
+use crate::model::Policy;
 use crate::retry::with_patience;
+use crate::secrets::Secrets;
 
 /// Why the worker could not run.
 #[derive(Debug, Error)]
@@ -59,9 +61,9 @@ pub struct RunSummary {
     pub leased: usize,
     /// Results posted and accepted.
     pub completed: usize,
-    /// Results posted after the job had been given to another worker.
+    /// Results or failures refused because the attempt no longer held the job.
     pub stale: usize,
-    /// Simulation failures posted.
+    /// Simulation failures and refused jobs posted.
     pub failed: usize,
     /// Leases handed back at shutdown.
     pub released: usize,
@@ -85,11 +87,13 @@ impl RunSummary {
     }
 }
 
+/// Registers, and returns what the jobs share: the id, and a client carrying
+/// the worker secret.
 async fn register(
     config: &WorkerConfig,
     client: &Client,
     backoff: &mut Backoff,
-) -> Result<i64, WorkerError> {
+) -> Result<Arc<JobEnv>, WorkerError> {
     let body = RegisterWorker {
         name: config.name.clone(),
         host: config.host.clone(),
@@ -107,7 +111,19 @@ async fn register(
         reply.worker_id,
         config.slots
     );
-    Ok(reply.worker_id)
+    Ok(Arc::new(JobEnv {
+        client: client.with_worker_secret(&reply.worker_secret),
+        worker_id: reply.worker_id,
+        threads: config.threads_per_job,
+        policy: Policy {
+            allowed_commands: config.allowed_commands.clone(),
+            secrets: Secrets::new([config.token.clone(), reply.worker_secret]),
+        },
+        heartbeat_fraction: config.heartbeat_fraction,
+        report_patience: config.report_patience,
+        shutdown_grace: config.shutdown_grace,
+        backoff: (config.backoff_base, config.backoff_cap),
+    }))
 }
 
 /// Run the worker until `shutdown` resolves, the maximum run time passes, or
@@ -118,24 +134,15 @@ pub async fn run(
     shutdown: impl Future<Output = ()> + Send,
 ) -> Result<RunSummary, WorkerError> {
     config.validate()?;
-    let client = Client::new(&config.coordinator, &config.token, config.request_timeout)?;
+    let anonymous = Client::new(&config.coordinator, &config.token, config.request_timeout)?;
     let mut backoff = Backoff::new(config.backoff_base, config.backoff_cap, config.seed);
-    let mut worker_id = register(&config, &client, &mut backoff).await?;
+    let mut env = register(&config, &anonymous, &mut backoff).await?;
     let release_all = CancellationToken::new();
-    let mut env = Arc::new(JobEnv {
-        client: client.clone(),
-        worker_id,
-        threads: config.threads_per_job,
-        heartbeat_fraction: config.heartbeat_fraction,
-        report_patience: config.report_patience,
-        shutdown_grace: config.shutdown_grace,
-        backoff: (config.backoff_base, config.backoff_cap),
-    });
 
     let started = Instant::now();
     let deadline = config.max_run_time.map(|d| started + d);
     let mut summary = RunSummary {
-        worker_id,
+        worker_id: env.worker_id,
         ..RunSummary::default()
     };
     let mut running: JoinSet<JobOutcome> = JoinSet::new();
@@ -148,10 +155,10 @@ pub async fn run(
         let free = config.slots.saturating_sub(running.len());
         if stop.is_none() && free > 0 && Instant::now() >= next_lease {
             let request = LeaseRequest {
-                worker_id,
+                worker_id: env.worker_id,
                 max_jobs: u32::try_from(free).unwrap_or(u32::MAX),
             };
-            match client.lease(&request).await {
+            match env.client.lease(&request).await {
                 Ok(reply) => {
                     backoff.reset();
                     if reply.jobs.is_empty() {
@@ -173,14 +180,11 @@ pub async fn run(
                         }
                     }
                 }
-                // The coordinator forgot us (e.g. a fresh database): register again.
-                Err(e) if e.status() == Some(404) => {
+                // The coordinator forgot us (a fresh database: 404) or our
+                // secret (401): register again; running jobs keep the old one.
+                Err(e) if matches!(e.status(), Some(404 | 401)) => {
                     tracing::warn!("{e}; registering again");
-                    worker_id = register(&config, &client, &mut backoff).await?;
-                    env = Arc::new(JobEnv {
-                        worker_id,
-                        ..(*env).clone()
-                    });
+                    env = register(&config, &anonymous, &mut backoff).await?;
                 }
                 Err(e) if e.is_retryable() => {
                     let delay = backoff.next_delay();
@@ -240,7 +244,7 @@ pub async fn run(
         }
     }
     summary.stop = stop;
-    summary.worker_id = worker_id;
+    summary.worker_id = env.worker_id;
     tracing::info!("worker stopped: {summary:?}");
     Ok(summary)
 }

@@ -1,16 +1,18 @@
-//! One leased job, start to finish: run the model on a blocking thread,
-//! heartbeat while it runs, then post the curve, the failure, or the release.
+//! One leased job, start to finish: refuse it at once if this worker does not
+//! allow its program, else run the model on a blocking thread, heartbeat
+//! while it runs, then post the curve, the failure, or the release. Every text
+//! posted (errors, warnings, series names) is scrubbed of the worker's secrets.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use smectite_api::{Diagnostics, JobFailure, JobResult, LeaseRef, LeasedJob, ResultStatus};
+use smectite_api::{Diagnostics, FailureKind, JobFailure, JobResult, LeaseRef, LeasedJob};
 use tokio_util::sync::CancellationToken;
 
 use crate::backoff::Backoff;
 use crate::client::{Client, ClientError};
-use crate::model::{self, ModelError, RunContext, RunInput, RunOutput};
+use crate::model::{self, ModelError, Policy, RunContext, RunInput, RunOutput};
 use crate::retry::with_patience;
 
 /// Shortest heartbeat period, whatever the lease length.
@@ -19,12 +21,14 @@ const MIN_HEARTBEAT: Duration = Duration::from_millis(50);
 /// What the worker's job tasks share.
 #[derive(Debug, Clone)]
 pub struct JobEnv {
-    /// The coordinator.
+    /// The coordinator, with this worker's secret.
     pub client: Client,
     /// Our registration id.
     pub worker_id: i64,
     /// Threads per run.
     pub threads: usize,
+    /// What jobs may run, and the secrets they must not echo.
+    pub policy: Policy,
     /// Heartbeat period as a fraction of the lease.
     pub heartbeat_fraction: f64,
     /// How long results and failures are retried.
@@ -40,9 +44,10 @@ pub struct JobEnv {
 pub enum JobOutcome {
     /// The curve was posted (and accepted, or recognised as a duplicate).
     Completed,
-    /// The curve was posted, but the coordinator had given the job to someone else.
+    /// The curve or failure was posted, but the attempt no longer held the
+    /// job (409: its lease had expired or gone to another worker).
     Stale,
-    /// The simulation failed and the failure was posted.
+    /// The simulation failed, or the job was refused, and that was posted.
     Failed,
     /// Cancelled by shutdown and handed back.
     Released,
@@ -90,6 +95,12 @@ fn backoff(env: &JobEnv, job: &LeasedJob) -> Backoff {
 /// Run `job` to the end. `shutdown` is cancelled when running jobs must be
 /// handed back.
 pub async fn run(env: Arc<JobEnv>, job: LeasedJob, shutdown: CancellationToken) -> JobOutcome {
+    let model = match model::build(&job.model, &env.policy) {
+        Ok(model) => model,
+        Err(refused) => {
+            return post_failure(&env, &job, refused.0, FailureKind::NotAllowed).await;
+        }
+    };
     let lease = LeaseRef {
         worker_id: env.worker_id,
         attempt: job.attempt,
@@ -109,7 +120,6 @@ pub async fn run(env: Arc<JobEnv>, job: LeasedJob, shutdown: CancellationToken) 
         run_token.clone(),
     ));
 
-    let model = model::build(&job.model);
     let input = RunInput {
         parameters: job.parameters.clone(),
         seed: job.seed,
@@ -132,7 +142,9 @@ pub async fn run(env: Arc<JobEnv>, job: LeasedJob, shutdown: CancellationToken) 
     match result {
         Ok(output) => post_result(&env, &job, output, wall).await,
         Err(ModelError::Cancelled) => release(&env, &job, &lease).await,
-        Err(ModelError::Failed(error)) => post_failure(&env, &job, error).await,
+        Err(ModelError::Failed(error)) => {
+            post_failure(&env, &job, error, FailureKind::Simulation).await
+        }
     }
 }
 
@@ -143,17 +155,24 @@ async fn post_result(
     wall: Duration,
 ) -> JobOutcome {
     let wall_time_s = wall.as_secs_f64();
+    let secrets = &env.policy.secrets;
+    let mut curve = output.curve;
+    curve.series = curve
+        .series
+        .into_iter()
+        .map(|(name, values)| (secrets.scrub(&name), values))
+        .collect();
     let body = JobResult {
         worker_id: env.worker_id,
         attempt: job.attempt,
-        curve: output.curve,
+        curve,
         diagnostics: Diagnostics {
             wall_time_s,
             particle_steps_per_second: output
                 .particle_steps
                 .filter(|_| wall_time_s > 0.0)
                 .map(|n| n / wall_time_s),
-            warnings: output.warnings,
+            warnings: output.warnings.iter().map(|w| secrets.report(w)).collect(),
         },
     };
     let what = format!("job {}: posting the result", job.job_id);
@@ -162,8 +181,11 @@ async fn post_result(
     })
     .await;
     match posted {
-        Ok(reply) if reply.status == ResultStatus::Stale => JobOutcome::Stale,
         Ok(_) => JobOutcome::Completed,
+        Err(e) if e.status() == Some(409) => {
+            tracing::warn!("{what}: {e}");
+            JobOutcome::Stale
+        }
         // The coordinator refused the curve itself (e.g. 422): report that as
         // the run's failure rather than leaving the lease to expire.
         Err(ClientError::Status {
@@ -175,6 +197,7 @@ async fn post_result(
                 env,
                 job,
                 format!("the coordinator rejected the curve: {message}"),
+                FailureKind::Simulation,
             )
             .await
         }
@@ -185,12 +208,22 @@ async fn post_result(
     }
 }
 
-async fn post_failure(env: &JobEnv, job: &LeasedJob, error: String) -> JobOutcome {
-    tracing::warn!("job {}: simulation failed: {error}", job.job_id);
+async fn post_failure(
+    env: &JobEnv,
+    job: &LeasedJob,
+    error: String,
+    kind: FailureKind,
+) -> JobOutcome {
+    let error = env.policy.secrets.report(&error);
+    match kind {
+        FailureKind::Simulation => tracing::warn!("job {}: simulation failed: {error}", job.job_id),
+        FailureKind::NotAllowed => tracing::warn!("job {}: refused: {error}", job.job_id),
+    }
     let body = JobFailure {
         worker_id: env.worker_id,
         attempt: job.attempt,
         error,
+        kind,
     };
     let what = format!("job {}: posting the failure", job.job_id);
     match with_patience(backoff(env, job), env.report_patience, &what, || {
@@ -199,6 +232,10 @@ async fn post_failure(env: &JobEnv, job: &LeasedJob, error: String) -> JobOutcom
     .await
     {
         Ok(_) => JobOutcome::Failed,
+        Err(e) if e.status() == Some(409) => {
+            tracing::warn!("{what}: {e}");
+            JobOutcome::Stale
+        }
         Err(e) => {
             tracing::error!("{what}: giving up: {e}");
             JobOutcome::Unreported
@@ -214,6 +251,10 @@ async fn release(env: &JobEnv, job: &LeasedJob, lease: &LeaseRef) -> JobOutcome 
     .await
     {
         Ok(_) => JobOutcome::Released,
+        Err(e) if e.status() == Some(409) => {
+            tracing::warn!("{what}: {e}");
+            JobOutcome::LeaseLost
+        }
         Err(e) => {
             // The lease will simply expire on the coordinator.
             tracing::warn!("{what}: {e}");

@@ -9,8 +9,12 @@
 //! maximum run time, or after the idle timeout, so a batch allocation is not
 //! held without work.
 //!
-//! Model kinds live in [`model`]: `synthetic` (the analytic test model) and
-//! `command` (any external simulator that writes a CSV curve).
+//! Model kinds live in [`model`]: `synthetic` (the analytic test model),
+//! `dem_oedometer` (the built-in DEM engine) and `command` (an external
+//! simulator that writes a CSV curve), which runs only the programs the worker
+//! was started with ([`WorkerConfig::allowed_commands`]); a job asking for
+//! another is failed at once as not allowed. Error texts posted back are
+//! scrubbed of the worker's token and secret and capped ([`secrets`]).
 
 mod backoff;
 mod client;
@@ -20,6 +24,7 @@ mod job;
 pub mod labels;
 pub mod model;
 mod retry;
+pub mod secrets;
 
 pub use backoff::Backoff;
 pub use client::{Client, ClientError};

@@ -76,12 +76,15 @@ impl Embedded {
     }
 
     /// Starts one worker running `slots` jobs at once, `threads` engine
-    /// threads each; it hands its leases back when stopped.
-    pub fn start_workers(&mut self, slots: usize, threads: usize) {
+    /// threads each, allowed to start `program` for `command` jobs (the
+    /// campaign file's own, run by the person who wrote it); it hands its
+    /// leases back when stopped.
+    pub fn start_workers(&mut self, slots: usize, threads: usize, program: Option<&str>) {
         let mut config = WorkerConfig::new(&self.url, &self.worker_token);
         config.name = format!("calibrate-{}", std::process::id());
         config.slots = slots;
         config.threads_per_job = threads;
+        config.allowed_commands = program.map(str::to_string).into_iter().collect();
         // Stopped explicitly, never for idleness (the filter's step between
         // iterations leaves it without work for a moment).
         config.idle_timeout = Duration::from_secs(365 * 86_400);

@@ -10,7 +10,7 @@ mod progress;
 use crate::campaign::{CampaignFile, Client, status_line};
 use anyhow::{Context, bail};
 use clap::Args;
-use smectite_api::{CampaignStatus, CampaignView};
+use smectite_api::{CampaignStatus, CampaignView, ModelSpec};
 use std::path::{Path, PathBuf};
 
 pub use embedded::Embedded;
@@ -77,7 +77,11 @@ async fn calibrate(campaign: CampaignFile, dir: PathBuf, workers: usize) -> anyh
     let client = Client::new(&embedded.url, &embedded.user_token)?;
     let view = find_or_submit(&client, &campaign, &dir).await?;
     let finished = if view.status == CampaignStatus::Running {
-        embedded.start_workers(workers, campaign.local.threads_per_job);
+        let program = match &campaign.spec.model {
+            ModelSpec::Command { program, .. } => Some(program.as_str()),
+            _ => None,
+        };
+        embedded.start_workers(workers, campaign.local.threads_per_job, program);
         eprintln!(
             "{workers} local job(s) at once, {} thread(s) each; Ctrl-C stops, the same command resumes",
             campaign.local.threads_per_job

@@ -155,6 +155,8 @@ pub struct WorkerOpts {
     pub slots: usize,
     pub idle_timeout_s: f64,
     pub on_sigterm: &'static str,
+    /// Programs passed as `--allow-command` (none by default).
+    pub allow_command: Vec<String>,
 }
 
 impl Default for WorkerOpts {
@@ -163,6 +165,20 @@ impl Default for WorkerOpts {
             slots: 2,
             idle_timeout_s: 60.0,
             on_sigterm: "release",
+            allow_command: Vec::new(),
+        }
+    }
+}
+
+impl WorkerOpts {
+    /// The defaults, allowing the program of `spec`'s `command` model.
+    pub fn allowing(spec: &Value) -> Self {
+        let program = spec["model"]["program"]
+            .as_str()
+            .expect("a command model's program");
+        Self {
+            allow_command: vec![program.to_string()],
+            ..Self::default()
         }
     }
 }
@@ -190,6 +206,11 @@ impl Worker {
                 "5",
             ])
             .args(["--seed", "1"])
+            .args(
+                opts.allow_command
+                    .iter()
+                    .flat_map(|p| ["--allow-command", p]),
+            )
             .env("SMECTITE_WORKER_TOKEN", WORKER_TOKEN)
             .env("RUST_LOG", "info");
         let stdout = dir.join(format!("{name}.out"));
@@ -407,10 +428,10 @@ pub fn wait_leased(api: &Api, id: i64, n: u64, timeout: Duration) {
     )
 }
 
-/// `n` workers of `server` with the default settings, named w0, w1, ...
-pub fn start_workers(server: &Server, dir: &Path, n: usize) -> Vec<Worker> {
+/// `n` workers of `server` with the settings `opts`, named w0, w1, ...
+pub fn start_workers(server: &Server, dir: &Path, n: usize, opts: &WorkerOpts) -> Vec<Worker> {
     (0..n)
-        .map(|i| Worker::start(&server.url(), dir, &format!("w{i}"), &WorkerOpts::default()))
+        .map(|i| Worker::start(&server.url(), dir, &format!("w{i}"), opts))
         .collect()
 }
 

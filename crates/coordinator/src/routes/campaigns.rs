@@ -20,6 +20,12 @@ pub(crate) async fn create(
     State(s): State<AppState>,
     Json(spec): Json<CreateCampaign>,
 ) -> Result<(StatusCode, axum::Json<CampaignView>), ApiError> {
+    if s.refuse_command_models && matches!(spec.model, ModelSpec::Command { .. }) {
+        return Err(ApiError::invalid(
+            "model.kind: `command` is refused by this coordinator (started with \
+             --refuse-command-models); expected dem_oedometer or synthetic",
+        ));
+    }
     validate::campaign(&spec)?;
     let (state_json, jobs) = scheduler::plan_start(&spec)?;
     let id = s

@@ -24,7 +24,10 @@ pub(crate) async fn metrics(State(s): State<AppState>) -> Result<impl IntoRespon
     let snapshot = s.store.metrics(s.clock.now()).await?;
     Ok((
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        metrics::render(&snapshot),
+        metrics::render(
+            &snapshot,
+            s.refused_results.load(std::sync::atomic::Ordering::Relaxed),
+        ),
     ))
 }
 

@@ -1,11 +1,15 @@
-//! Worker-scope endpoints: register, lease, heartbeat, result, failure, release.
+//! Worker-scope endpoints: register, lease, heartbeat, result, failure,
+//! release. Every one after registration checks the worker secret of the
+//! `worker_id` it names (see [`crate::auth`]) before touching the queue.
 
+use crate::auth::{check_worker_secret, new_worker_secret};
 use crate::extract::{Json, Path};
 use crate::{ApiError, AppState};
 use axum::extract::State;
-use axum::http::StatusCode;
+use axum::http::{HeaderMap, StatusCode};
 use smectite_api::*;
 use std::collections::HashMap;
+use std::sync::atomic::Ordering;
 
 /// How long an idle worker should wait before asking again.
 const RETRY_AFTER_S: f64 = 2.0;
@@ -27,22 +31,30 @@ pub(crate) async fn register(
     if w.slots == 0 {
         return Err(ApiError::invalid("slots: expected at least 1"));
     }
-    let worker_id = s.store.register_worker(&w, s.clock.now()).await?;
+    let (worker_secret, digest) = new_worker_secret()?;
+    let worker_id = s.store.register_worker(&w, &digest, s.clock.now()).await?;
     Ok((
         StatusCode::CREATED,
-        axum::Json(WorkerRegistered { worker_id }),
+        axum::Json(WorkerRegistered {
+            worker_id,
+            worker_secret,
+        }),
     ))
 }
 
 /// Lease up to `max_jobs` queued jobs (one atomic claim).
 #[utoipa::path(post, path = "/api/v1/leases", tag = "workers", request_body = LeaseRequest,
-    security(("bearer" = [])),
+    security(("bearer" = [], "worker_secret" = [])),
     responses((status = 200, body = LeaseResponse), (status = 401, body = ErrorBody),
-        (status = 404, body = ErrorBody, description = "unregistered worker_id"), (status = 422, body = ErrorBody)))]
+        (status = 404, body = ErrorBody, description = "unregistered worker_id"),
+        (status = 409, body = ErrorBody, description = "the worker secret is not this worker_id's"),
+        (status = 422, body = ErrorBody)))]
 pub(crate) async fn lease(
     State(s): State<AppState>,
+    headers: HeaderMap,
     Json(r): Json<LeaseRequest>,
 ) -> Result<axum::Json<LeaseResponse>, ApiError> {
+    check_worker_secret(&s, &headers, r.worker_id).await?;
     if !(1..=MAX_JOBS_PER_LEASE).contains(&r.max_jobs) {
         return Err(ApiError::invalid(format!(
             "max_jobs: expected 1 to {MAX_JOBS_PER_LEASE}, got {}",
@@ -90,14 +102,16 @@ pub(crate) async fn lease(
 
 /// Renew a lease.
 #[utoipa::path(post, path = "/api/v1/jobs/{job_id}/heartbeat", tag = "workers", request_body = LeaseRef,
-    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
-    responses((status = 200, body = HeartbeatResponse), (status = 404, body = ErrorBody),
-        (status = 409, body = ErrorBody, description = "the lease is no longer this worker's")))]
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [], "worker_secret" = [])),
+    responses((status = 200, body = HeartbeatResponse), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "the lease is not this worker's, or the secret is another worker's")))]
 pub(crate) async fn heartbeat(
     State(s): State<AppState>,
     Path(job_id): Path<i64>,
+    headers: HeaderMap,
     Json(r): Json<LeaseRef>,
 ) -> Result<axum::Json<HeartbeatResponse>, ApiError> {
+    check_worker_secret(&s, &headers, r.worker_id).await?;
     match s
         .store
         .heartbeat(job_id, r.worker_id, r.attempt, s.clock.now())
@@ -113,13 +127,17 @@ pub(crate) async fn heartbeat(
 
 /// Post a job's curve.
 #[utoipa::path(post, path = "/api/v1/jobs/{job_id}/result", tag = "workers", request_body = JobResult,
-    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
-    responses((status = 200, body = ResultResponse), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [], "worker_secret" = [])),
+    responses((status = 200, body = ResultResponse), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "the attempt does not hold the lease (stale or another worker's); nothing stored"),
+        (status = 422, body = ErrorBody)))]
 pub(crate) async fn result(
     State(s): State<AppState>,
     Path(job_id): Path<i64>,
+    headers: HeaderMap,
     Json(r): Json<JobResult>,
 ) -> Result<axum::Json<ResultResponse>, ApiError> {
+    check_worker_secret(&s, &headers, r.worker_id).await?;
     validate_curve(&r.curve)?;
     let status = s
         .store
@@ -131,25 +149,40 @@ pub(crate) async fn result(
             &r.diagnostics,
             s.clock.now(),
         )
-        .await?;
+        .await
+        .inspect_err(|e| {
+            if matches!(e, smectite_store::StoreError::Conflict(_)) {
+                s.refused_results.fetch_add(1, Ordering::Relaxed);
+            }
+        })?;
     if status == ResultStatus::Accepted {
         s.wake.notify_one();
     }
     Ok(axum::Json(ResultResponse { status }))
 }
 
-/// Report that the simulation failed.
+/// Report that the simulation failed, or that the worker refused to run it.
 #[utoipa::path(post, path = "/api/v1/jobs/{job_id}/failure", tag = "workers", request_body = JobFailure,
-    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
-    responses((status = 200, body = FailureResponse), (status = 404, body = ErrorBody)))]
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [], "worker_secret" = [])),
+    responses((status = 200, body = FailureResponse), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "the attempt does not hold the lease (stale or another worker's); nothing stored")))]
 pub(crate) async fn failure(
     State(s): State<AppState>,
     Path(job_id): Path<i64>,
+    headers: HeaderMap,
     Json(r): Json<JobFailure>,
 ) -> Result<axum::Json<FailureResponse>, ApiError> {
+    check_worker_secret(&s, &headers, r.worker_id).await?;
     let status = s
         .store
-        .post_failure(job_id, r.worker_id, r.attempt, &r.error, s.clock.now())
+        .post_failure(
+            job_id,
+            r.worker_id,
+            r.attempt,
+            &r.error,
+            r.kind,
+            s.clock.now(),
+        )
         .await?;
     if status == FailureStatus::Failed {
         s.wake.notify_one();
@@ -162,13 +195,16 @@ pub(crate) async fn failure(
 
 /// Hand a lease back without counting an attempt.
 #[utoipa::path(post, path = "/api/v1/jobs/{job_id}/release", tag = "workers", request_body = LeaseRef,
-    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [])),
-    responses((status = 200, body = ReleaseResponse), (status = 404, body = ErrorBody)))]
+    params(("job_id" = i64, Path, description = "the job")), security(("bearer" = [], "worker_secret" = [])),
+    responses((status = 200, body = ReleaseResponse), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody, description = "the attempt does not hold the lease (stale or another worker's)")))]
 pub(crate) async fn release(
     State(s): State<AppState>,
     Path(job_id): Path<i64>,
+    headers: HeaderMap,
     Json(r): Json<LeaseRef>,
 ) -> Result<axum::Json<ReleaseResponse>, ApiError> {
+    check_worker_secret(&s, &headers, r.worker_id).await?;
     let status = s.store.release(job_id, r.worker_id, r.attempt).await?;
     Ok(axum::Json(ReleaseResponse { status }))
 }

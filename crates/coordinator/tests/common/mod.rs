@@ -74,9 +74,24 @@ pub async fn call_raw(
     token: Option<&str>,
     body: Option<String>,
 ) -> (StatusCode, Value) {
+    send(c, method, uri, token, None, body).await
+}
+
+/// Sends one request, with a worker secret header when `secret` is given.
+pub async fn send(
+    c: &Coordinator,
+    method: &str,
+    uri: &str,
+    token: Option<&str>,
+    secret: Option<&str>,
+    body: Option<String>,
+) -> (StatusCode, Value) {
     let mut req = Request::builder().method(method).uri(uri);
     if let Some(t) = token {
         req = req.header(header::AUTHORIZATION, format!("Bearer {t}"));
+    }
+    if let Some(secret) = secret {
+        req = req.header(smectite_api::WORKER_SECRET_HEADER, secret);
     }
     let req = match body {
         Some(b) => req
@@ -167,7 +182,14 @@ pub fn simulate(job: &Value) -> Value {
     json!({"x": x, "y": y})
 }
 
-pub async fn register(c: &Coordinator) -> i64 {
+/// A registered worker: its id and the secret its later requests carry.
+#[derive(Debug, Clone)]
+pub struct Registered {
+    pub id: i64,
+    pub secret: String,
+}
+
+pub async fn register(c: &Coordinator) -> Registered {
     let (s, v) = call(
         c,
         "POST",
@@ -177,30 +199,43 @@ pub async fn register(c: &Coordinator) -> i64 {
     )
     .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
-    v["worker_id"].as_i64().unwrap()
+    Registered {
+        id: v["worker_id"].as_i64().unwrap(),
+        secret: v["worker_secret"].as_str().unwrap().to_string(),
+    }
 }
 
-pub async fn lease(c: &Coordinator, worker: i64, n: u32) -> Vec<Value> {
-    let (s, v) = call(
-        c,
-        "POST",
-        "/api/v1/leases",
-        Some(WORKER),
-        Some(json!({"worker_id": worker, "max_jobs": n})),
-    )
-    .await;
+/// A POST to a worker endpoint with the worker token and `worker`'s secret.
+pub async fn post_as_worker(
+    c: &Coordinator,
+    worker: &Registered,
+    uri: &str,
+    body: Value,
+) -> (StatusCode, Value) {
+    let body = Some(body.to_string());
+    send(c, "POST", uri, Some(WORKER), Some(&worker.secret), body).await
+}
+
+pub async fn lease(c: &Coordinator, worker: &Registered, n: u32) -> Vec<Value> {
+    let body = json!({"worker_id": worker.id, "max_jobs": n});
+    let (s, v) = post_as_worker(c, worker, "/api/v1/leases", body).await;
     assert_eq!(s, StatusCode::OK, "{v}");
     v["jobs"].as_array().unwrap().clone()
 }
 
+/// The body of a result for `job` naming `worker_id`.
+pub fn result_body(worker_id: i64, job: &Value, curve: Value) -> Value {
+    json!({"worker_id": worker_id, "attempt": job["attempt"], "curve": curve,
+           "diagnostics": {"wall_time_s": 0.01, "warnings": []}})
+}
+
 pub async fn post_result(
     c: &Coordinator,
-    worker: i64,
+    worker: &Registered,
     job: &Value,
     curve: Value,
 ) -> (StatusCode, Value) {
     let uri = format!("/api/v1/jobs/{}/result", job["job_id"]);
-    let body = json!({"worker_id": worker, "attempt": job["attempt"], "curve": curve,
-                      "diagnostics": {"wall_time_s": 0.01, "warnings": []}});
-    call(c, "POST", &uri, Some(WORKER), Some(body)).await
+    let body = result_body(worker.id, job, curve);
+    post_as_worker(c, worker, &uri, body).await
 }

@@ -1,18 +1,21 @@
 //! Model kinds: what a job runs. Each kind implements [`Model`]; [`build`]
-//! picks the implementation for a job's [`ModelSpec`]. A new kind (the DEM
+//! picks the implementation for a job's [`ModelSpec`], refusing a `command`
+//! whose program the worker was not started with. A new kind (the DEM
 //! oedometer protocol) is one more module and one more arm in [`build`].
 
 mod command;
 mod dem;
 mod synthetic;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use smectite_api::{Curve, ModelSpec};
 use thiserror::Error;
 use tokio_util::sync::CancellationToken;
 
-pub use command::CommandModel;
+use crate::secrets::Secrets;
+
+pub use command::{CommandModel, INHERITED_ENV};
 pub use dem::DemOedometerModel;
 pub use synthetic::SyntheticModel;
 
@@ -64,9 +67,24 @@ pub trait Model: Send + Sync {
     fn run(&self, input: &RunInput, ctx: &RunContext) -> Result<RunOutput, ModelError>;
 }
 
-/// The implementation of a job's model kind.
-pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
-    match spec {
+/// What a worker lets its jobs run, and what they must never echo back.
+#[derive(Debug, Clone, Default)]
+pub struct Policy {
+    /// Programs a `command` job may start, matched exactly as the campaign
+    /// writes `model.program` (empty: the `command` kind is refused).
+    pub allowed_commands: BTreeSet<String>,
+    /// Scrubbed from what a program prints before it is reported.
+    pub secrets: Secrets,
+}
+
+/// A job the worker will not run; the message says why.
+#[derive(Debug, Error, PartialEq, Eq)]
+#[error("{0}")]
+pub struct NotAllowed(pub String);
+
+/// The implementation of a job's model kind, or why this worker refuses it.
+pub fn build(spec: &ModelSpec, policy: &Policy) -> Result<Box<dyn Model>, NotAllowed> {
+    Ok(match spec {
         ModelSpec::Synthetic {} => Box::new(SyntheticModel),
         ModelSpec::Command {
             program,
@@ -74,13 +92,22 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             timeout_s,
             x_column,
             y_column,
-        } => Box::new(CommandModel {
-            program: program.clone(),
-            args: args.clone(),
-            timeout: std::time::Duration::from_secs(*timeout_s),
-            x_column: x_column.clone(),
-            y_column: y_column.clone(),
-        }),
+        } => {
+            if !policy.allowed_commands.contains(program) {
+                return Err(NotAllowed(format!(
+                    "model.program {program:?} is not allowed on this worker \
+                     (start the worker with --allow-command {program} to run it)"
+                )));
+            }
+            Box::new(CommandModel {
+                program: program.clone(),
+                args: args.clone(),
+                timeout: std::time::Duration::from_secs(*timeout_s),
+                x_column: x_column.clone(),
+                y_column: y_column.clone(),
+                secrets: policy.secrets.clone(),
+            })
+        }
         ModelSpec::DemOedometer {
             preset,
             clusters,
@@ -101,5 +128,40 @@ pub fn build(spec: &ModelSpec) -> Box<dyn Model> {
             stiffness: *stiffness,
             observable: observable.clone(),
         }),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(program: &str) -> ModelSpec {
+        ModelSpec::Command {
+            program: program.into(),
+            args: vec![],
+            timeout_s: 1,
+            x_column: "x".into(),
+            y_column: "y".into(),
+        }
+    }
+
+    #[test]
+    fn a_command_runs_only_when_its_program_is_allowed_exactly() {
+        let policy = Policy {
+            allowed_commands: BTreeSet::from(["/opt/sim/bin/run".to_string()]),
+            ..Policy::default()
+        };
+        assert!(build(&command("/opt/sim/bin/run"), &policy).is_ok());
+        for other in [
+            "/bin/sh",
+            "run",
+            "/opt/sim/bin/../bin/run",
+            "/opt/sim/bin/run ",
+        ] {
+            let err = build(&command(other), &policy).err().expect(other);
+            assert!(err.0.contains("not allowed on this worker"), "{err}");
+        }
+        assert!(build(&command("/bin/sh"), &Policy::default()).is_err());
+        assert!(build(&ModelSpec::Synthetic {}, &Policy::default()).is_ok());
     }
 }

@@ -1,14 +1,17 @@
 //! The `command` model kind: run an external simulator (LIGGGHTS, LAMMPS,
 //! YADE, MercuryDPM, a Python script, ...) once per job.
 //!
-//! The program is started in a fresh scratch directory (its working
+//! Only a program the worker was started with (`--allow-command`) is run; see
+//! [`super::build`]. It is started in a fresh scratch directory (its working
 //! directory, under `$TMPDIR`, removed afterwards) with the arguments of
 //! [`template`] expanded. It must write a CSV file with a header at `{out}`;
 //! the `x_column` and `y_column` become the curve and other numeric columns
-//! extra series. The environment also carries `SMECTITE_SEED`,
-//! `SMECTITE_OUT` and `SMECTITE_THREADS`. A non-zero exit, a timeout (the
-//! process group is killed), or a missing or garbled file is a failure whose
-//! message keeps the tail of the program's stderr.
+//! extra series. Its environment is cleared: it gets only the worker's
+//! [`INHERITED_ENV`] variables that are set, plus `SMECTITE_SEED`,
+//! `SMECTITE_OUT` and `SMECTITE_THREADS` (never the worker's token). A
+//! non-zero exit, a timeout (the process group is killed), or a missing or
+//! garbled file is a failure whose message keeps the tail of the program's
+//! stderr, scrubbed of the worker's secrets.
 
 mod output;
 mod process;
@@ -17,10 +20,18 @@ mod template;
 use std::time::Duration;
 
 use super::{Model, ModelError, RunContext, RunInput, RunOutput};
+use crate::secrets::Secrets;
 use process::ProcessError;
 
 /// Name of the output file inside the scratch directory.
 const OUTPUT_FILE: &str = "curve.csv";
+
+/// The worker's environment variables a program gets (when they are set):
+/// where to find executables and libraries' data, the user, the locale and
+/// the time zone, and the temporary directory. Nothing else is inherited.
+pub const INHERITED_ENV: [&str; 8] = [
+    "PATH", "HOME", "USER", "LOGNAME", "LANG", "LC_ALL", "TZ", "TMPDIR",
+];
 
 /// A configured external simulator.
 #[derive(Debug, Clone)]
@@ -35,6 +46,8 @@ pub struct CommandModel {
     pub x_column: String,
     /// The CSV column read as y.
     pub y_column: String,
+    /// Scrubbed from the program's stderr before it goes into a message.
+    pub secrets: Secrets,
 }
 
 fn failed(what: impl std::fmt::Display) -> ModelError {
@@ -52,16 +65,21 @@ impl Model for CommandModel {
         let values = template::Values::new(&input.parameters, input.seed, &out_text, ctx.threads)
             .map_err(failed)?;
         let args = values.expand_all(&self.args).map_err(failed)?;
-        let env = [
+        let mut env: Vec<(&str, String)> = INHERITED_ENV
+            .iter()
+            .filter_map(|name| std::env::var(name).ok().map(|v| (*name, v)))
+            .collect();
+        env.extend([
             ("SMECTITE_SEED", input.seed.to_string()),
             ("SMECTITE_OUT", out_text.clone()),
             ("SMECTITE_THREADS", ctx.threads.to_string()),
-        ];
+        ]);
         let finished = process::run(
             &self.program,
             &args,
             scratch.path(),
             &env,
+            &self.secrets,
             self.timeout,
             &ctx.cancel,
         )
@@ -107,6 +125,7 @@ mod tests {
             timeout,
             x_column: "sigma_zz_pa".into(),
             y_column: "e".into(),
+            secrets: Secrets::default(),
         }
     }
 

@@ -1,6 +1,8 @@
-//! Running an external program under a deadline: its stderr is kept (the tail,
-//! for error messages), and on timeout or cancellation its whole process group
-//! is killed, so a shell wrapper cannot leave the real simulator running.
+//! Running an external program under a deadline: its environment is exactly
+//! the one given (nothing inherited), its stderr is kept (the tail, scrubbed of
+//! the worker's secrets, for error messages), and on timeout or cancellation
+//! its whole process group is killed, so a shell wrapper cannot leave the real
+//! simulator running.
 
 use std::io::Read;
 use std::os::unix::process::CommandExt;
@@ -12,8 +14,12 @@ use std::time::{Duration, Instant};
 use thiserror::Error;
 use tokio_util::sync::CancellationToken;
 
-/// How much of the end of stderr is kept for the error message.
-const STDERR_TAIL_BYTES: usize = 8 * 1024;
+use crate::secrets::Secrets;
+
+/// How much of the end of stderr is kept for the error message: with the
+/// message around it, within the worker's cap on posted errors
+/// ([`crate::secrets::MAX_ERROR_BYTES`]).
+const STDERR_TAIL_BYTES: usize = 3 * 1024;
 
 /// How often the child is polled for exit, timeout and cancellation.
 const POLL: Duration = Duration::from_millis(10);
@@ -69,10 +75,15 @@ fn kill_group(child: &Child) {
     }
 }
 
-/// Collect the tail of a pipe on a thread, so a chatty program never blocks on a full pipe.
-fn tail_reader(mut pipe: impl Read + Send + 'static) -> thread::JoinHandle<String> {
+/// Collect the tail of a pipe on a thread, so a chatty program never blocks
+/// on a full pipe; the tail is scrubbed of `secrets`.
+fn tail_reader(
+    mut pipe: impl Read + Send + 'static,
+    secrets: Secrets,
+) -> thread::JoinHandle<String> {
     thread::spawn(move || {
         let mut tail = Vec::new();
+        let mut cut = false;
         let mut buf = [0u8; 4096];
         while let Ok(n) = pipe.read(&mut buf) {
             if n == 0 {
@@ -81,19 +92,26 @@ fn tail_reader(mut pipe: impl Read + Send + 'static) -> thread::JoinHandle<Strin
             tail.extend_from_slice(&buf[..n]);
             if tail.len() > 2 * STDERR_TAIL_BYTES {
                 tail.drain(..tail.len() - STDERR_TAIL_BYTES);
+                cut = true;
             }
         }
         let start = tail.len().saturating_sub(STDERR_TAIL_BYTES);
-        String::from_utf8_lossy(&tail[start..]).trim().to_string()
+        let text = String::from_utf8_lossy(&tail[start..]);
+        secrets
+            .scrub_tail(&text, cut || start > 0)
+            .trim()
+            .to_string()
     })
 }
 
-/// Run `program args` in `dir` and wait for it, at most `timeout`.
+/// Run `program args` in `dir` with exactly the environment `env`, and wait
+/// for it, at most `timeout`. `secrets` are scrubbed from its stderr.
 pub fn run(
     program: &str,
     args: &[String],
     dir: &Path,
     env: &[(&str, String)],
+    secrets: &Secrets,
     timeout: Duration,
     cancel: &CancellationToken,
 ) -> Result<Finished, ProcessError> {
@@ -111,6 +129,7 @@ pub fn run(
     let mut child = command
         .args(args)
         .current_dir(dir)
+        .env_clear()
         .envs(env.iter().map(|(k, v)| (k, v)))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -121,7 +140,10 @@ pub fn run(
             program: program.to_string(),
             source,
         })?;
-    let stderr = tail_reader(child.stderr.take().expect("stderr was piped"));
+    let stderr = tail_reader(
+        child.stderr.take().expect("stderr was piped"),
+        secrets.clone(),
+    );
     let started = Instant::now();
     let outcome = loop {
         match child.try_wait() {
@@ -182,15 +204,19 @@ mod tests {
         cancel: &CancellationToken,
     ) -> Result<Finished, ProcessError> {
         let dir = tempfile::tempdir().unwrap();
+        let path = std::env::var("PATH").unwrap_or_default();
         run(
             "sh",
             &["-c".to_string(), script.to_string()],
             dir.path(),
-            &[],
+            &[("PATH", path), ("JOB_VAR", "given".to_string())],
+            &Secrets::new([SECRET]),
             timeout,
             cancel,
         )
     }
+
+    const SECRET: &str = "s3cret-of-the-worker";
 
     #[test]
     fn success_keeps_stderr() {
@@ -271,11 +297,51 @@ mod tests {
             &[],
             dir.path(),
             &[],
+            &Secrets::default(),
             Duration::from_secs(1),
             &CancellationToken::new(),
         )
         .unwrap_err();
         assert!(err.to_string().contains("/no/such/simulator"), "{err}");
+    }
+
+    #[test]
+    fn the_program_sees_only_the_given_environment() {
+        let out = sh(
+            "env >&2",
+            Duration::from_secs(10),
+            &CancellationToken::new(),
+        )
+        .unwrap();
+        let names: Vec<&str> = out
+            .stderr
+            .lines()
+            .filter_map(|l| l.split_once('=').map(|(k, _)| k))
+            .collect();
+        assert!(names.contains(&"JOB_VAR"), "{names:?}");
+        // Besides what was given, only what the shell itself sets.
+        let shell_own = ["PWD", "OLDPWD", "SHLVL", "_"];
+        for name in &names {
+            assert!(
+                ["PATH", "JOB_VAR"].contains(name) || shell_own.contains(name),
+                "{name} reached the program from the worker's environment"
+            );
+        }
+    }
+
+    #[test]
+    fn secrets_printed_on_stderr_are_redacted() {
+        let err = sh(
+            &format!("echo 'token={SECRET}' >&2; exit 1"),
+            Duration::from_secs(10),
+            &CancellationToken::new(),
+        )
+        .unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            !msg.contains(SECRET) && msg.contains("token=[redacted]"),
+            "{msg}"
+        );
     }
 
     #[test]
