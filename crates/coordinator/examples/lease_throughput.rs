@@ -1,6 +1,7 @@
 //! Lease throughput of the coordinator's queue, through the router in
-//! process (no sockets): `WORKERS` simulated workers lease one job at a time
-//! and post a result at once, until `JOBS` jobs are done.
+//! process (no sockets): `WORKERS` simulated workers register, then lease one
+//! job at a time and post a result at once (each request carrying the
+//! worker's secret), until `JOBS` jobs are done.
 //!
 //! A job counts as completed only when its result post is answered
 //! `accepted`; a refused lease or result is counted and retried, never
@@ -22,12 +23,20 @@ use tower::ServiceExt;
 /// Consecutive refusals of one request before the run is declared broken.
 const MAX_TRIES: usize = 100;
 
-async fn call(app: &Router, uri: &str, token: &str, body: &Value) -> (StatusCode, Value) {
-    let req = Request::post(uri)
+async fn call(
+    app: &Router,
+    uri: &str,
+    token: &str,
+    secret: Option<&str>,
+    body: &Value,
+) -> (StatusCode, Value) {
+    let mut req = Request::post(uri)
         .header(header::AUTHORIZATION, format!("Bearer {token}"))
-        .header(header::CONTENT_TYPE, "application/json")
-        .body(Body::from(body.to_string()))
-        .unwrap();
+        .header(header::CONTENT_TYPE, "application/json");
+    if let Some(secret) = secret {
+        req = req.header(smectite_api::WORKER_SECRET_HEADER, secret);
+    }
+    let req = req.body(Body::from(body.to_string())).unwrap();
     let resp = app.clone().oneshot(req).await.unwrap();
     let status = resp.status();
     let bytes = resp.into_body().collect().await.unwrap().to_bytes();
@@ -36,9 +45,16 @@ async fn call(app: &Router, uri: &str, token: &str, body: &Value) -> (StatusCode
 
 /// POSTs until the answer is 200, counting refusals in `refused`; panics
 /// after [`MAX_TRIES`] in a row, naming the last answer.
-async fn call_ok(app: &Router, uri: &str, token: &str, body: &Value, refused: &mut usize) -> Value {
+async fn call_ok(
+    app: &Router,
+    uri: &str,
+    token: &str,
+    secret: Option<&str>,
+    body: &Value,
+    refused: &mut usize,
+) -> Value {
     for _ in 0..MAX_TRIES {
-        let (status, reply) = call(app, uri, token, body).await;
+        let (status, reply) = call(app, uri, token, secret, body).await;
         if status == StatusCode::OK || status == StatusCode::CREATED {
             return reply;
         }
@@ -82,7 +98,7 @@ async fn main() {
         "target": {"x": [1.0, 2.0], "y": [1.0, 2.0]},
         "filter": {"samples_per_iteration": jobs, "max_iterations": 1}, "seed": 1
     });
-    let (status, created) = call(&app, "/api/v1/campaigns", "u", &campaign).await;
+    let (status, created) = call(&app, "/api/v1/campaigns", "u", None, &campaign).await;
     assert!(created["id"].is_number(), "{status}: {created}");
     let start = Instant::now();
     let mut tasks = Vec::new();
@@ -91,11 +107,13 @@ async fn main() {
         tasks.push(tokio::spawn(async move {
             let mut t = Tally::default();
             let body = json!({"name": format!("w{i}"), "host": "h", "slots": 1});
-            let reg = call_ok(&c, "/api/v1/workers", "w", &body, &mut t.refused).await;
+            let reg = call_ok(&c, "/api/v1/workers", "w", None, &body, &mut t.refused).await;
             let w = reg["worker_id"].as_i64().unwrap();
+            let secret = reg["worker_secret"].as_str().map(str::to_string);
+            let secret = secret.as_deref();
             loop {
                 let body = json!({"worker_id": w, "max_jobs": 1});
-                let r = call_ok(&c, "/api/v1/leases", "w", &body, &mut t.refused).await;
+                let r = call_ok(&c, "/api/v1/leases", "w", secret, &body, &mut t.refused).await;
                 let Some(job) = r["jobs"].as_array().and_then(|j| j.first().cloned()) else {
                     return t;
                 };
@@ -103,7 +121,7 @@ async fn main() {
                 let body = json!({"worker_id": w, "attempt": job["attempt"], "curve": {"x": [1.0, 2.0], "y": [1.0, 2.0]},
                                   "diagnostics": {"wall_time_s": 0.0}});
                 let uri = format!("/api/v1/jobs/{}/result", job["job_id"]);
-                let reply = call_ok(&c, &uri, "w", &body, &mut t.refused).await;
+                let reply = call_ok(&c, &uri, "w", secret, &body, &mut t.refused).await;
                 if reply["status"] == "accepted" {
                     t.completed += 1;
                 } else {

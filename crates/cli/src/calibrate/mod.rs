@@ -11,7 +11,7 @@ use crate::campaign::changes::{changes, only_more_iterations};
 use crate::campaign::{CampaignFile, Client, progress, status_line};
 use anyhow::{Context, bail};
 use clap::Args;
-use smectite_api::{CampaignStatus, CampaignView};
+use smectite_api::{CampaignStatus, CampaignView, ModelSpec};
 use std::path::{Path, PathBuf};
 
 pub use embedded::Embedded;
@@ -176,7 +176,12 @@ async fn run_to_end(
             return Ok(Some(view));
         }
         if !started {
-            embedded.start_workers(workers, campaign.local.threads_per_job);
+            // The file's own program: its author is the one running it here.
+            let program = match &campaign.spec.model {
+                ModelSpec::Command { program, .. } => Some(program.as_str()),
+                _ => None,
+            };
+            embedded.start_workers(workers, campaign.local.threads_per_job, program);
             eprintln!(
                 "{workers} local job(s) at once, {} thread(s) each; Ctrl-C stops, the same command resumes",
                 campaign.local.threads_per_job
