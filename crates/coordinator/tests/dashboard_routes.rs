@@ -66,7 +66,7 @@ async fn the_page_and_its_scripts_are_served_without_a_token_under_a_same_origin
 async fn job_and_worker_reads_answer_only_the_user_token() {
     let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
     submit_ok(&c, campaign(4, 1, 3)).await;
-    let job = lease(&c, register(&c).await, 1).await.remove(0);
+    let job = lease(&c, &register(&c).await, 1).await.remove(0);
     let uri = format!("/api/v1/jobs/{}", job["job_id"]);
     for path in [uri.as_str(), "/api/v1/workers"] {
         let (s, _) = call(&c, "GET", path, None, None).await;
@@ -89,37 +89,25 @@ async fn a_job_shows_its_worker_attempts_warnings_and_failure_and_the_worker_its
     let (_dir, c) = open_temp(&clock).await;
     submit_ok(&c, campaign(4, 1, 3)).await;
     let w = register(&c).await;
-    let jobs = lease(&c, w, 2).await;
+    let jobs = lease(&c, &w, 2).await;
     let (_, workers) = get(&c, "/api/v1/workers").await;
     assert_eq!(workers[0]["leases"], 2, "{workers}");
     assert_eq!(workers[0]["slots"], 4);
 
     clock.advance(5.0);
-    let body = json!({"worker_id": w, "attempt": jobs[0]["attempt"], "curve": simulate(&jobs[0]),
+    let body = json!({"worker_id": w.id, "attempt": jobs[0]["attempt"], "curve": simulate(&jobs[0]),
                       "diagnostics": {"wall_time_s": 1.5, "warnings": ["quasi-static criterion not met"]}});
-    let (s, v) = call(
-        &c,
-        "POST",
-        &format!("/api/v1/jobs/{}/result", jobs[0]["job_id"]),
-        Some(WORKER),
-        Some(body),
-    )
-    .await;
+    let uri = format!("/api/v1/jobs/{}/result", jobs[0]["job_id"]);
+    let (s, v) = post_as_worker(&c, &w, &uri, body).await;
     assert_eq!(s, StatusCode::OK, "{v}");
-    let failure = json!({"worker_id": w, "attempt": jobs[1]["attempt"], "error": "solver diverged at step 12"});
-    let (s, v) = call(
-        &c,
-        "POST",
-        &format!("/api/v1/jobs/{}/failure", jobs[1]["job_id"]),
-        Some(WORKER),
-        Some(failure),
-    )
-    .await;
+    let failure = json!({"worker_id": w.id, "attempt": jobs[1]["attempt"], "error": "solver diverged at step 12"});
+    let uri = format!("/api/v1/jobs/{}/failure", jobs[1]["job_id"]);
+    let (s, v) = post_as_worker(&c, &w, &uri, failure).await;
     assert_eq!(s, StatusCode::OK, "{v}");
 
     let (_, done) = get(&c, &format!("/api/v1/jobs/{}", jobs[0]["job_id"])).await;
     assert_eq!(done["state"], "done", "{done}");
-    assert_eq!(done["worker_id"], w);
+    assert_eq!(done["worker_id"], w.id);
     assert_eq!(
         (done["worker_name"].as_str(), done["worker_host"].as_str()),
         (Some("w"), Some("h"))
