@@ -97,7 +97,7 @@ fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_afte
     let (samples, iterations) = (8, 2);
     let spec = line_campaign(dir, samples, iterations, 0.3, 30.0);
     let id = api.submit(&spec);
-    let workers = start_workers(&server, dir, 2);
+    let workers = start_workers(&server, dir, 2, &WorkerOpts::allowing(&spec));
     wait_for("the first results", Duration::from_secs(60), || {
         (api.campaign(id)["jobs_total"]["done"].as_u64() >= Some(2)).then_some(())
     });
