@@ -3,13 +3,14 @@
 # all its checks, the user token on the user-scope routes, the worker token on
 # the worker-scope routes and no token on the public ones. Exits non-zero on
 # any failure. Bounded: at most ST_EXAMPLES cases per operation and
-# ST_MAX_TIME seconds per scope (three scopes; about 2 minutes on 2 cores).
+# ST_MAX_TIME seconds per scope (four scopes; about 3 minutes on 2 cores).
+# One schemathesis worker: with two, its Python (3.11) raised internal errors.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 BIN="${SMECTITE_BIN:-${CARGO_TARGET_DIR:-target}/release/smectite}"
 EXAMPLES="${ST_EXAMPLES:-30}"
-MAX_TIME="${ST_MAX_TIME:-50}"
+MAX_TIME="${ST_MAX_TIME:-40}"
 PORT="${ST_PORT:-18089}"
 [ -x "$BIN" ] || { echo "$BIN not found: build it with cargo build --release -p smectite"; exit 1; }
 command -v schemathesis >/dev/null || python3 -m pip install --quiet schemathesis
@@ -42,7 +43,7 @@ scope() { # scope TAG [TOKEN]
     echo "== schemathesis: tag $tag"
     schemathesis run "$base/api/openapi.json" --url "$base" --checks all \
         --include-tag "$tag" "${auth[@]}" --max-examples "$EXAMPLES" \
-        --max-time "$MAX_TIME" --seed 1 --workers 2 --no-color \
+        --max-time "$MAX_TIME" --seed 1 --workers 1 --no-color \
         --report-dir "$tmp/report-$tag" || status=1
 }
 scope campaigns "$user"

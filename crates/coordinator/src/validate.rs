@@ -203,7 +203,7 @@ pub(crate) fn result(c: &Curve, d: &Diagnostics) -> Result<(), ApiError> {
     if c.x.iter().chain(&c.y).any(|v| !v.is_finite()) {
         return Err(ApiError::invalid("curve: x and y must be finite numbers"));
     }
-    if !(d.wall_time_s >= 0.0) {
+    if d.wall_time_s.is_nan() || d.wall_time_s < 0.0 {
         return Err(ApiError::invalid(
             "diagnostics.wall_time_s: expected a number >= 0",
         ));

@@ -81,3 +81,68 @@ async fn the_document_lists_every_route_and_every_listed_route_is_served() {
         );
     }
 }
+
+#[tokio::test]
+async fn the_document_states_the_bounds_the_server_enforces_and_its_error_answers() {
+    use smectite_api::limits::*;
+    let dir = tempfile::tempdir().unwrap();
+    let c = open(&dir.path().join("c.sqlite"), &ManualClock::new(0.0)).await;
+    let (_, doc) = call(&c, "GET", "/api/openapi.json", None, None).await;
+    let schemas = &doc["components"]["schemas"];
+    // The schema attributes are literals; these are the constants the server checks.
+    let create = &schemas["CreateCampaign"]["properties"];
+    assert_eq!(create["name"]["maxLength"], MAX_NAME_LEN);
+    assert_eq!(create["parameters"]["maxItems"], MAX_FREE_PARAMETERS);
+    assert_eq!(create["fixed"]["maxProperties"], MAX_FIXED_PARAMETERS);
+    assert_eq!(create["lease_seconds"]["maximum"], MAX_TIMEOUT_S);
+    let param = &schemas["ParameterSpec"]["properties"]["name"];
+    assert_eq!(param["maxLength"], MAX_KEY_LEN);
+    let target = &schemas["TargetSpec"]["properties"];
+    assert_eq!(target["x"]["maxItems"], MAX_TARGET_POINTS);
+    assert_eq!(target["y"]["maxItems"], MAX_TARGET_POINTS);
+    let curve = &schemas["Curve"]["properties"];
+    assert_eq!(curve["x"]["maxItems"], MAX_CURVE_POINTS);
+    assert_eq!(curve["series"]["maxProperties"], MAX_CURVE_SERIES);
+    let failure = &schemas["JobFailure"]["properties"]["error"];
+    assert_eq!(failure["maxLength"], MAX_ERROR_LEN);
+    let extend = &schemas["ExtendCampaign"]["properties"]["iterations"];
+    assert_eq!(extend["maximum"], MAX_ITERATIONS);
+    let text = doc.to_string();
+    assert!(
+        text.contains(&format!("\"maximum\":{MAX_DEM_PARTICLES}")),
+        "the DEM sample bound is in the document"
+    );
+
+    // Every operation documents what the layers around its handler answer.
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let responses = op["responses"].as_object().unwrap();
+            let has = |s: &str| responses.contains_key(s);
+            let mut expected = Vec::new();
+            if op["security"].as_array().is_some_and(|s| !s.is_empty()) {
+                expected.extend(["401", "403"]);
+            }
+            if op.get("requestBody").is_some() {
+                expected.extend(["400", "413", "415", "422"]);
+            }
+            if op["parameters"].as_array().is_some_and(|p| !p.is_empty()) {
+                expected.push("400");
+            }
+            for status in expected {
+                assert!(has(status), "{method} {path} does not document {status}");
+            }
+        }
+    }
+    // The curve's format is an enum, not any string.
+    let curve_op = &doc["paths"]["/api/v1/jobs/{job_id}/curve"]["get"];
+    let format = curve_op["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "format")
+        .expect("a format parameter");
+    assert!(
+        format.to_string().contains("\"json\"") && format.to_string().contains("\"csv\""),
+        "{format}"
+    );
+}

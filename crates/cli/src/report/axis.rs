@@ -179,6 +179,7 @@ mod tests {
                 x,
                 y,
             },
+            timeout_s: 3600,
         }
     }
 

@@ -9,7 +9,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 use smectite_api::*;
 use smectite_calib::PosteriorSummary;
-use utoipa::IntoParams;
+use utoipa::{IntoParams, ToSchema};
 
 /// A campaign's iterations with their posteriors.
 #[utoipa::path(get, path = "/api/v1/campaigns/{id}/iterations", tag = "reads",
@@ -104,29 +104,34 @@ pub(crate) async fn posterior(
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub(crate) struct CurveFormat {
-    /// `json` (default) or `csv`; `Accept: text/csv` also selects CSV.
-    format: Option<String>,
+    /// `json` or `csv`; left out, `Accept: text/csv` selects CSV and anything else JSON.
+    #[param(inline)]
+    format: Option<CurveFormatName>,
+}
+
+/// The formats a curve is served in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum CurveFormatName {
+    /// `application/json`: the [`Curve`] object.
+    Json,
+    /// `text/csv`: a header and one row per point.
+    Csv,
 }
 
 /// The accepted curve of a job, as JSON or CSV.
 #[utoipa::path(get, path = "/api/v1/jobs/{job_id}/curve", tag = "reads",
     params(("job_id" = i64, Path, description = "the job"), CurveFormat), security(("bearer" = [])),
     responses((status = 200, description = "the curve", content((Curve = "application/json"), (String = "text/csv"))),
-        (status = 404, body = ErrorBody, description = "no such job, or no result yet"), (status = 422, body = ErrorBody)))]
+        (status = 404, body = ErrorBody, description = "no such job, or no result yet")))]
 pub(crate) async fn curve(
     State(s): State<AppState>,
     Path(job_id): Path<i64>,
     Query(q): Query<CurveFormat>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let csv = match q.format.as_deref() {
-        Some("csv") => true,
-        Some("json") => false,
-        Some(other) => {
-            return Err(ApiError::invalid(format!(
-                "format: expected json or csv, got {other:?}"
-            )));
-        }
+    let csv = match q.format {
+        Some(f) => f == CurveFormatName::Csv,
         None => headers
             .get(header::ACCEPT)
             .and_then(|v| v.to_str().ok())
