@@ -41,10 +41,11 @@ scope() { # scope TAG [TOKEN]
     local tag="$1" token="${2:-}" auth=()
     [ -n "$token" ] && auth=(--header "Authorization: Bearer $token")
     echo "== schemathesis: tag $tag"
-    schemathesis run "$base/api/openapi.json" --url "$base" --checks all \
+    # From the temporary folder: schemathesis keeps a cache in its working directory.
+    (cd "$tmp" && schemathesis run "$base/api/openapi.json" --url "$base" --checks all \
         --include-tag "$tag" "${auth[@]}" --max-examples "$EXAMPLES" \
         --max-time "$MAX_TIME" --seed 1 --workers 1 --no-color \
-        --report-dir "$tmp/report-$tag" || status=1
+        --report-dir "$tmp/report-$tag") || status=1
 }
 scope campaigns "$user"
 scope reads "$user"
