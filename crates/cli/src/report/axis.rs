@@ -180,6 +180,7 @@ mod tests {
                 x,
                 y,
             },
+            timeout_s: 3600,
         }
     }
 
