@@ -9,7 +9,7 @@ use smectite_dem::protocol::presets::lookup;
 use smectite_dem::protocol::spec::Protocol;
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run as run_protocol};
 use smectite_dem::sample::parameters::ModelParameters;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `smectite simulate`.
@@ -43,11 +43,41 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Engine threads.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     threads: usize,
-    /// Output folder.
+    /// Output folder (new, or without an earlier run in it).
     #[arg(long)]
     out: PathBuf,
+}
+
+/// A count given on the command line that must be at least 1; clap names
+/// the flag and the value in the error.
+fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("expected at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("expected a whole number ({e})")),
+    }
+}
+
+/// Files by which an earlier run's folder is recognised.
+const EARLIER_RUN: [&str; 3] = ["job.json", "curve.csv", "diagnostics.json"];
+
+/// Refuses an `--out` folder holding an earlier run, whose analysis,
+/// figures and snapshots would otherwise stay beside the new curve.
+fn refuse_earlier_run(out: &Path) -> anyhow::Result<()> {
+    let found: Vec<&str> = EARLIER_RUN
+        .into_iter()
+        .filter(|f| out.join(f).exists())
+        .collect();
+    if !found.is_empty() {
+        bail!(
+            "--out {} holds an earlier run ({}): choose a new folder, or remove that one first",
+            out.display(),
+            found.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
@@ -101,6 +131,7 @@ fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
 /// Runs the command.
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let job = job(&args)?;
+    refuse_earlier_run(&args.out)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating --out {}", args.out.display()))?;
     std::fs::write(
@@ -170,7 +201,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     for s in &d.stages {
         println!(
-            "  {:<11} {:>9} steps {:>8.1} s  stopped by {:?}",
+            "  {:<11} {:>9} steps {:>8.1} s  stopped: {}",
             s.name, s.steps, s.wall_time_s, s.stopped_by
         );
     }

@@ -130,7 +130,7 @@ fn submit_twice_list_watch_and_export_every_sample_with_its_curve() {
         "no duplicate"
     );
 
-    let _worker = Worker::start(&server.url(), dir.path(), "w0", &WorkerOpts::default());
+    let worker = Worker::start(&server.url(), dir.path(), "w0", &WorkerOpts::default());
     let watched = campaign_ok(&server, &["watch", &id.to_string()]);
     let view = api.campaign(id);
     let status = view["status"].as_str().unwrap().to_string();
@@ -140,6 +140,12 @@ fn submit_twice_list_watch_and_export_every_sample_with_its_curve() {
         "watch ends on the final status:\n{watched}"
     );
     assert!(watched.contains("posterior after iteration"), "{watched}");
+    let log = worker.proc.log_text();
+    assert!(log.contains("INFO"), "the worker logged:\n{log}");
+    assert!(
+        !log.contains('\u{1b}'),
+        "no colour codes in a log file:\n{log}"
+    );
 
     let listed = campaign_ok(&server, &["list"]);
     let row = listed
@@ -375,4 +381,23 @@ fn calibrate_names_what_changed_and_extends_when_only_the_limit_grew() {
         n
     });
     assert_eq!(iterations, 3, "extended up to the file's limit");
+}
+
+#[test]
+fn output_into_a_closed_pipe_ends_the_command_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let mut child = smectite()
+        .args(["campaign", "list", "--coordinator", &server.url()])
+        .env("SMECTITE_USER_TOKEN", USER_TOKEN)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before the table is printed, as `| head` does.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}", out.status);
+    assert!(out.stderr.is_empty(), "{}", text(&out.stderr));
 }

@@ -124,6 +124,55 @@ pub enum StopCondition {
     Delta0ReachedForSteps(u64),
 }
 
+impl std::fmt::Display for StressMeasure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Mean => "mean stress",
+            Self::Xx => "σ_xx",
+            Self::Yy => "σ_yy",
+            Self::Zz => "σ_zz",
+        })
+    }
+}
+
+/// In words, for logs and summaries ("mean stress reached 1 kPa").
+impl std::fmt::Display for StopCondition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::VoidRatioAtMost(e) => write!(f, "void ratio fell to {e}"),
+            Self::VoidRatioAtLeast(e) => write!(f, "void ratio rose to {e}"),
+            Self::StressAtLeast { measure, pa } => {
+                write!(f, "{measure} reached {} kPa", pa / 1e3)
+            }
+            Self::StressFactorAtLeast { measure, factor } => {
+                write!(
+                    f,
+                    "{measure} reached {factor} × its value at the stage start"
+                )
+            }
+            Self::StressFactorAtMost { measure, factor } => {
+                write!(
+                    f,
+                    "{measure} fell to {factor} × its value at the stage start"
+                )
+            }
+            Self::Steps(n) => write!(f, "{n} steps ran"),
+            Self::KineticOverElasticAtMost(r) => {
+                write!(f, "kinetic/elastic energy fell to {r}")
+            }
+            Self::Delta0ReachedAndKineticOverElasticAtMost(r) => {
+                write!(
+                    f,
+                    "δ0 reached its target and kinetic/elastic energy fell to {r}"
+                )
+            }
+            Self::Delta0ReachedForSteps(n) => {
+                write!(f, "δ0 held at its target for {n} steps")
+            }
+        }
+    }
+}
+
 /// One stage of a protocol.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stage {
@@ -357,5 +406,20 @@ impl Stage {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stop_conditions_read_as_words_with_stresses_in_kpa() {
+        let stop = StopCondition::StressAtLeast {
+            measure: StressMeasure::Mean,
+            pa: 1000.0,
+        };
+        assert_eq!(stop.to_string(), "mean stress reached 1 kPa");
+        assert_eq!(StopCondition::Steps(20).to_string(), "20 steps ran");
     }
 }
