@@ -91,7 +91,7 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
 /// Regenerates the outputs of campaign `id` (or the only one) of the
 /// database `db` in `dir`.
 pub async fn write(db: &Path, dir: &Path, id: Option<i64>) -> anyhow::Result<Written> {
-    let store = Store::open(&db)
+    let store = Store::open(db)
         .await
         .with_context(|| format!("opening {}", db.display()))?;
     let data = CampaignData::load(&store, id).await;
