@@ -1,13 +1,18 @@
 //! `smectite simulate`: one oedometric DEM run from a preset or a protocol
-//! file, with parameters from the command line or a TOML file; writes the
-//! curve (CSV and JSON), diagnostics, VTK snapshots and restart files.
+//! file, with parameters from the command line or a TOML file, or a
+//! plain-sphere file (`spheres`); writes the curve (CSV and JSON),
+//! diagnostics, VTK snapshots and restart files.
+
+mod spheres;
 
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use smectite_dem::protocol::presets::lookup;
 use smectite_dem::protocol::spec::Protocol;
-use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run as run_protocol};
+use smectite_dem::protocol::{
+    Flow, Progress, ProtocolError, ProtocolJob, RunOptions, RunOutput, run as run_protocol,
+};
 use smectite_dem::sample::parameters::ModelParameters;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,10 +29,13 @@ pub struct SimulateArgs {
     /// A protocol file (TOML) replacing the preset's protocol.
     #[arg(long)]
     protocol: Option<PathBuf>,
-    /// A model file (TOML, `model = "dual_porosity"` plus its fields) replacing the preset's parameters.
+    /// A model file (TOML, `model = "dual_porosity"` plus its fields) replacing the preset's
+    /// parameters, or a plain-sphere file (`data_file`, `[model]`, `[protocol]`; see
+    /// config/README.md) that replaces the preset altogether.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Parameter overrides NAME=VALUE (k1, rk_c, rk_t, mu, D_s, delta0, r, density, restitution).
+    /// Parameter overrides NAME=VALUE (k1, rk_c, rk_t, mu, D_s, delta0, r, density, restitution;
+    /// for a plain-sphere file kn, kt, gamma_n, mu, dt, mu_r, cohesion_energy_density).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
     /// Number of aggregates (clusters, or spheres for single porosity).
@@ -65,23 +73,10 @@ fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
             .map_err(|e| anyhow::anyhow!("--set {e}"))?;
     }
     let mut protocol = match &args.protocol {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading --protocol {}", path.display()))?;
-            toml::from_str::<Protocol>(&text)
-                .with_context(|| format!("--protocol {}: not a protocol file", path.display()))?
-        }
+        Some(path) => read_protocol(path)?,
         None => p.protocol,
     };
-    if args.rate_scale != 1.0 {
-        if args.rate_scale.is_nan() || args.rate_scale <= 0.0 {
-            bail!(
-                "--rate-scale {}: expected a positive factor",
-                args.rate_scale
-            );
-        }
-        protocol = protocol.with_strain_rate_scaled(args.rate_scale);
-    }
+    protocol = scaled(protocol, args.rate_scale)?;
     protocol.validate()?;
     let mut sample = p.sample;
     if let Some(n) = args.clusters {
@@ -98,14 +93,49 @@ fn job(args: &SimulateArgs) -> anyhow::Result<ProtocolJob> {
     })
 }
 
+/// `protocol` with its rates multiplied by `--rate-scale` (unchanged at 1).
+fn scaled(protocol: Protocol, rate_scale: f64) -> anyhow::Result<Protocol> {
+    if rate_scale == 1.0 {
+        return Ok(protocol);
+    }
+    if rate_scale.is_nan() || rate_scale <= 0.0 {
+        bail!("--rate-scale {rate_scale}: expected a positive factor");
+    }
+    Ok(protocol.with_strain_rate_scaled(rate_scale))
+}
+
+/// Reads a `--protocol` file.
+fn read_protocol(path: &std::path::Path) -> anyhow::Result<Protocol> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading --protocol {}", path.display()))?;
+    toml::from_str::<Protocol>(&text)
+        .with_context(|| format!("--protocol {}: not a protocol file", path.display()))
+}
+
 /// Runs the command.
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    if let Some(job) = spheres::job(&args)? {
+        return execute(&args, &job, |options, progress| {
+            smectite_dem::spheres::run(&job, options, progress)
+        });
+    }
     let job = job(&args)?;
+    execute(&args, &job, |options, progress| {
+        run_protocol(&job, options, progress)
+    })
+}
+
+/// Writes `job`, runs it with a progress bar and writes the outputs.
+fn execute<J: serde::Serialize>(
+    args: &SimulateArgs,
+    job: &J,
+    run: impl FnOnce(&RunOptions, &mut dyn FnMut(&Progress) -> Flow) -> Result<RunOutput, ProtocolError>,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating --out {}", args.out.display()))?;
     std::fs::write(
         args.out.join("job.json"),
-        serde_json::to_string_pretty(&job)?,
+        serde_json::to_string_pretty(job)?,
     )?;
     let bar = ProgressBar::new(1000);
     bar.set_style(
@@ -113,8 +143,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     let started = Instant::now();
     let mut current = usize::MAX;
-    let output = run_protocol(
-        &job,
+    let output = run(
         &RunOptions {
             threads: args.threads,
             output_dir: Some(args.out.clone()),

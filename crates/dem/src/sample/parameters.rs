@@ -97,6 +97,17 @@ macro_rules! shared_slots {
     };
 }
 
+/// The name and value of a `NAME=VALUE` override (any model's).
+pub fn split_override(item: &str) -> Result<(&str, f64), OverrideError> {
+    let (name, value) = item
+        .split_once('=')
+        .ok_or_else(|| OverrideError::Malformed(item.into()))?;
+    let value = value
+        .parse()
+        .map_err(|_| OverrideError::NotANumber(item.into()))?;
+    Ok((name, value))
+}
+
 impl ModelParameters {
     /// The loading stiffness k1 [N/m] (intra-cluster for dual porosity).
     pub fn k1(&self) -> f64 {
@@ -126,12 +137,7 @@ impl ModelParameters {
 
     /// Applies one `NAME=VALUE` override (the command lines' `--set`), e.g. `rk_c=1`.
     pub fn apply_override(&mut self, item: &str) -> Result<(), OverrideError> {
-        let (name, value) = item
-            .split_once('=')
-            .ok_or_else(|| OverrideError::Malformed(item.into()))?;
-        let value = value
-            .parse()
-            .map_err(|_| OverrideError::NotANumber(item.into()))?;
+        let (name, value) = split_override(item)?;
         Ok(self.set(name, value)?)
     }
 
