@@ -196,6 +196,9 @@ fn small_job(dir: &Path) -> SphereJob {
     job
 }
 
+/// Which stress of a record a threshold looks at.
+type StressOf = fn(&smectite_dem::protocol::curve::CurveRecord) -> f64;
+
 fn run_job(job: &SphereJob) -> Result<smectite_dem::protocol::RunOutput, ProtocolError> {
     run(job, &RunOptions::default(), &mut |_| Flow::Continue)
 }
@@ -223,12 +226,7 @@ fn stages_switch_where_their_stress_thresholds_are_crossed_either_way() {
     job.protocol.stages.extend([unload, reload]);
     job.protocol.validate().unwrap();
     let out = run_job(&job).unwrap();
-    let thresholds: [(
-        &str,
-        fn(&smectite_dem::protocol::curve::CurveRecord) -> f64,
-        f64,
-        bool,
-    ); 4] = [
+    let thresholds: [(&str, StressOf, f64, bool); 4] = [
         ("isotropic", |r| r.sigma_mean_pa, 1e5, true),
         ("oedometric", |r| r.sigma_zz_pa, 1e6, true),
         ("unload", |r| r.sigma_zz_pa, 3e5, false),

@@ -174,15 +174,17 @@ impl ContactLaw {
         if limit > 0.0 {
             if let Some(sliding) = &self.sliding {
                 let v_t = kin.v_rel - n * v_n;
+                // Mindlin's spring and dashpot, s·k_t and s·c_t, give s times
+                // the force of k_t and c_t under the limit μ|f_n|/s, and the
+                // same spring; s = 1 keeps every bit.
                 force += sliding.force(
                     kin,
                     v_t,
-                    limit,
+                    limit / tangential_scale,
                     &mut hist.sliding_spring,
                     self.spring_rotation,
                     dt,
-                    tangential_scale,
-                );
+                ) * tangential_scale;
             }
             if let Some(rolling) = &self.rolling {
                 torque = rolling.torque(

@@ -51,8 +51,7 @@ impl SlidingFriction {
 
     /// Tangential force on P for tangential velocity `v_t`, given the
     /// magnitude of the normal force; advances and, on sliding, truncates the
-    /// spring. `scale` multiplies the stiffness and the dashpot (Mindlin's
-    /// sqrt(δ R_eff) under Hertz, else 1, which keeps every bit).
+    /// spring.
     #[inline(always)]
     pub(crate) fn force(
         &self,
@@ -62,22 +61,14 @@ impl SlidingFriction {
         spring: &mut Vec3,
         rotation: SpringRotation,
         dt: f64,
-        scale: f64,
     ) -> Vec3 {
         let p = &self.params;
-        let c = p.damping.coefficient(kin.m_eff) * scale;
+        let c = p.damping.coefficient(kin.m_eff);
         let static_limit = self.static_friction * normal_force;
         let dynamic_limit = p.friction * normal_force;
         if p.stiffness > 0.0 {
             rotation.advance(spring, v_t, kin, dt);
-            limited_spring_force(
-                spring,
-                v_t,
-                p.stiffness * scale,
-                c,
-                static_limit,
-                dynamic_limit,
-            )
+            limited_spring_force(spring, v_t, p.stiffness, c, static_limit, dynamic_limit)
         } else {
             let speed_sq = v_t.norm_squared();
             if speed_sq * c * c <= static_limit * static_limit {

@@ -72,13 +72,13 @@ pub fn parse_data_file(text: &str, name: &str) -> Result<DataFile, DemError> {
     };
     // Line numbers are 1-based; comments after `#` are dropped, except that
     // a section header's comment names the atom style.
-    let mut lines = text.lines().enumerate().skip(1).map(|(n, l)| (n + 1, l));
+    let lines = text.lines().enumerate().skip(1).map(|(n, l)| (n + 1, l));
     let mut count = None;
     let mut bounds: [Option<(f64, f64)>; 3] = [None; 3];
     let mut atoms: Vec<Atom> = Vec::new();
     let mut velocities: Vec<(usize, u64, Vec3, Vec3)> = Vec::new();
     let mut section: Option<&str> = None;
-    for (n, raw) in lines.by_ref() {
+    for (n, raw) in lines {
         let (body, comment) = raw.split_once('#').unwrap_or((raw, ""));
         let fields: Vec<&str> = body.split_whitespace().collect();
         if fields.is_empty() {
@@ -175,7 +175,7 @@ fn header_line(
                 .position(|a| axis_lo.starts_with(a) && axis_lo.len() == 3)
                 .ok_or_else(|| error(n, format!("unknown box line `{}`", fields.join(" "))))?;
             let [l, h] = numbers::<2>(&[lo, hi], n, error)?;
-            if !(h > l) {
+            if h <= l {
                 return Err(error(
                     n,
                     format!("{axis_hi} must exceed {axis_lo}, got {l} {h}"),
