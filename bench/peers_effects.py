@@ -224,7 +224,9 @@ def compare(ours, peer, stages):
     return rows
 
 
-def run(cmd, log):
+def run(cmd, log, reuse):
+    if reuse and os.path.exists(log):
+        return 0.0
     started = time.time()
     with open(log, "w") as out:
         code = subprocess.call(cmd, stdout=out, stderr=subprocess.STDOUT)
@@ -239,6 +241,7 @@ def main():
     ap.add_argument("--smectite", required=True)
     ap.add_argument("--config", required=True)
     ap.add_argument("--only", default=None, help="run the cases whose name contains this")
+    ap.add_argument("--reuse", action="store_true", help="compare the runs already in WORK")
     args = ap.parse_args()
     os.chdir(args.work)
     table = []
@@ -251,20 +254,27 @@ def main():
         secs = run(
             [args.smectite, "simulate", "--params", f"{tag}.toml", "--threads", "1", "--out", f"ours_{tag}"],
             f"ours_{tag}.log",
+            args.reuse,
         )
         print(f"{name}: smectite {secs:.0f} s", flush=True)
         ours = read_ours(f"ours_{tag}/curve.csv")
+        logs = {}
         for peer in peers:
             deck = lammps_deck(data, stages, law) if peer == "lammps" else liggghts_deck(data, stages, law, effects)
             with open(f"in.{peer}_{tag}", "w") as f:
                 f.write(deck)
             exe = "lmp" if peer == "lammps" else "liggghts"
-            secs = run([exe, "-in", f"in.{peer}_{tag}", "-log", f"{peer}_{tag}.log", "-screen", "none"], f"{peer}_{tag}.out")
+            secs = run([exe, "-in", f"in.{peer}_{tag}", "-log", f"{peer}_{tag}.log", "-screen", "none"], f"{peer}_{tag}.out", args.reuse)
             print(f"{name}: {peer} {secs:.0f} s", flush=True)
-            for row in compare(ours, read_peer_log(f"{peer}_{tag}.log", stages), stages):
-                table.append((name, peer) + row)
+            logs[peer] = read_peer_log(f"{peer}_{tag}.log", stages)
+            for row in compare(ours, logs[peer], stages):
+                table.append((name, f"ours / {peer}") + row)
+        if len(logs) == 2:
+            # The peers against each other: the scale of what agreement means.
+            for row in compare(logs["liggghts"], logs["lammps"], stages):
+                table.append((name, "liggghts / lammps") + row)
     print()
-    print("| case | peer | stage | steps (ours / peer) | max rel. diff. σ_zz | Z at end (ours / peer) |")
+    print("| case | codes (a / b) | stage | steps (a / b) | max rel. diff. σ_zz | Z at end (a / b) |")
     print("|---|---|---|---|---|---|")
     for name, peer, stage, end_a, end_b, worst, z_a, z_b in table:
         if end_a is None:
