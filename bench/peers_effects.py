@@ -280,7 +280,8 @@ def main():
         if end_a is None:
             print(f"| {name} | {peer} | {stage} | did not end in both | | |")
             continue
-        print(f"| {name} | {peer} | {stage} | {end_a} / {end_b} | {100 * worst:.2f} % | {z_a:.3f} / {z_b:.3f} |")
+        diff = "below the floor" if math.isnan(worst) else f"{100 * worst:.2f} %"
+        print(f"| {name} | {peer} | {stage} | {end_a} / {end_b} | {diff} | {z_a:.3f} / {z_b:.3f} |")
 
 
 if __name__ == "__main__":
