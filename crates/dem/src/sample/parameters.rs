@@ -210,6 +210,17 @@ macro_rules! shared_slots {
     };
 }
 
+/// The name and value of a `NAME=VALUE` override (any model's).
+pub fn split_override(item: &str) -> Result<(&str, f64), OverrideError> {
+    let (name, value) = item
+        .split_once('=')
+        .ok_or_else(|| OverrideError::Malformed(item.into()))?;
+    let value = value
+        .parse()
+        .map_err(|_| OverrideError::NotANumber(item.into()))?;
+    Ok((name, value))
+}
+
 impl ModelParameters {
     /// The loading stiffness k1 [N/m] (intra-cluster for dual porosity).
     pub fn k1(&self) -> f64 {
@@ -240,12 +251,7 @@ impl ModelParameters {
     /// Applies one `NAME=VALUE` override (the command lines' `--set`), e.g.
     /// `rk_c=1`; a value outside the name's [`domain`] is refused.
     pub fn apply_override(&mut self, item: &str) -> Result<(), OverrideError> {
-        let (name, value) = item
-            .split_once('=')
-            .ok_or_else(|| OverrideError::Malformed(item.into()))?;
-        let value = value
-            .parse()
-            .map_err(|_| OverrideError::NotANumber(item.into()))?;
+        let (name, value) = split_override(item)?;
         check_domain(name, value)?;
         Ok(self.set(name, value)?)
     }
