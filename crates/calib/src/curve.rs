@@ -5,7 +5,8 @@
 //! started late) is *missing*; it is scored, never dropped: its residual is the larger of
 //! (a) the residual of the nearest simulated value held flat and (b) the largest residual
 //! among the covered points. A run that stops short therefore never scores better than its
-//! worst covered point.
+//! worst covered point; a run that covers no point at all is scored by the filter against
+//! the other runs (never better than the worst run that covers some).
 
 use serde::{Deserialize, Serialize};
 
@@ -86,6 +87,12 @@ impl Target {
 /// points scored as the module documentation states. `None` when the curve has no usable
 /// point (every x ≤ 0) or a non-finite value: such a curve is treated as a failed run.
 pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
+    scored_residuals(target, sim).map(|(r, _)| r)
+}
+
+/// [`relative_residuals`] with the number of observed points inside the simulated range
+/// (endpoints included).
+pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f64>, usize)> {
     if sim.x.len() != sim.y.len() || sim.x.iter().chain(&sim.y).any(|v| !v.is_finite()) {
         return None;
     }
@@ -115,6 +122,7 @@ pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
         }
     }
     let worst = covered.iter().map(|(_, r)| r.abs()).fold(0.0, f64::max);
+    let n_covered = covered.len();
     let mut out = vec![0.0; target.x.len()];
     for (j, r) in covered {
         out[j] = r;
@@ -126,7 +134,7 @@ pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
             worst.copysign(r)
         };
     }
-    Some(out)
+    Some((out, n_covered))
 }
 
 /// Sum of squared relative residuals (the misfit S of the likelihood), or `None` as in

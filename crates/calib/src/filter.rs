@@ -10,41 +10,15 @@
 use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
-use crate::curve::{SimCurve, Target, relative_residuals};
+use crate::curve::{SimCurve, Target, scored_residuals};
 use crate::mixture::log_sum_exp;
 use crate::params::{Parameter, unit_to_physical, validate_all};
-use crate::posterior::{PosteriorSummary, summarise};
+use crate::posterior::{PosteriorSummary, SummaryInputs, summarise};
 use crate::proposal::{Densities, Proposal, ProposalInfo, ProposalKind, iteration_rng, propose};
 use crate::qmc::scrambled_halton;
+pub use crate::samples::{Pending, Sample};
 use crate::settings::{FilterSettings, SigmaRule, StopRule, Weighting};
-use crate::weights::{Weighed, marginal_weights, sigma_for_ess, weights};
-
-/// One evaluated (or failed) simulation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Sample {
-    /// Iteration that proposed it.
-    pub iteration: usize,
-    /// Index of its proposal in [`FilterState::proposals`].
-    pub proposal: usize,
-    /// Coordinates in the unit cube.
-    pub unit: Vec<f64>,
-    /// Physical parameter values (the ones the simulator ran).
-    pub physical: Vec<f64>,
-    /// Sum of squared relative residuals; `None` for a failed run.
-    pub misfit: Option<f64>,
-    /// Relative residuals at the observed points; `None` for a failed run.
-    #[serde(default)]
-    pub residuals: Option<Vec<f64>>,
-}
-
-/// A proposed but not yet evaluated point.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Pending {
-    /// Index of its proposal in [`FilterState::proposals`].
-    pub proposal: usize,
-    /// Coordinates in the unit cube.
-    pub unit: Vec<f64>,
-}
+use crate::weights::{Weighed, log_evidence, marginal_weights, sigma_for_ess, weights};
 
 /// The whole memory of a calibration; a campaign replays exactly from it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,7 +134,9 @@ pub fn next_iteration(
     }
     let mut st = state.clone();
     for (p, r) in state.pending.iter().zip(results) {
-        let residuals = r.as_ref().and_then(|c| relative_residuals(&st.target, c));
+        let scored = r.as_ref().and_then(|c| scored_residuals(&st.target, c));
+        let covers_target = scored.as_ref().is_none_or(|(_, n)| *n > 0);
+        let residuals = scored.map(|(r, _)| r);
         st.samples.push(Sample {
             iteration: st.iteration,
             proposal: p.proposal,
@@ -168,6 +144,7 @@ pub fn next_iteration(
             physical: unit_to_physical(&st.params, &p.unit),
             misfit: residuals.as_ref().map(|r| r.iter().map(|v| v * v).sum()),
             residuals,
+            covers_target,
         });
     }
     st.pending.clear();
@@ -188,7 +165,7 @@ pub fn next_iteration(
     }
     st.iteration += 1;
     let weighed = weighed_samples(&st);
-    let (proposals, info) = propose(&mut st, &weighed, posterior.sigma);
+    let (proposals, info) = propose_into(&mut st, &weighed, posterior.sigma);
     Ok(IterationOutcome {
         state: st,
         posterior,
@@ -219,8 +196,33 @@ pub fn extend(
     let sigma = posterior_of(&st)?.sigma;
     st.iteration += 1;
     let weighed = weighed_samples(&st);
-    let (proposals, _) = propose(&mut st, &weighed, sigma);
+    let (proposals, _) = propose_into(&mut st, &weighed, sigma);
     Ok((st, proposals))
+}
+
+/// Draws the next batch into `st.pending` (its proposals appended to `st.proposals`) and
+/// returns it in physical units.
+fn propose_into(
+    st: &mut FilterState,
+    weighed: &[Weighed],
+    sigma: f64,
+) -> (Vec<Vec<f64>>, ProposalInfo) {
+    let (pending, info) = propose(
+        &st.params,
+        &st.settings,
+        st.iteration,
+        &st.samples,
+        &mut st.proposals,
+        weighed,
+        sigma,
+    );
+    st.pending = pending;
+    let physical = st
+        .pending
+        .iter()
+        .map(|p| unit_to_physical(&st.params, &p.unit))
+        .collect();
+    (physical, info)
 }
 
 /// The posterior over the samples in the state.
@@ -236,20 +238,82 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
             CalibError::Results("every sample so far failed; there is nothing to weigh".into())
         })?;
     let sigma = posterior_sigma(st, &weighed, best_misfit);
+    let m = st.target.x.len();
     let w = match st.settings.sigma_rule {
-        SigmaRule::Marginal => marginal_weights(&weighed, st.target.x.len()),
+        SigmaRule::Marginal => marginal_weights(&weighed, m),
         _ => weights(&weighed, sigma),
     };
     let unit: Vec<Vec<f64>> = st.samples.iter().map(|s| s.unit.clone()).collect();
-    Ok(summarise(
-        &st.params,
-        &unit,
-        &w,
+    let inputs = SummaryInputs {
         sigma,
-        best,
-        best_misfit,
-        st.target.x.len(),
-    ))
+        most_probable_index: best,
+        most_probable_misfit: best_misfit,
+        n_observed: m,
+        min_ess: min_ess(st),
+        log_evidence: evidence(st, &weighed),
+    };
+    Ok(summarise(&st.params, &unit, &w, &inputs))
+}
+
+/// The effective sample size a posterior needs to be trusted (and the stop rule to act):
+/// `max(d + 1, ess_target × samples_per_iteration)`.
+fn min_ess(st: &FilterState) -> f64 {
+    let s = &st.settings;
+    ((st.params.len() + 1) as f64).max(s.ess_target * s.samples_per_iteration as f64)
+}
+
+/// `ln Z` and its standard error under the settings' noise model: the Gaussian likelihood
+/// `N(y_obs, σ·diag(y_obs²))` with σ fixed, or with σ integrated out under Jeffreys' prior
+/// `dσ/σ` (improper: `ln Z` is then defined up to a constant shared by every model fitted to
+/// the same target, which is what a comparison needs). `None` for a σ chosen from the data
+/// or the ESS (it would differ between models) and for weights without an importance
+/// correction (`last_batch`).
+fn evidence(st: &FilterState, weighed: &[Weighed]) -> Option<(f64, f64)> {
+    if st.settings.weighting == Weighting::LastBatch {
+        return None;
+    }
+    let m = st.target.x.len() as f64;
+    let log_abs_y: f64 = st.target.y.iter().map(|y| y.abs().ln()).sum();
+    let tau = 2.0 * std::f64::consts::PI;
+    match st.settings.sigma_rule {
+        SigmaRule::Fixed { sigma } => log_evidence(weighed, |s| {
+            -0.5 * m * (tau * sigma).ln() - log_abs_y - 0.5 * s / sigma
+        }),
+        // ∫ (2πσ)^(−m/2) e^(−S/2σ) dσ/σ = Γ(m/2) (πS)^(−m/2).
+        SigmaRule::Marginal => log_evidence(weighed, |s| {
+            ln_gamma(0.5 * m) - 0.5 * m * (std::f64::consts::PI * s.max(f64::MIN_POSITIVE)).ln()
+                - log_abs_y
+        }),
+        SigmaRule::ResidualVariance | SigmaRule::EssTarget => None,
+    }
+}
+
+/// ln Γ(x) for x > 0 (Lanczos, g = 7, 9 terms: relative error below 1e-13).
+fn ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection: Γ(x) Γ(1 − x) = π / sin(πx).
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let t = x + G + 0.5;
+    let a = C[1..]
+        .iter()
+        .enumerate()
+        .fold(C[0], |acc, (i, c)| acc + c / (x + i as f64 + 1.0));
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
 }
 
 /// The σ of the reported posterior, by the settings' rule.
@@ -273,12 +337,26 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
     let log_q = |k: usize, x: &[f64]| densities.log_density(k, x);
     let total: usize = st.proposals.iter().map(|p| p.count).sum();
     let last = st.samples.last().map_or(0, |s| s.iteration);
+    // A run that reached no observed point is scored no better than the worst run that did.
+    let worst_covering = st
+        .samples
+        .iter()
+        .filter(|s| s.covers_target)
+        .filter_map(|s| s.misfit)
+        .fold(f64::NEG_INFINITY, f64::max);
     st.samples
         .iter()
         .map(|s| {
+            let misfit = s.misfit.map(|m| {
+                if s.covers_target {
+                    m
+                } else {
+                    m.max(worst_covering)
+                }
+            });
             let (misfit, log_correction) = match st.settings.weighting {
-                Weighting::LastBatch => (s.misfit.filter(|_| s.iteration == last), 0.0),
-                Weighting::PerBatchImportance => (s.misfit, -log_q(s.proposal, &s.unit)),
+                Weighting::LastBatch => (misfit.filter(|_| s.iteration == last), 0.0),
+                Weighting::PerBatchImportance => (misfit, -log_q(s.proposal, &s.unit)),
                 Weighting::DeterministicMixture => {
                     let terms: Vec<f64> = st
                         .proposals
@@ -286,7 +364,7 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
                         .enumerate()
                         .map(|(k, p)| (p.count as f64 / total as f64).ln() + log_q(k, &s.unit))
                         .collect();
-                    (s.misfit, -log_sum_exp(&terms))
+                    (misfit, -log_sum_exp(&terms))
                 }
             };
             Weighed {
@@ -303,9 +381,8 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
 fn converged(st: &FilterState, post: &PosteriorSummary) -> Option<StopReason> {
     let s = &st.settings;
     let tol = s.tolerance;
-    let min_ess = ((st.params.len() + 1) as f64).max(s.ess_target * s.samples_per_iteration as f64);
     (s.stop_rule == StopRule::NormalisedCovariance
-        && post.ess >= min_ess
+        && post.ess >= min_ess(st)
         && post.normalised_covariance < tol)
         .then_some(StopReason::Converged {
             normalised_covariance: post.normalised_covariance,

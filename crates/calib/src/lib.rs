@@ -12,6 +12,7 @@ mod params;
 mod posterior;
 mod proposal;
 mod qmc;
+mod samples;
 mod settings;
 pub mod synthetic;
 mod weights;
@@ -24,6 +25,6 @@ pub use filter::{
 };
 pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
-pub use posterior::PosteriorSummary;
+pub use posterior::{Mode, ParameterModes, PosteriorSummary};
 pub use proposal::{Proposal, ProposalInfo, ProposalKind};
 pub use settings::{FilterSettings, MixtureSpace, SigmaRule, StopRule, Weighting};

@@ -5,14 +5,12 @@
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::filter::{FilterState, Pending};
 use crate::linearise::linearised_posterior;
 use crate::mixture::{GaussianMixture, Prepared, fit_selected};
-use crate::params::{
-    Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space, unit_to_physical,
-};
+use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::qmc::scrambled_halton;
-use crate::settings::MixtureSpace;
+use crate::samples::{Pending, Sample};
+use crate::settings::{FilterSettings, MixtureSpace};
 use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
 
 /// A distribution new samples were drawn from, with the number drawn.
@@ -89,14 +87,17 @@ impl<'a> Densities<'a> {
     }
 }
 
-/// Fits the proposal mixture for iteration `st.iteration`, draws its batch into
-/// `st.pending` and returns the batch in physical units.
+/// Fits the proposal mixture for `iteration` to the weighed `samples`, appends the
+/// distributions it draws from to `proposals` and returns the batch drawn.
 pub(crate) fn propose(
-    st: &mut FilterState,
+    params: &[Parameter],
+    s: &FilterSettings,
+    iteration: usize,
+    samples: &[Sample],
+    proposals: &mut Vec<Proposal>,
     weighed: &[Weighed],
     sigma: f64,
-) -> (Vec<Vec<f64>>, ProposalInfo) {
-    let s = &st.settings;
+) -> (Vec<Pending>, ProposalInfo) {
     let sigma_p = if s.temper_proposal {
         let floor = s.ess_target * s.samples_per_iteration as f64;
         sigma.max(sigma_for_ess(weighed, floor).unwrap_or(sigma))
@@ -105,15 +106,14 @@ pub(crate) fn propose(
     };
     let w = weights(weighed, sigma_p);
     let ess = effective_sample_size(&w);
-    let mut rng = iteration_rng(s.seed, st.iteration);
+    let mut rng = iteration_rng(s.seed, iteration);
     let n = s.samples_per_iteration;
     let n_uniform = ((s.defensive_fraction * n as f64).round() as usize).min(n);
-    let (pts, w_fit): (Vec<Vec<f64>>, Vec<f64>) = st
-        .samples
+    let (pts, w_fit): (Vec<Vec<f64>>, Vec<f64>) = samples
         .iter()
         .zip(&w)
         .filter(|(_, w)| **w > 0.0)
-        .map(|(smp, w)| (to_fit_space(&st.params, s.mixture_space, &smp.unit), *w))
+        .map(|(smp, w)| (to_fit_space(params, s.mixture_space, &smp.unit), *w))
         .unzip();
     let fitted = fit_selected(
         &pts,
@@ -123,7 +123,7 @@ pub(crate) fn propose(
         ess,
         &mut rng,
     )
-    .map(|m| with_linearised(m, st, &w, sigma))
+    .map(|m| with_linearised(m, params, s, samples, &w, sigma))
     .map(|m| m.inflated(s.proposal_inflation))
     .and_then(|m| {
         let p = m.prepare()?;
@@ -131,7 +131,7 @@ pub(crate) fn propose(
         let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
         let draws = draws
             .iter()
-            .map(|v| from_fit_space(&st.params, s.mixture_space, v))
+            .map(|v| from_fit_space(params, s.mixture_space, v))
             .collect::<Vec<_>>();
         Some((m, mass, draws))
     })
@@ -140,43 +140,36 @@ pub(crate) fn propose(
     let mut units = Vec::with_capacity(n);
     // A degenerate fit (e.g. one surviving sample) leaves the whole batch to uniform draws.
     if let Some((mixture, mass_in_cube, draws)) = fitted {
-        st.proposals.push(Proposal {
+        proposals.push(Proposal {
             count: draws.len(),
             kind: ProposalKind::Mixture {
                 mixture,
                 mass_in_cube,
-                space: st.settings.mixture_space,
+                space: s.mixture_space,
             },
         });
-        let k = st.proposals.len() - 1;
+        let k = proposals.len() - 1;
         units.extend(draws.into_iter().map(|u| (k, u)));
     }
     let n_rest = n - units.len();
     if n_rest > 0 {
-        st.proposals.push(Proposal {
+        proposals.push(Proposal {
             count: n_rest,
             kind: ProposalKind::Uniform,
         });
-        let k = st.proposals.len() - 1;
+        let k = proposals.len() - 1;
         units.extend(
-            scrambled_halton(n_rest, st.params.len(), &mut rng)
+            scrambled_halton(n_rest, params.len(), &mut rng)
                 .into_iter()
                 .map(|u| (k, u)),
         );
     }
-    st.pending = units
-        .iter()
-        .map(|(k, u)| Pending {
-            proposal: *k,
-            unit: u.clone(),
-        })
-        .collect();
-    let physical = units
-        .iter()
-        .map(|(_, u)| unit_to_physical(&st.params, u))
+    let pending = units
+        .into_iter()
+        .map(|(proposal, unit)| Pending { proposal, unit })
         .collect();
     (
-        physical,
+        pending,
         ProposalInfo {
             sigma: sigma_p,
             ess,
@@ -189,18 +182,20 @@ pub(crate) fn propose(
 /// `settings.linearised_weight`, fitted on the samples carrying tempered weight `w`.
 fn with_linearised(
     mut m: GaussianMixture,
-    st: &FilterState,
+    params: &[Parameter],
+    settings: &FilterSettings,
+    samples: &[Sample],
     w: &[f64],
     sigma: f64,
 ) -> GaussianMixture {
-    let lambda = st.settings.linearised_weight;
+    let lambda = settings.linearised_weight;
     if lambda <= 0.0 {
         return m;
     }
     let (mut pts, mut res, mut ww) = (vec![], vec![], vec![]);
-    for (s, &wi) in st.samples.iter().zip(w) {
+    for (s, &wi) in samples.iter().zip(w) {
         if let (true, Some(r)) = (wi > 0.0, &s.residuals) {
-            pts.push(to_fit_space(&st.params, st.settings.mixture_space, &s.unit));
+            pts.push(to_fit_space(params, settings.mixture_space, &s.unit));
             res.push(r.clone());
             ww.push(wi);
         }

@@ -44,6 +44,30 @@ fn normalise(samples: &[Weighed], log_lik: impl Fn(f64) -> f64) -> Vec<f64> {
     rel.iter().map(|r| r / total).collect()
 }
 
+/// The importance estimate of the evidence `Z = ∫ L(θ) prior(θ) dθ` from every sample drawn,
+/// `Ẑ = (1/n) Σ_i exp(ln L_i + c_i)` (failed runs contribute 0 but count in `n`), as `ln Ẑ`
+/// with its Monte Carlo standard error (delta method: `se(Ẑ)/Ẑ`, the terms treated as
+/// independent). `log_lik` is the full log-likelihood of a misfit, normalising constants
+/// included. `None` if no sample succeeded.
+pub fn log_evidence(samples: &[Weighed], log_lik: impl Fn(f64) -> f64) -> Option<(f64, f64)> {
+    let terms: Vec<f64> = samples
+        .iter()
+        .map(|s| {
+            s.misfit
+                .map_or(f64::NEG_INFINITY, |m| log_lik(m) + s.log_correction)
+        })
+        .collect();
+    let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY || !top.is_finite() {
+        return None;
+    }
+    let n = terms.len() as f64;
+    let rel: Vec<f64> = terms.iter().map(|t| (t - top).exp()).collect();
+    let mean = rel.iter().sum::<f64>() / n;
+    let var = rel.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / (n - 1.0).max(1.0);
+    Some((top + mean.ln(), (var / n).sqrt() / mean))
+}
+
 /// Kish's effective sample size `1 / Σ w²` of normalised weights (0 if all are 0).
 pub fn effective_sample_size(w: &[f64]) -> f64 {
     let s: f64 = w.iter().map(|v| v * v).sum();
@@ -126,6 +150,34 @@ mod tests {
         // m = 2 points: w ∝ 1/S, so S = 1 and S = 3 weigh 3/4 and 1/4.
         let w = marginal_weights(&plain(&[1.0, 3.0]), 2);
         assert!((w[0] - 0.75).abs() < 1e-15 && (w[1] - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn evidence_by_hand() {
+        // Two samples with ln L + c = 0 and ln 3: Ẑ = (1 + 3)/2 = 2; terms 1 and 3 have sample
+        // variance 2, so se(Ẑ) = sqrt(2/2) = 1 and the log's error is 1/2.
+        let s = [
+            Weighed {
+                misfit: Some(0.0),
+                log_correction: 0.0,
+            },
+            Weighed {
+                misfit: Some(0.0),
+                log_correction: 3f64.ln(),
+            },
+        ];
+        let (lz, se) = log_evidence(&s, |_| 0.0).unwrap();
+        assert!((lz - 2f64.ln()).abs() < 1e-14 && (se - 0.5).abs() < 1e-14);
+        // A failed run counts in n: Ẑ halves.
+        let s = [
+            s[0],
+            Weighed {
+                misfit: None,
+                log_correction: 0.0,
+            },
+        ];
+        let (lz, _) = log_evidence(&s, |_| -1e4).unwrap();
+        assert!((lz - (-1e4 - 2f64.ln())).abs() < 1e-10);
     }
 
     #[test]
