@@ -73,6 +73,43 @@ pub struct PosteriorView {
     pub most_probable: Vec<f64>,
     /// Effective sample size.
     pub ess: f64,
+    /// The effective sample size below which the posterior is flagged `low_ess`.
+    #[serde(default)]
+    pub min_ess: f64,
+    /// True when `ess < min_ess`: too few effective samples for the moments and intervals
+    /// to describe the posterior (they describe a handful of runs).
+    #[serde(default)]
+    pub low_ess: bool,
     /// The likelihood width chosen.
     pub sigma: f64,
+    /// Natural log of the evidence (marginal likelihood of the target under the model and
+    /// its prior), when the noise model defines one (fixed `relative_noise`); else null.
+    #[serde(default)]
+    pub log_evidence: Option<f64>,
+    /// Monte Carlo standard error of `log_evidence`.
+    #[serde(default)]
+    pub log_evidence_se: Option<f64>,
+    /// Parameters whose posterior separates into modes (absent: unimodal).
+    #[serde(default)]
+    pub modes: Vec<ParameterModesView>,
+}
+
+/// The separated modes of one parameter's posterior.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ParameterModesView {
+    /// Parameter name.
+    pub name: String,
+    /// Its modes, by increasing mean.
+    pub modes: Vec<ModeView>,
+}
+
+/// One mode of a parameter's posterior.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ModeView {
+    /// Posterior mass (a parameter's modes sum to 1).
+    pub mass: f64,
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub std: f64,
 }

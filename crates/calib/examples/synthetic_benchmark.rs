@@ -1,4 +1,4 @@
-//! Runs the filter on the synthetic problem of `shared/data/synthetic` over several seeds and
+//! Runs the filter on the synthetic problem of `data/synthetic` over several seeds and
 //! compares each posterior with the exact one (`reference.json`), as
 //! `shared/bench/grainlearning/RESULTS.md` does for GrainLearning.
 //!
@@ -8,7 +8,8 @@
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
 //! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
 //! (GrainLearning-like preset), `--fail F` / `--short F` (fractions of runs that fail or
-//! stop at 70 % of the load steps), `--shared DIR` (default `../shared` beside the repository).
+//! stop at 70 % of the load steps), `--data DIR` (default the crate's `data/synthetic`).
+//! An unknown value of `--weighting`, `--space` or `--sigma` is refused.
 
 use std::path::PathBuf;
 
@@ -72,7 +73,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "ess" => SigmaRule::EssTarget,
             "marginal" => SigmaRule::Marginal,
             s => SigmaRule::Fixed {
-                sigma: s.trim_start_matches("fixed:").parse()?,
+                sigma: s
+                    .strip_prefix("fixed:")
+                    .ok_or_else(|| {
+                        format!("--sigma {s}: expected residual, marginal, ess or fixed:<σ>")
+                    })?
+                    .parse()?,
             },
         };
     }
@@ -80,7 +86,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.weighting = match v.as_str() {
             "last" => Weighting::LastBatch,
             "batch" => Weighting::PerBatchImportance,
-            _ => Weighting::DeterministicMixture,
+            "dm" => Weighting::DeterministicMixture,
+            other => return Err(format!("--weighting {other}: expected dm, batch or last").into()),
         };
     }
     if let Some(v) = opt("--components") {
@@ -93,10 +100,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.linearised_weight = v.parse()?;
     }
     if let Some(v) = opt("--space") {
-        settings.mixture_space = if v == "physical" {
-            MixtureSpace::Physical
-        } else {
-            MixtureSpace::Scaled
+        settings.mixture_space = match v.as_str() {
+            "physical" => MixtureSpace::Physical,
+            "scaled" => MixtureSpace::Scaled,
+            other => return Err(format!("--space {other}: expected scaled or physical").into()),
         };
     }
     if let Some(v) = opt("--ess") {
@@ -108,10 +115,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     settings.select_components_by_bic &= !flag("--no-bic");
     settings.temper_proposal &= !flag("--no-temper");
 
-    let shared = opt("--shared")
+    let dir = opt("--data")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
-    let dir = shared.join("data/synthetic");
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/synthetic"));
     let target = read_target(&dir.join("synthetic_target.csv"))?;
     let reference = read_reference(&dir.join("reference.json"))?;
 

@@ -3,7 +3,9 @@
 //! Pure maths, no I/O, no async: a campaign is a serialisable [`FilterState`] advanced by
 //! [`start`] and [`next_iteration`], each a pure function of its inputs and the seed.
 
+pub mod benchmark;
 mod curve;
+mod driver;
 mod error;
 mod filter;
 mod linearise;
@@ -18,6 +20,7 @@ pub mod synthetic;
 mod weights;
 
 pub use curve::{SimCurve, Target, misfit, relative_residuals};
+pub use driver::{Calibration, calibrate, run_seed};
 pub use error::CalibError;
 pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
@@ -25,6 +28,6 @@ pub use filter::{
 };
 pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
-pub use posterior::{Mode, ParameterModes, PosteriorSummary};
+pub use posterior::{Mode, ParameterModes, PosteriorSummary, weighted_quantile};
 pub use proposal::{Proposal, ProposalInfo, ProposalKind};
 pub use settings::{FilterSettings, MixtureSpace, SigmaRule, StopRule, Weighting};

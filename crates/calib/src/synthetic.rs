@@ -84,12 +84,19 @@ pub fn void_ratio(
             problem: format!("{s}; expected > 0"),
         });
     }
+    Ok(void_ratio_ordered(stress_kpa, &[k1, rk_c, rk_t, mu, ds]))
+}
+
+/// [`void_ratio`] for values in the order of [`NAMES`] (k1, rk_c and the stresses
+/// positive: the search box guarantees it; [`void_ratio`] checks it).
+pub fn void_ratio_ordered(stress_kpa: &[f64], values: &[f64; 5]) -> Vec<f64> {
+    let [k1, rk_c, rk_t, mu, ds] = *values;
     let big_x = 4f64.ln();
     let lr = (rk_c.log10() + 3.0) / 3.0;
     let e0 = 0.60 + 0.12 * mu;
     let lam = 0.35 / (k1 / 100.0).sqrt() * (1.0 + 0.5 * mu);
     let a = 0.6 * (lr - 0.5);
-    Ok(stress_kpa
+    stress_kpa
         .iter()
         .map(|s| {
             let x = (s / 500.0).ln();
@@ -101,17 +108,7 @@ pub fn void_ratio(
             let t = x / big_x;
             e0 - lam * shape + 0.015 * rk_t * t.powi(3) - 0.002 * (ds - 1.2) / 8.8 * t
         })
-        .collect())
-}
-
-/// [`void_ratio`] for values in the order of [`NAMES`].
-pub fn void_ratio_ordered(stress_kpa: &[f64], values: &[f64; 5]) -> Vec<f64> {
-    let map = NAMES
-        .iter()
-        .map(|n| n.to_string())
-        .zip(values.iter().copied())
-        .collect();
-    void_ratio(stress_kpa, &map).expect("every name present")
+        .collect()
 }
 
 #[cfg(test)]

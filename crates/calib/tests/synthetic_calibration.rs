@@ -1,4 +1,5 @@
-//! End-to-end checks of the filter on the synthetic problem of `shared/data/synthetic`,
+//! End-to-end checks of the filter on the synthetic problem of `data/synthetic` (a copy of
+//! `shared/data/synthetic`),
 //! whose exact posterior is known (`reference.json`).
 
 use std::path::PathBuf;
@@ -8,9 +9,9 @@ use smectite_calib::{
     next_iteration, start, synthetic,
 };
 
-fn shared_file(name: &str) -> serde_json::Value {
+fn data_file(name: &str) -> serde_json::Value {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/synthetic")
+        .join("data/synthetic")
         .join(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap()
@@ -25,7 +26,7 @@ fn floats(v: &serde_json::Value) -> Vec<f64> {
 }
 
 fn target() -> Target {
-    let truth = shared_file("synthetic_truth.json");
+    let truth = data_file("synthetic_truth.json");
     Target {
         x: floats(&truth["sigma_kPa"]),
         y: floats(&truth["e_obs"]),
@@ -63,7 +64,7 @@ fn run(settings: &FilterSettings) -> (FilterState, smectite_calib::PosteriorSumm
 fn model_matches_the_python_noise_free_curve() {
     // synthetic_truth.json stores the truth's noise-free curve at full double precision; the
     // port must agree to rounding (1e-13 absolute on values near 0.6, a few ulps of the expm1 path).
-    let truth = shared_file("synthetic_truth.json");
+    let truth = data_file("synthetic_truth.json");
     let stress = floats(&truth["sigma_kPa"]);
     let want = floats(&truth["e_true_noise_free"]);
     let got = synthetic::void_ratio_ordered(&stress, &synthetic::TRUTH);
@@ -78,7 +79,7 @@ fn model_matches_the_python_noise_free_curve() {
 fn default_filter_recovers_the_exact_posterior_in_140_calls() {
     // Over 10 seeds (the example) the worst single-seed |z| was 0.53 and std ratios stayed in
     // [0.82, 1.23]; one seed must land within twice that spread: |z| < 1, ratio in [0.6, 1.6].
-    let reference = &shared_file("reference.json")["importance_sampling"];
+    let reference = &data_file("reference.json")["importance_sampling"];
     let keys = ["k1", "log10_rk_c", "rk_t", "mu", "Ds"];
     let (state, post, reason) = run(&FilterSettings::default());
     assert_eq!(reason, StopReason::MaxIterations);
@@ -376,6 +377,21 @@ fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
             && (hi - (mean + 1.96 * std)).abs() < 1.5 * std
     );
     assert!(lo < mean && mean < hi);
+    // The evidence of a linear-Gaussian model is analytic: with S(a) = S_min + inv2·(a − mean)²,
+    // Z = (1/10) ∫ Π (2πσ y_j²)^(−1/2) e^(−S/2σ) da = e^(−S_min/2σ) sqrt(2πσ/inv2) / 10 · Π(…).
+    let m = t.y.len() as f64;
+    let s_min = m - t.y.iter().map(|y| 1.0 / y).sum::<f64>().powi(2) / inv2;
+    let tau = 2.0 * std::f64::consts::PI;
+    let exact = -0.5 * m * (tau * sigma).ln() - t.y.iter().map(|y| y.ln()).sum::<f64>()
+        - s_min / (2.0 * sigma)
+        + 0.5 * (tau * sigma / inv2).ln()
+        - 10f64.ln();
+    let (lz, se) = (post.log_evidence.unwrap(), post.log_evidence_se.unwrap());
+    // Within 3 of its own standard errors, and the error small against the 0.5 goal.
+    assert!(
+        (lz - exact).abs() < 3.0 * se && (lz - exact).abs() < 0.2,
+        "ln Z {lz} ± {se}, exact {exact}"
+    );
 }
 
 #[test]

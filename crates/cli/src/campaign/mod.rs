@@ -85,8 +85,18 @@ pub fn format_seconds(s: f64) -> String {
 /// A posterior as aligned text: mean, std, 95 % interval, most probable.
 pub fn posterior_text(p: &PosteriorView) -> String {
     let mut out = format!(
-        "posterior after iteration {} (ESS {:.1}, σ = {:.3e})\n",
-        p.iteration, p.ess, p.sigma
+        "posterior after iteration {} (ESS {:.1}{}, σ = {:.3e}{})\n",
+        p.iteration,
+        p.ess,
+        if p.low_ess {
+            format!(": LOW, below {:.1}; moments not trustworthy", p.min_ess)
+        } else {
+            String::new()
+        },
+        p.sigma,
+        p.log_evidence
+            .zip(p.log_evidence_se)
+            .map_or(String::new(), |(l, s)| format!(", ln Z = {l:.3} ± {s:.3}"))
     );
     out += &format!(
         "  {:<10} {:>11} {:>11} {:>25} {:>13}\n",
@@ -102,6 +112,14 @@ pub fn posterior_text(p: &PosteriorView) -> String {
             format!("[{lo:.4e}, {hi:.4e}]"),
             p.most_probable[i]
         );
+    }
+    for pm in &p.modes {
+        let modes: Vec<String> = pm
+            .modes
+            .iter()
+            .map(|m| format!("{:.2} at {:.4e} ± {:.4e}", m.mass, m.mean, m.std))
+            .collect();
+        out += &format!("  modes of {}: {}\n", pm.name, modes.join("; "));
     }
     out
 }

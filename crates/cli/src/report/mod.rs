@@ -47,18 +47,22 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
             .map_or(String::new(), |r| format!(" ({r})")),
         data.iterations.len()
     );
-    md += "| iteration | done | failed | wall time (s) | ESS |\n|---|---|---|---|---|\n";
+    md += "| iteration | done | failed | wall time (s) | ESS | ln Z |\n|---|---|---|---|---|---|\n";
     for it in &data.iterations {
         let r = &it.row;
         let wall = r
             .finished_at
             .map_or("–".into(), |f| format!("{:.0}", f - r.started_at));
-        let ess = it
+        let ess = it.posterior.as_ref().map_or("–".into(), |p| {
+            format!("{:.1}{}", p.ess, if p.low_ess { " (low)" } else { "" })
+        });
+        let lz = it
             .posterior
             .as_ref()
-            .map_or("–".into(), |p| format!("{:.1}", p.ess));
+            .and_then(|p| p.log_evidence.zip(p.log_evidence_se))
+            .map_or("–".into(), |(l, s)| format!("{l:.3} ± {s:.3}"));
         md += &format!(
-            "| {} | {} | {} | {wall} | {ess} |\n",
+            "| {} | {} | {} | {wall} | {ess} | {lz} |\n",
             r.iteration, r.jobs.done, r.jobs.failed
         );
     }
@@ -67,6 +71,8 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
         summary.iteration, summary.ess, summary.sigma
     );
     md += &summary::markdown_table(summary);
+    md += "\n";
+    md += &summary::markdown_quality(summary);
     if summary.rows.iter().any(|r| r.derived) {
         md += "\nk1 (derived) is not sampled: every run simulates a reference k1 and is scaled to pass \
                through the anchor point (thesis §4.3); its statistics use the final weights.\n";
@@ -128,10 +134,11 @@ pub fn print(written: &Written) {
     match &written.summary {
         Some(s) => {
             println!(
-                "posterior after iteration {} (ESS {:.1}):\n{}",
+                "posterior after iteration {} (ESS {:.1}):\n{}\n{}",
                 s.iteration,
                 s.ess,
-                summary::markdown_table(s)
+                summary::markdown_table(s),
+                summary::markdown_quality(s).trim_end()
             );
             println!(
                 "most probable run (job {}):\n{}",

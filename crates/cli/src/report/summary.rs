@@ -5,6 +5,7 @@
 use super::axis::CurveAxes;
 use super::load::CampaignData;
 use smectite_api::Curve;
+use smectite_calib::{ParameterModes, weighted_quantile};
 
 /// The curve series holding the k1 a run was scaled to (anchored mode).
 pub const DERIVED_K1: &str = "k1";
@@ -44,8 +45,16 @@ pub struct Summary {
     pub iteration: i64,
     /// Effective sample size (a count).
     pub ess: f64,
+    /// Whether the ESS is below the filter's minimum for a trusted posterior.
+    pub low_ess: bool,
+    /// That minimum.
+    pub min_ess: f64,
     /// The likelihood width.
     pub sigma: f64,
+    /// ln Z and its standard error, when the noise model defines the evidence.
+    pub log_evidence: Option<(f64, f64)>,
+    /// The parameters whose posterior separates into modes.
+    pub modes: Vec<ParameterModes>,
     /// One row per parameter.
     pub rows: Vec<Row>,
     /// The job of the most probable sample.
@@ -55,7 +64,8 @@ pub struct Summary {
 }
 
 /// Void ratio at `stress` on `curve`, as the filter scores it: the points
-/// sorted by stress, linear in ln σ; None outside the simulated range.
+/// sorted by stress, linear in ln σ; None outside the simulated range (its
+/// endpoints are inside: the filter scores a point that lies on one).
 pub fn void_ratio_at(curve: &Curve, stress: f64) -> Option<f64> {
     let mut pts: Vec<(f64, f64)> = curve
         .x
@@ -67,26 +77,16 @@ pub fn void_ratio_at(curve: &Curve, stress: f64) -> Option<f64> {
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let t = stress.ln();
     let k = pts.partition_point(|p| p.0 < t);
-    let (a, b) = (pts.get(k.checked_sub(1)?)?, pts.get(k)?);
+    let b = pts.get(k)?;
+    if b.0 == t {
+        return Some(b.1);
+    }
+    let a = pts.get(k.checked_sub(1)?)?;
     Some(if b.0 > a.0 {
         a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
     } else {
         b.1
     })
-}
-
-/// The smallest value whose cumulative weight reaches `q` (weights summing to 1).
-fn weighted_quantile(pairs: &[(f64, f64)], q: f64) -> f64 {
-    let mut sorted = pairs.to_vec();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut acc = 0.0;
-    for (v, w) in &sorted {
-        acc += w;
-        if acc >= q {
-            return *v;
-        }
-    }
-    sorted.last().map_or(f64::NAN, |p| p.0)
 }
 
 /// The posterior of k1 over the runs that report the k1 they were scaled
@@ -109,6 +109,7 @@ fn derived_k1(data: &CampaignData, weights: &[f64], best: usize) -> Option<Row> 
         return None;
     }
     let pairs: Vec<(f64, f64)> = pairs.into_iter().map(|(v, w)| (v, w / total)).collect();
+    let (values, w): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
     let mean = pairs.iter().map(|(v, w)| v * w).sum::<f64>();
     let var = pairs
         .iter()
@@ -119,8 +120,8 @@ fn derived_k1(data: &CampaignData, weights: &[f64], best: usize) -> Option<Row> 
         mean,
         std: var.sqrt(),
         interval: [
-            weighted_quantile(&pairs, 0.025),
-            weighted_quantile(&pairs, 0.975),
+            weighted_quantile(&values, &w, 0.025),
+            weighted_quantile(&values, &w, 0.975),
         ],
         most_probable: k1_of(best)?,
         derived: true,
@@ -168,7 +169,11 @@ pub fn summarise(data: &CampaignData) -> Option<Summary> {
             .row
             .iteration,
         ess: p.ess,
+        low_ess: p.low_ess,
+        min_ess: p.min_ess,
         sigma: p.sigma,
+        log_evidence: p.log_evidence.zip(p.log_evidence_se),
+        modes: p.modes.clone(),
         rows,
         best_job,
         errors,
@@ -202,6 +207,34 @@ pub fn markdown_table(summary: &Summary) -> String {
             "| {name} | {:.4} | {:.4} | [{:.4}, {:.4}] | {:.4} |\n",
             r.mean, r.std, r.interval[0], r.interval[1], r.most_probable
         );
+    }
+    out
+}
+
+/// The quality of the posterior in words: a warning when it rests on too few
+/// effective samples, the evidence, and the modes of each multimodal parameter.
+pub fn markdown_quality(summary: &Summary) -> String {
+    let mut out = String::new();
+    if summary.low_ess {
+        out += &format!(
+            "**Low ESS: {:.1} effective samples, below the {:.1} a trusted posterior needs.** \
+             The moments and intervals above describe a handful of runs, not the posterior.\n\n",
+            summary.ess, summary.min_ess
+        );
+    }
+    match summary.log_evidence {
+        Some((lz, se)) => out += &format!("Log evidence ln Z = {lz:.3} ± {se:.3} (Monte Carlo standard error).\n\n"),
+        None => out += "Log evidence: not defined (σ is inferred from the best fit; set `relative_noise`).\n\n",
+    }
+    for pm in &summary.modes {
+        out += &format!(
+            "Modes of {}:\n\n| mass | mean | std |\n|---|---|---|\n",
+            pm.name
+        );
+        for m in &pm.modes {
+            out += &format!("| {:.3} | {:.4} | {:.4} |\n", m.mass, m.mean, m.std);
+        }
+        out += "\n";
     }
     out
 }
@@ -243,6 +276,19 @@ mod tests {
         let e = void_ratio_at(&c, (1e5f64 * 1e6).sqrt()).unwrap();
         assert!((e - 0.9).abs() < 1e-12, "{e}");
         assert!(void_ratio_at(&c, 2e6).is_none());
+        assert!(void_ratio_at(&c, 9e4).is_none());
+    }
+
+    #[test]
+    fn a_target_point_on_a_curve_endpoint_is_reached() {
+        // The curve starts at the target's first stress and ends at its last.
+        let c = Curve {
+            x: vec![1e5, 1e6],
+            y: vec![1.0, 0.8],
+            series: Default::default(),
+        };
+        assert_eq!(void_ratio_at(&c, 1e5), Some(1.0));
+        assert_eq!(void_ratio_at(&c, 1e6), Some(0.8));
     }
 
     #[test]
@@ -250,7 +296,11 @@ mod tests {
         let summary = Summary {
             iteration: 0,
             ess: 1.0,
+            low_ess: true,
+            min_ess: 2.0,
             sigma: 1.0,
+            log_evidence: None,
+            modes: Vec::new(),
             rows: Vec::new(),
             best_job: 1,
             errors: vec![PointError {
@@ -280,10 +330,44 @@ mod tests {
     }
 
     #[test]
-    fn quantiles_follow_the_cumulative_weight() {
-        let pairs = [(3.0, 0.5), (1.0, 0.25), (2.0, 0.25)];
-        assert_eq!(weighted_quantile(&pairs, 0.2), 1.0);
-        assert_eq!(weighted_quantile(&pairs, 0.5), 2.0);
-        assert_eq!(weighted_quantile(&pairs, 0.975), 3.0);
+    fn quality_notes_flag_low_ess_and_print_the_evidence_and_modes() {
+        let mut summary = Summary {
+            iteration: 0,
+            ess: 1.3,
+            low_ess: true,
+            min_ess: 8.4,
+            sigma: 1.0,
+            log_evidence: Some((12.5, 0.25)),
+            modes: vec![ParameterModes {
+                name: "mu".into(),
+                modes: vec![
+                    smectite_calib::Mode {
+                        mass: 0.4,
+                        mean: -1.0,
+                        std: 0.1,
+                        scaled_mean: -1.0,
+                        scaled_std: 0.1,
+                    },
+                    smectite_calib::Mode {
+                        mass: 0.6,
+                        mean: 1.0,
+                        std: 0.1,
+                        scaled_mean: 1.0,
+                        scaled_std: 0.1,
+                    },
+                ],
+            }],
+            rows: Vec::new(),
+            best_job: 1,
+            errors: Vec::new(),
+        };
+        let q = markdown_quality(&summary);
+        assert!(q.contains("**Low ESS: 1.3 effective samples, below the 8.4"), "{q}");
+        assert!(q.contains("ln Z = 12.500 ± 0.250"), "{q}");
+        assert!(q.contains("Modes of mu") && q.contains("| 0.600 | 1.0000 | 0.1000 |"), "{q}");
+        summary.low_ess = false;
+        summary.log_evidence = None;
+        let q = markdown_quality(&summary);
+        assert!(!q.contains("Low ESS") && q.contains("Log evidence: not defined"), "{q}");
     }
 }

@@ -301,13 +301,10 @@ impl Api {
     }
 }
 
-/// The synthetic benchmark's target (shared/data/synthetic), stress in Pa.
+/// The synthetic benchmark's target (the calib crate's copy of shared/data/synthetic),
+/// stress in Pa.
 pub fn synthetic_target() -> (Vec<f64>, Vec<f64>) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/synthetic/synthetic_target.csv"
-    );
-    let text = std::fs::read_to_string(path).expect("shared/data beside the repository");
+    let text = include_str!("../../../calib/data/synthetic/synthetic_target.csv");
     text.lines()
         .skip(1)
         .map(|l| {

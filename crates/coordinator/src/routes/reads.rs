@@ -165,6 +165,26 @@ fn posterior_view(iteration: i64, json: &str) -> Result<PosteriorView, ApiError>
             .collect(),
         most_probable: p.most_probable,
         ess: p.ess,
+        min_ess: p.min_ess,
+        low_ess: p.low_ess,
         sigma: p.sigma,
+        log_evidence: p.log_evidence,
+        log_evidence_se: p.log_evidence_se,
+        modes: p
+            .modes
+            .into_iter()
+            .map(|m| ParameterModesView {
+                name: m.name,
+                modes: m
+                    .modes
+                    .into_iter()
+                    .map(|m| ModeView {
+                        mass: m.mass,
+                        mean: m.mean,
+                        std: m.std,
+                    })
+                    .collect(),
+            })
+            .collect(),
     })
 }
