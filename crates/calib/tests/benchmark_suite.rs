@@ -12,6 +12,16 @@ use smectite_calib::{
     start,
 };
 
+/// The suite, built once (its quadratures take a second).
+fn suite() -> &'static [Problem] {
+    static SUITE: std::sync::OnceLock<Vec<Problem>> = std::sync::OnceLock::new();
+    SUITE.get_or_init(benchmark::suite)
+}
+
+fn problem(name: &str) -> &'static Problem {
+    suite().iter().find(|p| p.name == name).unwrap()
+}
+
 fn run(p: &Problem, seed: u64) -> smectite_calib::Calibration {
     let settings = FilterSettings {
         seed,
@@ -40,8 +50,8 @@ fn assert_within_bounds(p: &Problem, post: &PosteriorSummary) {
 
 #[test]
 fn solved_problems_meet_single_seed_bounds_and_the_others_flag_low_ess() {
-    for p in benchmark::suite() {
-        let run = run(&p, 0);
+    for p in suite() {
+        let run = run(p, 0);
         assert_eq!(run.calls, 280, "{}", p.name);
         let post = run.posterior();
         match p.name {
@@ -50,22 +60,19 @@ fn solved_problems_meet_single_seed_bounds_and_the_others_flag_low_ess() {
             "five_parameter" | "stochastic" => {
                 assert!(post.low_ess && post.ess < post.min_ess, "{}: ESS {}", p.name, post.ess)
             }
-            _ => assert_within_bounds(&p, post),
+            _ => assert_within_bounds(p, post),
         }
     }
 }
 
 #[test]
 fn mirror_modes_are_reported_with_their_masses() {
-    let p = benchmark::suite()
-        .into_iter()
-        .find(|p| p.name == "mirror_modes")
-        .unwrap();
+    let p = problem("mirror_modes");
     let exact = p.exact.modes.as_ref().unwrap();
     // The exact modes sit at a ≈ ±1 with unequal masses.
     assert!(exact.modes[0].1 < -0.5 && exact.modes[1].1 > 0.5);
     assert!((exact.modes[0].0 + exact.modes[1].0 - 1.0).abs() < 1e-12);
-    let run = run(&p, 0);
+    let run = run(p, 0);
     let reported = &run.posterior().modes;
     let a = reported.iter().find(|m| m.name == "a").expect("modes of a");
     assert_eq!(a.modes.len(), 2);
@@ -81,26 +88,20 @@ fn mirror_modes_are_reported_with_their_masses() {
 fn the_weak_parameter_keeps_its_prior_width_exactly_and_in_the_filter() {
     // c moves the curve by at most a third of the noise: its exact posterior is within 5 % of
     // the uniform prior's std 1/sqrt(12), and the filter's must be too (within 20 %).
-    let p = benchmark::suite()
-        .into_iter()
-        .find(|p| p.name == "weak_parameter")
-        .unwrap();
+    let p = problem("weak_parameter");
     let prior_std = 1.0 / 12f64.sqrt();
     assert!((p.exact.std[2] / prior_std - 1.0).abs() < 0.05, "{}", p.exact.std[2]);
-    let post = run(&p, 0);
+    let post = run(p, 0);
     assert!((post.posterior().scaled_std[2] / prior_std - 1.0).abs() < 0.2);
 }
 
 #[test]
 fn the_driver_replays_with_its_seed_and_hands_distinct_run_seeds() {
-    let p = benchmark::suite()
-        .into_iter()
-        .find(|p| p.name == "stochastic")
-        .unwrap();
-    let (a, b) = (run(&p, 3), run(&p, 3));
+    let p = problem("stochastic");
+    let (a, b) = (run(p, 3), run(p, 3));
     assert_eq!(a.state, b.state);
     assert_eq!(a.posteriors.len(), 5);
-    assert_ne!(run(&p, 4).state.samples[0].unit, a.state.samples[0].unit);
+    assert_ne!(run(p, 4).state.samples[0].unit, a.state.samples[0].unit);
     // The stochastic simulator differs between run seeds at the same parameters.
     let x = [0.3, 0.7];
     assert_ne!(p.simulate(&x, 1), p.simulate(&x, 2));

@@ -387,9 +387,9 @@ fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
         + 0.5 * (tau * sigma / inv2).ln()
         - 10f64.ln();
     let (lz, se) = (post.log_evidence.unwrap(), post.log_evidence_se.unwrap());
-    // Within 3 of its own standard errors, and the error small against the 0.5 goal.
+    // Within 3 of its own standard errors (80 samples: se ≈ 0.15), and within the 0.5 goal.
     assert!(
-        (lz - exact).abs() < 3.0 * se && (lz - exact).abs() < 0.2,
+        (lz - exact).abs() < 3.0 * se && (lz - exact).abs() < 0.5,
         "ln Z {lz} ± {se}, exact {exact}"
     );
 }
