@@ -19,7 +19,10 @@ async fn status(c: &smectite_coordinator::Coordinator, id: i64) -> Value {
 async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() {
     let clock = ManualClock::new(1000.0);
     let (_dir, c) = open_temp(&clock).await;
-    let id = submit_ok(&c, campaign(8, 3, 2)).await;
+    // A known noise, so that the posterior carries the evidence.
+    let mut spec = campaign(8, 3, 2);
+    spec["filter"]["relative_noise"] = json!(0.02);
+    let id = submit_ok(&c, spec).await;
     let w = register(&c).await;
 
     // (iteration, index) -> the curve posted, or None for the job made to fail.
@@ -75,6 +78,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
         samples_per_iteration: 8,
         max_iterations: 3,
         seed: 11,
+        sigma_rule: smectite_calib::SigmaRule::Fixed { sigma: 0.02 * 0.02 },
         ..FilterSettings::default()
     };
     let (mut state, mut next) =
@@ -112,6 +116,12 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
     assert_eq!(mean, replayed.mean);
     assert_eq!(cov, replayed.covariance);
     assert_eq!(post["ess"].as_f64().unwrap(), replayed.ess);
+    // The evidence and the ESS flag travel from the stored posterior to the API.
+    let log_z = replayed.log_evidence.expect("a fixed σ defines the evidence");
+    assert_eq!(post["log_evidence"].as_f64(), Some(log_z));
+    assert_eq!(post["log_evidence_se"].as_f64(), replayed.log_evidence_se);
+    assert_eq!(post["low_ess"].as_bool(), Some(replayed.low_ess));
+    assert_eq!(post["min_ess"].as_f64(), Some(replayed.min_ess));
 
     // Samples carry the weights; the failed one weighs nothing.
     let (_, samples) = get(&c, &format!("/api/v1/campaigns/{id}/iterations/0/samples")).await;
