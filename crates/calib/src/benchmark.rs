@@ -96,7 +96,9 @@ fn banana(p: &[f64], x: f64) -> f64 {
 /// Mirror modes in `a` (the curve depends on `a²`, and weakly on `a`).
 fn mirror(p: &[f64], x: f64) -> f64 {
     let t = t_of(x);
-    1.0 + 0.02 * (p[0] * p[0] - 1.0) * t + 0.002 * p[0] * (1.0 - t) + 0.05 * (p[1] - 0.5) * (1.0 - t).powi(2)
+    1.0 + 0.02 * (p[0] * p[0] - 1.0) * t
+        + 0.002 * p[0] * (1.0 - t)
+        + 0.05 * (p[1] - 0.5) * (1.0 - t).powi(2)
 }
 
 /// `c` moves the curve by at most 0.3 % (a third of the noise): weakly identified.
@@ -265,7 +267,11 @@ fn five_parameter(banana_p: &Problem, mirror_p: &Problem) -> Problem {
         })
         .collect();
     let cat = |f: &dyn Fn(&Problem) -> Vec<f64>| blocks.iter().flat_map(|b| f(b)).collect();
-    let mirror_modes = mirror_p.exact.modes.clone().expect("the mirror problem has modes");
+    let mirror_modes = mirror_p
+        .exact
+        .modes
+        .clone()
+        .expect("the mirror problem has modes");
     Problem {
         name: "five_parameter",
         params,
@@ -307,8 +313,7 @@ fn analytic(
     let t = grid_t();
     let target = Target {
         x: t.iter().map(|t| 10f64.powf(2.0 * t)).collect(),
-        y: t
-            .iter()
+        y: t.iter()
             .map(|&t| {
                 let e: f64 = rng.sample(StandardNormal);
                 f(truth, 10f64.powf(2.0 * t)) * (1.0 + 0.01 * e)
@@ -406,7 +411,9 @@ fn synthetic_problem() -> Problem {
         .skip(1)
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
-            let mut it = l.split(',').map(|v| v.trim().parse::<f64>().expect("a number"));
+            let mut it = l
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().expect("a number"));
             (it.next().expect("sigma_kPa"), it.next().expect("e"))
         })
         .unzip();
@@ -433,7 +440,11 @@ fn synthetic_problem() -> Problem {
     let keys = ["k1", "log10_rk_c", "rk_t", "mu", "Ds"];
     let get = |field: &str| -> Vec<f64> {
         keys.iter()
-            .map(|k| is[field][k].as_f64().expect("reference.json holds every moment"))
+            .map(|k| {
+                is[field][k]
+                    .as_f64()
+                    .expect("reference.json holds every moment")
+            })
             .collect()
     };
     p.exact = Exact {
@@ -492,7 +503,9 @@ pub fn score(problem: &Problem, post: &PosteriorSummary) -> Score {
                 let nearest = |mean: f64| {
                     (0..em.modes.len())
                         .min_by(|&a, &b| {
-                            (em.modes[a].1 - mean).abs().total_cmp(&(em.modes[b].1 - mean).abs())
+                            (em.modes[a].1 - mean)
+                                .abs()
+                                .total_cmp(&(em.modes[b].1 - mean).abs())
                         })
                         .expect("exact modes")
                 };

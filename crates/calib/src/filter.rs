@@ -281,7 +281,8 @@ fn evidence(st: &FilterState, weighed: &[Weighed]) -> Option<(f64, f64)> {
         }),
         // ∫ (2πσ)^(−m/2) e^(−S/2σ) dσ/σ = Γ(m/2) (πS)^(−m/2).
         SigmaRule::Marginal => log_evidence(weighed, |s| {
-            ln_gamma(0.5 * m) - 0.5 * m * (std::f64::consts::PI * s.max(f64::MIN_POSITIVE)).ln()
+            ln_gamma(0.5 * m)
+                - 0.5 * m * (std::f64::consts::PI * s.max(f64::MIN_POSITIVE)).ln()
                 - log_abs_y
         }),
         SigmaRule::ResidualVariance | SigmaRule::EssTarget => None,

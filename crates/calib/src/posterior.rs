@@ -166,7 +166,11 @@ fn split_modes(u: &[f64], w: &[f64], ess: f64) -> Option<[Vec<usize>; 2]> {
         .sum::<f64>()
         .min(density(hi).iter().sum::<f64>());
     let valley = (1..64)
-        .map(|k| density(lo + (hi - lo) * k as f64 / 64.0).iter().sum::<f64>())
+        .map(|k| {
+            density(lo + (hi - lo) * k as f64 / 64.0)
+                .iter()
+                .sum::<f64>()
+        })
         .fold(f64::INFINITY, f64::min);
     if !(valley < VALLEY_RATIO * peak) {
         return None;
@@ -208,7 +212,11 @@ fn modes_of(
     let moments = |vals: &dyn Fn(usize) -> f64, g: &[usize]| {
         let m: f64 = g.iter().map(|&i| w[i]).sum();
         let mean = g.iter().map(|&i| w[i] * vals(i)).sum::<f64>() / m;
-        let var = g.iter().map(|&i| w[i] * (vals(i) - mean).powi(2)).sum::<f64>() / m;
+        let var = g
+            .iter()
+            .map(|&i| w[i] * (vals(i) - mean).powi(2))
+            .sum::<f64>()
+            / m;
         (m, mean, var.max(0.0).sqrt())
     };
     (0..params.len())

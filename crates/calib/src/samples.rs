@@ -37,4 +37,3 @@ pub struct Pending {
     /// Coordinates in the unit cube.
     pub unit: Vec<f64>,
 }
-

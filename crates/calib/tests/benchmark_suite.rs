@@ -8,8 +8,7 @@
 
 use smectite_calib::benchmark::{self, Problem};
 use smectite_calib::{
-    FilterSettings, PosteriorSummary, SigmaRule, SimCurve, Target, calibrate, next_iteration,
-    start,
+    FilterSettings, PosteriorSummary, SigmaRule, SimCurve, Target, calibrate, next_iteration, start,
 };
 
 /// The suite, built once (its quadratures take a second).
@@ -42,7 +41,12 @@ fn assert_within_bounds(p: &Problem, post: &PosteriorSummary) {
             p.name
         );
     }
-    assert!(sc.mode_mass_err < 0.15, "{}: mode mass error {}", p.name, sc.mode_mass_err);
+    assert!(
+        sc.mode_mass_err < 0.15,
+        "{}: mode mass error {}",
+        p.name,
+        sc.mode_mass_err
+    );
     let err = sc.log_evidence_err.expect("fixed σ defines the evidence");
     assert!(err.abs() < 0.6, "{}: ln Z error {err}", p.name);
     assert!(!post.low_ess, "{}: ESS {}", p.name, post.ess);
@@ -58,7 +62,12 @@ fn solved_problems_meet_single_seed_bounds_and_the_others_flag_low_ess() {
             // Not solved in 280 calls (see crates/calib/README.md): the weights rest on a
             // handful of runs, and the summary must say so.
             "five_parameter" | "stochastic" => {
-                assert!(post.low_ess && post.ess < post.min_ess, "{}: ESS {}", p.name, post.ess)
+                assert!(
+                    post.low_ess && post.ess < post.min_ess,
+                    "{}: ESS {}",
+                    p.name,
+                    post.ess
+                )
             }
             _ => assert_within_bounds(p, post),
         }
@@ -90,7 +99,11 @@ fn the_weak_parameter_keeps_its_prior_width_exactly_and_in_the_filter() {
     // the uniform prior's std 1/sqrt(12), and the filter's must be too (within 20 %).
     let p = problem("weak_parameter");
     let prior_std = 1.0 / 12f64.sqrt();
-    assert!((p.exact.std[2] / prior_std - 1.0).abs() < 0.05, "{}", p.exact.std[2]);
+    assert!(
+        (p.exact.std[2] / prior_std - 1.0).abs() < 0.05,
+        "{}",
+        p.exact.std[2]
+    );
     let post = run(p, 0);
     assert!((post.posterior().scaled_std[2] / prior_std - 1.0).abs() < 0.2);
 }

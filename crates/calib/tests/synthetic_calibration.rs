@@ -382,7 +382,8 @@ fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
     let m = t.y.len() as f64;
     let s_min = m - t.y.iter().map(|y| 1.0 / y).sum::<f64>().powi(2) / inv2;
     let tau = 2.0 * std::f64::consts::PI;
-    let exact = -0.5 * m * (tau * sigma).ln() - t.y.iter().map(|y| y.ln()).sum::<f64>()
+    let exact = -0.5 * m * (tau * sigma).ln()
+        - t.y.iter().map(|y| y.ln()).sum::<f64>()
         - s_min / (2.0 * sigma)
         + 0.5 * (tau * sigma / inv2).ln()
         - 10f64.ln();

@@ -117,7 +117,9 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
     assert_eq!(cov, replayed.covariance);
     assert_eq!(post["ess"].as_f64().unwrap(), replayed.ess);
     // The evidence and the ESS flag travel from the stored posterior to the API.
-    let log_z = replayed.log_evidence.expect("a fixed σ defines the evidence");
+    let log_z = replayed
+        .log_evidence
+        .expect("a fixed σ defines the evidence");
     assert_eq!(post["log_evidence"].as_f64(), Some(log_z));
     assert_eq!(post["log_evidence_se"].as_f64(), replayed.log_evidence_se);
     assert_eq!(post["low_ess"].as_bool(), Some(replayed.low_ess));

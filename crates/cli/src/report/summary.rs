@@ -223,8 +223,13 @@ pub fn markdown_quality(summary: &Summary) -> String {
         );
     }
     match summary.log_evidence {
-        Some((lz, se)) => out += &format!("Log evidence ln Z = {lz:.3} ± {se:.3} (Monte Carlo standard error).\n\n"),
-        None => out += "Log evidence: not defined (σ is inferred from the best fit; set `relative_noise`).\n\n",
+        Some((lz, se)) => {
+            out +=
+                &format!("Log evidence ln Z = {lz:.3} ± {se:.3} (Monte Carlo standard error).\n\n")
+        }
+        None => {
+            out += "Log evidence: not defined (σ is inferred from the best fit; set `relative_noise`).\n\n"
+        }
     }
     for pm in &summary.modes {
         out += &format!(
@@ -362,12 +367,21 @@ mod tests {
             errors: Vec::new(),
         };
         let q = markdown_quality(&summary);
-        assert!(q.contains("**Low ESS: 1.3 effective samples, below the 8.4"), "{q}");
+        assert!(
+            q.contains("**Low ESS: 1.3 effective samples, below the 8.4"),
+            "{q}"
+        );
         assert!(q.contains("ln Z = 12.500 ± 0.250"), "{q}");
-        assert!(q.contains("Modes of mu") && q.contains("| 0.600 | 1.0000 | 0.1000 |"), "{q}");
+        assert!(
+            q.contains("Modes of mu") && q.contains("| 0.600 | 1.0000 | 0.1000 |"),
+            "{q}"
+        );
         summary.low_ess = false;
         summary.log_evidence = None;
         let q = markdown_quality(&summary);
-        assert!(!q.contains("Low ESS") && q.contains("Log evidence: not defined"), "{q}");
+        assert!(
+            !q.contains("Low ESS") && q.contains("Log evidence: not defined"),
+            "{q}"
+        );
     }
 }
