@@ -144,21 +144,30 @@ fn plane(p: &[f64], x: f64) -> f64 {
 impl Problem {
     /// Runs the simulator at physical parameters `p` with run seed `seed`.
     pub fn simulate(&self, p: &[f64], seed: u64) -> Option<SimCurve> {
-        let x = self.target.x.clone();
-        let y = match self.model {
-            Model::Analytic(f) => x.iter().map(|&x| f(p, x)).collect(),
-            Model::Stochastic(f) => {
-                let mut rng = Pcg64::new(u128::from(seed), 0x5157_6f63_6861_7374);
-                x.iter()
-                    .map(|&x| {
-                        let e: f64 = rng.sample(StandardNormal);
-                        f(p, x) * (1.0 + SIMULATOR_NOISE * e)
-                    })
-                    .collect()
+        let mut y = self.mean_curve(p);
+        if let Model::Stochastic(_) = self.model {
+            let mut rng = Pcg64::new(u128::from(seed), 0x5157_6f63_6861_7374);
+            for v in &mut y {
+                let e: f64 = rng.sample(StandardNormal);
+                *v *= 1.0 + SIMULATOR_NOISE * e;
             }
-            Model::Synthetic => synthetic::void_ratio_ordered(&x, &[p[0], p[1], p[2], p[3], p[4]]),
-        };
-        Some(SimCurve { x, y })
+        }
+        Some(SimCurve {
+            x: self.target.x.clone(),
+            y,
+        })
+    }
+
+    /// The noise-free curve at the target's abscissae.
+    fn mean_curve(&self, p: &[f64]) -> Vec<f64> {
+        match self.model {
+            Model::Analytic(f) | Model::Stochastic(f) => {
+                self.target.x.iter().map(|&x| f(p, x)).collect()
+            }
+            Model::Synthetic => {
+                synthetic::void_ratio_ordered(&self.target.x, &[p[0], p[1], p[2], p[3], p[4]])
+            }
+        }
     }
 
     /// The exact log-likelihood at physical parameters `p` (for the stochastic problem, of
@@ -166,17 +175,7 @@ impl Problem {
     /// variance `σ + τ²(f_j/y_j)²`, the expectation over runs of the filter's likelihood).
     fn log_likelihood(&self, p: &[f64]) -> f64 {
         let tau = 2.0 * std::f64::consts::PI;
-        let sim = |x: f64| match self.model {
-            Model::Analytic(f) | Model::Stochastic(f) => f(p, x),
-            Model::Synthetic => unreachable!("the synthetic problem's curve is computed whole"),
-        };
-        let curve: Vec<f64> = match self.model {
-            Model::Synthetic => {
-                synthetic::void_ratio_ordered(&self.target.x, &[p[0], p[1], p[2], p[3], p[4]])
-            }
-            _ => self.target.x.iter().map(|&x| sim(x)).collect(),
-        };
-        curve
+        self.mean_curve(p)
             .iter()
             .zip(&self.target.y)
             .map(|(f, y)| {
@@ -305,9 +304,8 @@ fn analytic(
     noise_seed: u64,
     split: Option<(usize, f64)>,
 ) -> Problem {
-    let f = match model {
-        Model::Analytic(f) | Model::Stochastic(f) => f,
-        Model::Synthetic => unreachable!("analytic problems only"),
+    let (Model::Analytic(f) | Model::Stochastic(f)) = model else {
+        panic!("{name}: an analytic problem needs an analytic model");
     };
     let mut rng = Pcg64::new(u128::from(noise_seed), 0x7461_7267_6574);
     let t = grid_t();

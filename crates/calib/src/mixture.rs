@@ -7,7 +7,6 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::posterior::mean_cov;
 
 /// Diagonal jitter added to every fitted covariance, in unit-cube units² (keeps a component
 /// fitted to nearly collinear samples invertible; 1e-6 is sklearn's `reg_covar`).
@@ -160,6 +159,23 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
         return m;
     }
     m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+}
+
+/// Weighted mean and covariance of points.
+pub fn mean_cov(points: &[Vec<f64>], w: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let d = points[0].len();
+    let mean: Vec<f64> = (0..d)
+        .map(|j| points.iter().zip(w).map(|(x, w)| w * x[j]).sum())
+        .collect();
+    let mut cov = vec![vec![0.0; d]; d];
+    for (x, wi) in points.iter().zip(w) {
+        for a in 0..d {
+            for b in 0..d {
+                cov[a][b] += wi * (x[a] - mean[a]) * (x[b] - mean[b]);
+            }
+        }
+    }
+    (mean, cov)
 }
 
 /// Fits mixtures of 1..=`max_k` components to weighted points (weights sum to 1) and returns

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::mixture::{GaussianMixture, fit_em};
+use crate::mixture::{GaussianMixture, fit_em, mean_cov};
 use crate::params::{Parameter, unit_to_physical, unit_to_scaled};
 
 /// What one iteration reports about the posterior. Physical units unless the field says
@@ -94,23 +94,6 @@ pub(crate) struct SummaryInputs {
     pub n_observed: usize,
     pub min_ess: f64,
     pub log_evidence: Option<(f64, f64)>,
-}
-
-/// Weighted mean and covariance of points.
-pub fn mean_cov(points: &[Vec<f64>], w: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let d = points[0].len();
-    let mean: Vec<f64> = (0..d)
-        .map(|j| points.iter().zip(w).map(|(x, w)| w * x[j]).sum())
-        .collect();
-    let mut cov = vec![vec![0.0; d]; d];
-    for (x, wi) in points.iter().zip(w) {
-        for a in 0..d {
-            for b in 0..d {
-                cov[a][b] += wi * (x[a] - mean[a]) * (x[b] - mean[b]);
-            }
-        }
-    }
-    (mean, cov)
 }
 
 /// The weighted `q`-quantile of `values` (weights normalised): the smallest value whose

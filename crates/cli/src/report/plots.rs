@@ -472,7 +472,11 @@ mod tests {
         let summary = Summary {
             iteration: 0,
             ess: 1.0,
+            low_ess: true,
+            min_ess: 2.0,
             sigma: 1.0,
+            log_evidence: None,
+            modes: Vec::new(),
             rows: Vec::new(),
             best_job: 7,
             errors: Vec::new(),
