@@ -429,7 +429,7 @@ fn synthetic_problem() -> Problem {
         },
         model: Model::Synthetic,
     };
-    let mut rng = Pcg64::new(0x5359_4e54, 0x4845_5449_43);
+    let mut rng = Pcg64::new(0x5359_4e54, 0x0048_4554_4943);
     let own = weighted_reference(&p, scrambled_halton(1 << 19, 5, &mut rng), None);
     let reference: serde_json::Value =
         serde_json::from_str(include_str!("../data/synthetic/reference.json"))

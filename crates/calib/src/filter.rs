@@ -293,15 +293,15 @@ fn evidence(st: &FilterState, weighed: &[Weighed]) -> Option<(f64, f64)> {
 fn ln_gamma(x: f64) -> f64 {
     const G: f64 = 7.0;
     const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
+        0.9999999999998099,
+        676.5203681218851,
+        -1259.1392167224028,
+        771.3234287776531,
+        -176.6150291621406,
+        12.507343278686905,
+        -0.13857109526572012,
+        9.984369578019572e-6,
+        1.5056327351493116e-7,
     ];
     if x < 0.5 {
         // Reflection: Γ(x) Γ(1 − x) = π / sin(πx).
@@ -389,4 +389,20 @@ fn converged(st: &FilterState, post: &PosteriorSummary) -> Option<StopReason> {
             normalised_covariance: post.normalised_covariance,
             tolerance: tol,
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ln_gamma;
+
+    #[test]
+    fn ln_gamma_matches_factorials_and_the_half_integer_value() {
+        // Γ(5) = 24, Γ(1) = 1, Γ(1/2) = √π, Γ(10.5) = 9.5·8.5·…·0.5·√π.
+        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-13);
+        assert!(ln_gamma(1.0).abs() < 1e-13);
+        let sqrt_pi = std::f64::consts::PI.sqrt();
+        assert!((ln_gamma(0.5) - sqrt_pi.ln()).abs() < 1e-13);
+        let g = (0..10).map(|k| 0.5 + k as f64).product::<f64>() * sqrt_pi;
+        assert!((ln_gamma(10.5) - g.ln()).abs() < 1e-12);
+    }
 }

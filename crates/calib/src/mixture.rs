@@ -7,7 +7,6 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-
 /// Diagonal jitter added to every fitted covariance, in unit-cube units² (keeps a component
 /// fitted to nearly collinear samples invertible; 1e-6 is sklearn's `reg_covar`).
 const REG_COVAR: f64 = 1e-6;

@@ -136,7 +136,7 @@ fn split_modes(u: &[f64], w: &[f64], ess: f64) -> Option<[Vec<usize>; 2]> {
         .map(|(x, w)| (vec![*x], *w))
         .unzip();
     // A fixed stream: the summary is a pure function of the weighted samples.
-    let mut rng = rand_pcg::Pcg64::new(0x6d6f_6465, 0x7370_6c69_74);
+    let mut rng = rand_pcg::Pcg64::new(0x6d6f_6465, 0x0073_706c_6974);
     let (gm, _) = fit_em(&pts, &wts, 2, &mut rng)?;
     if gm.weights.len() != 2 {
         return None;
@@ -155,7 +155,8 @@ fn split_modes(u: &[f64], w: &[f64], ess: f64) -> Option<[Vec<usize>; 2]> {
                 .sum::<f64>()
         })
         .fold(f64::INFINITY, f64::min);
-    if !(valley < VALLEY_RATIO * peak) {
+    // A NaN density (a degenerate fit) is no evidence of two modes either.
+    if valley.partial_cmp(&(VALLEY_RATIO * peak)) != Some(std::cmp::Ordering::Less) {
         return None;
     }
     let mut groups = [vec![], vec![]];
