@@ -1,0 +1,31 @@
+//! The discovery workflow's core: does a calibrated base model miss something, which
+//! candidate effect (a nested extension of the base) explains it, and does the evidence for
+//! it survive re-tuning of the base parameters. Plain library: no HTTP, no SQL, no I/O.
+//!
+//! The criterion is a set of pure functions ([`check`], [`evidence`], [`absorb`],
+//! [`decide`]); [`workflow::discover`] runs them over an abstract [`Simulator`] and
+//! [`Calibrator`], and [`report`] holds the `report.json` shape and its text rendering.
+
+pub mod absorb;
+pub mod calibrate;
+pub mod candidate;
+pub mod check;
+pub mod decide;
+mod error;
+pub mod evidence;
+pub mod noise;
+mod optimise;
+pub mod report;
+mod seeds;
+pub mod simulator;
+pub mod testbed;
+pub mod workflow;
+
+pub use calibrate::{Calibration, Calibrator, LaplaceImportance};
+pub use candidate::{Candidate, ExtraParameter};
+pub use decide::{Thresholds, Verdict};
+pub use error::DiscoverError;
+pub use noise::NoiseModel;
+pub use report::DiscoveryReport;
+pub use simulator::{Point, Simulator, Variant};
+pub use workflow::{DiscoverySettings, Problem, discover};

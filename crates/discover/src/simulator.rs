@@ -1,0 +1,46 @@
+//! The abstract simulator the workflow drives: a model variant, physical parameter values
+//! and a seed give one curve (or `None` for a failed run), as a DEM job does.
+
+use smectite_calib::SimCurve;
+
+/// Which model to run: the base model kind, extended by at most one candidate effect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Variant<'a> {
+    /// The base model kind, e.g. `analytic` or `single_porosity`.
+    pub kind: &'a str,
+    /// The candidate effect switched on, or `None` for the base model.
+    pub effect: Option<&'a str>,
+}
+
+impl Variant<'_> {
+    /// The name reports use: `base` or the effect's name.
+    pub fn label(&self) -> &str {
+        self.effect.unwrap_or("base")
+    }
+}
+
+/// Physical parameter values by name (the base's free parameters, then the effect's).
+#[derive(Debug, Clone, Copy)]
+pub struct Point<'a> {
+    /// Names, in the order of `values`.
+    pub names: &'a [String],
+    /// Values, physical units.
+    pub values: &'a [f64],
+}
+
+impl Point<'_> {
+    /// The value of `name`, if the point has it.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.values[i])
+    }
+}
+
+/// A simulator of compression curves. Implementations must be deterministic in
+/// `(variant, point, seed)`; different seeds give the simulator's own sample-to-sample noise.
+pub trait Simulator: Sync {
+    /// One run; `None` when the run failed.
+    fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve>;
+}

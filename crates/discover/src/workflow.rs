@@ -1,0 +1,282 @@
+//! The workflow driver: calibrate the base, check it, and if it misfits, estimate each
+//! candidate's absorbability, calibrate each extension, check it, and decide.
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use smectite_calib::{Parameter, Target};
+
+use crate::absorb::{AbsorbSettings, absorbability};
+use crate::check::{predictive_check, systematic_stretches};
+use crate::decide::{CandidateEvidence, Thresholds, decide};
+use crate::evidence::{bayes_factor, excludes_null, marginal};
+use crate::noise::at_target;
+use crate::report::{CandidateReport, Curve, Disagreement, DiscoveryReport, ModelReport, ParameterReport, Runs};
+use crate::seeds::derive;
+use crate::{Calibration, Calibrator, Candidate, DiscoverError, NoiseModel, Point, Simulator, Variant};
+
+/// What to discover on: the base model kind and its free parameters, the data, the
+/// candidates to try (see [`crate::candidate::select`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// The base model kind.
+    pub kind: String,
+    /// The base model's free parameters.
+    pub base: Vec<Parameter>,
+    /// The observed curve.
+    pub target: Target,
+    /// The candidates.
+    pub candidates: Vec<Candidate>,
+}
+
+/// The workflow's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiscoverySettings {
+    /// The noise model, the same for every model.
+    pub noise: NoiseModel,
+    /// The criterion's thresholds.
+    pub thresholds: Thresholds,
+    /// Replicate runs of each predictive check.
+    pub replicates: usize,
+    /// The absorbability estimate.
+    pub absorb: AbsorbSettings,
+    /// The discovery's seed: every run's seed derives from it.
+    pub seed: u64,
+}
+
+impl DiscoverySettings {
+    /// Defaults with the given noise model.
+    pub fn new(noise: NoiseModel) -> Self {
+        Self {
+            noise,
+            thresholds: Thresholds::default(),
+            replicates: 100,
+            absorb: AbsorbSettings::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// Runs the discovery.
+pub fn discover(
+    sim: &dyn Simulator,
+    calibrator: &dyn Calibrator,
+    problem: &Problem,
+    settings: &DiscoverySettings,
+) -> Result<DiscoveryReport, DiscoverError> {
+    validate(problem, settings)?;
+    let t = &settings.thresholds;
+    let target = &problem.target;
+    let base_variant = Variant {
+        kind: &problem.kind,
+        effect: None,
+    };
+    let base_cal = calibrator.calibrate(
+        sim,
+        base_variant,
+        &problem.base,
+        target,
+        &settings.noise,
+        derive(settings.seed, 10, 0),
+    )?;
+    let base = model_report(sim, base_variant, &problem.base, &[], &base_cal, problem, settings, 0)?;
+    let base_passes = base.p_value >= t.p_value;
+    let base_mean: Vec<f64> = base.parameters.iter().map(|p| p.posterior.mean).collect();
+    let mut reports = Vec::with_capacity(problem.candidates.len());
+    let mut evidence = Vec::new();
+    for (i, c) in problem.candidates.iter().enumerate() {
+        let stage = 1 + i as u64;
+        let seeds: Vec<u64> = (0..settings.absorb.seeds as u64)
+            .map(|k| derive(settings.seed, 40 + stage, k))
+            .collect();
+        let absorb = absorbability(
+            sim,
+            &problem.kind,
+            &problem.base,
+            &base_mean,
+            c,
+            target,
+            &settings.noise,
+            &seeds,
+            settings.absorb.budget,
+            t.absorb_chi2,
+        );
+        let mut report = CandidateReport {
+            name: c.name.clone(),
+            description: c.description.clone(),
+            absorbability: absorb,
+            model: None,
+            over_base: None,
+            qualifies: false,
+        };
+        if !base_passes {
+            let variant = Variant {
+                kind: &problem.kind,
+                effect: Some(&c.name),
+            };
+            let mut params = problem.base.clone();
+            params.extend(c.extra.iter().map(|e| e.prior.clone()));
+            let nulls: Vec<f64> = c.extra.iter().map(|e| e.null).collect();
+            let cal = calibrator.calibrate(sim, variant, &params, target, &settings.noise, derive(settings.seed, 10, stage))?;
+            let m = model_report(sim, variant, &params, &nulls, &cal, problem, settings, stage)?;
+            let over_base = bayes_factor(m.log_evidence, base.log_evidence, t.se_factor);
+            let e = CandidateEvidence {
+                name: c.name.clone(),
+                over_base,
+                log_evidence: m.log_evidence,
+                excludes_null: m.parameters.iter().all(|p| p.excludes_null.unwrap_or(true)),
+                // A candidate whose absorbability could not be estimated is not trusted either.
+                absorbable: report.absorbability.as_ref().is_none_or(|a| a.absorbable),
+                passes_check: m.p_value >= t.p_value,
+            };
+            report.qualifies = e.qualifies(t);
+            report.over_base = Some(over_base);
+            report.model = Some(m);
+            evidence.push(e);
+        }
+        reports.push(report);
+    }
+    let decision = decide(base.p_value, &evidence, t);
+    let after_name = decision.effect.clone().or_else(|| decision.between.first().cloned());
+    let after = after_name
+        .as_ref()
+        .and_then(|n| reports.iter().find(|r| &r.name == n))
+        .and_then(|r| r.model.as_ref());
+    Ok(DiscoveryReport {
+        verdict: decision.verdict,
+        effect: decision.effect.clone(),
+        between: decision.between.clone(),
+        reason: decision.reason.clone(),
+        gap_before: base.gap,
+        gap_after: after.map(|m| m.gap),
+        model_kind: problem.kind.clone(),
+        data: Curve {
+            x: target.x.clone(),
+            y: target.y.clone(),
+        },
+        noise: settings.noise,
+        thresholds: *t,
+        disagreement: Disagreement {
+            before: base.stretches.clone(),
+            after_model: after.map(|m| m.name.clone()),
+            after: after.map(|m| m.stretches.clone()).unwrap_or_default(),
+        },
+        base,
+        candidates: reports,
+    })
+}
+
+/// The inputs' checks: target, noise, settings, parameter names.
+fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), DiscoverError> {
+    problem.target.validate()?;
+    settings.noise.validate()?;
+    for p in &problem.base {
+        p.validate()?;
+    }
+    let most_extra = problem.candidates.iter().map(|c| c.extra.len()).max().unwrap_or(0);
+    let needed = (problem.base.len() + most_extra + 1).max(3);
+    if problem.target.x.len() < needed {
+        return Err(DiscoverError::field(
+            "target",
+            format!(
+                "{} points; expected at least {needed} (more than the largest model's {} free parameters, and at least 3)",
+                problem.target.x.len(),
+                needed - 1
+            ),
+        ));
+    }
+    if settings.replicates < 20 {
+        return Err(DiscoverError::field(
+            "discover.replicates",
+            format!("{}; expected at least 20 replicate runs for the predictive check", settings.replicates),
+        ));
+    }
+    if settings.absorb.seeds == 0 || settings.absorb.budget < 10 {
+        return Err(DiscoverError::field(
+            "discover.absorb",
+            "expected at least 1 seed and a re-fit budget of at least 10 evaluations",
+        ));
+    }
+    for (i, c) in problem.candidates.iter().enumerate() {
+        for e in &c.extra {
+            e.prior.validate()?;
+            if problem.base.iter().any(|p| p.name == e.prior.name) {
+                return Err(DiscoverError::field(
+                    format!("discover.candidates[{i}]"),
+                    format!("`{}` adds `{}`, already a free parameter of the base model; expected a new parameter", c.name, e.prior.name),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Predictive check and summaries of one calibrated model. `nulls` are the null values of
+/// the last `nulls.len()` parameters (a candidate's extras).
+#[allow(clippy::too_many_arguments)]
+fn model_report(
+    sim: &dyn Simulator,
+    variant: Variant<'_>,
+    params: &[Parameter],
+    nulls: &[f64],
+    cal: &Calibration,
+    problem: &Problem,
+    settings: &DiscoverySettings,
+    stage: u64,
+) -> Result<ModelReport, DiscoverError> {
+    let target = &problem.target;
+    let t = &settings.thresholds;
+    let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
+    let fail = |problem: &str| DiscoverError::Calibration {
+        model: variant.label().into(),
+        problem: problem.into(),
+    };
+    if cal.draws.is_empty() {
+        return Err(fail("the calibration returned no posterior draws"));
+    }
+    // Replicates at draws spread evenly over the (equally weighted) posterior draws.
+    let k = settings.replicates;
+    let curves: Vec<Vec<f64>> = (0..k)
+        .filter_map(|j| {
+            let draw = &cal.draws[j * cal.draws.len() / k];
+            let run = sim.simulate(variant, Point { names: &names, values: draw }, derive(settings.seed, 20 + stage, j as u64))?;
+            at_target(target, &run)
+        })
+        .collect();
+    let obs_std: Vec<f64> = target.y.iter().map(|y| settings.noise.observation * y.abs()).collect();
+    let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
+    let check = predictive_check(&target.y, &curves, &obs_std, &mut rng)
+        .ok_or_else(|| fail("fewer than 3 replicate runs of the predictive check succeeded"))?;
+    let first_extra = params.len() - nulls.len();
+    let parameters = params
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            let column: Vec<f64> = cal.draws.iter().map(|d| d[j]).collect();
+            let posterior = marginal(&column);
+            let null = (j >= first_extra).then(|| nulls[j - first_extra]);
+            ParameterReport {
+                excludes_null: null.map(|n| excludes_null(p, n, posterior.interval, t.null_margin)),
+                prior: p.clone(),
+                null,
+                posterior,
+            }
+        })
+        .collect();
+    Ok(ModelReport {
+        name: variant.label().into(),
+        log_evidence: cal.log_evidence,
+        ess: cal.ess,
+        runs: Runs {
+            calibration: cal.runs,
+            check: k,
+        },
+        parameters,
+        p_value: check.p_value,
+        gap: check.gap,
+        stretches: systematic_stretches(&target.x, &check.z, t.stretch_z, t.stretch_points),
+        predictive_mean: check.mean,
+        predictive_std: check.std,
+        z: check.z,
+    })
+}
