@@ -52,13 +52,13 @@ pub fn analytic_catalogue() -> Vec<Candidate> {
         candidate(
             "hardening",
             "the compression index falls with stress: e gains h·L², L = ln(1 + σ/p_c)",
-            vec![extra(Parameter::linear("h", 0.0, 0.004), 0.0)],
+            vec![extra(Parameter::linear("h", 0.0, 0.01), 0.0)],
             &[ANALYTIC],
         ),
         candidate(
             "second_porosity",
             "a second pore class collapses at high stress: e loses m·ln(1 + σ/σ_m), σ_m = 1000 kPa",
-            vec![extra(Parameter::linear("m", 0.0, 0.05), 0.0)],
+            vec![extra(Parameter::linear("m", 0.0, 0.1), 0.0)],
             &[ANALYTIC],
         ),
         candidate(

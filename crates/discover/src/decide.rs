@@ -32,7 +32,7 @@ pub struct Thresholds {
 impl Default for Thresholds {
     fn default() -> Self {
         Self {
-            p_value: 0.05,
+            p_value: 0.1,
             two_ln_b: 6.0,
             se_factor: 2.0,
             absorb_chi2: 6.0,

@@ -18,6 +18,7 @@ mod optimise;
 pub mod report;
 mod seeds;
 pub mod simulator;
+pub mod suite;
 pub mod testbed;
 pub mod workflow;
 
