@@ -51,11 +51,11 @@ pub fn stresses() -> Vec<f64> {
 
 /// The noise model of the suite: 0.3 % measurement noise; the simulator's scatter,
 /// measured as the RMS over the 12 points of the relative std across seeds at
-/// [`TRUTH`], is about 0.1 % (test `simulator_noise_matches_the_stated_model`).
+/// [`TRUTH`], is 0.17 % (test `simulator_noise_matches_the_stated_model`).
 pub fn noise() -> NoiseModel {
     NoiseModel {
         observation: 0.003,
-        simulator: 0.001,
+        simulator: 0.0017,
     }
 }
 
@@ -143,7 +143,8 @@ mod tests {
     }
 
     /// Without the stochastic part the base curve is `e0 − λ ln(1 + σ/p_c)`; with it, the
-    /// seed-to-seed std stays near the stated 0.1 % (0.05–0.2 % over 200 seeds).
+    /// seed-to-seed relative std over 200 seeds is the stated one within 25 % (an estimate
+    /// of a std from 199 degrees of freedom has a 5 % relative error; 25 % is 5 of them).
     #[test]
     fn simulator_noise_matches_the_stated_model() {
         let names: Vec<String> = ["lambda", "p_c"].map(String::from).to_vec();
@@ -162,6 +163,6 @@ mod tests {
             rel2 += var / (mean * mean);
         }
         let rel = (rel2 / x.len() as f64).sqrt();
-        assert!((0.0005..0.002).contains(&rel), "{rel}");
+        assert!((rel / noise().simulator - 1.0).abs() < 0.25, "{rel}");
     }
 }

@@ -1,0 +1,62 @@
+//! The hidden-effect suite, small: every case on tuning seeds 0–2 (the example runs the
+//! held-out seeds). Each discriminative case must be named and no other case may carry a
+//! claim; the report must say the same in JSON and in text.
+
+use smectite_discover::suite::{Expect, Score, cases, run, score};
+use smectite_discover::{DiscoveryReport, Verdict};
+
+#[test]
+fn small_suite_names_every_discriminative_effect_and_claims_nothing_else() {
+    for case in cases() {
+        for seed in 0..3 {
+            let report = run(&case, seed).unwrap();
+            let s = score(&case, &report);
+            let want = match case.expect {
+                Expect::Named(_) => Score::Detected,
+                Expect::NoClaim => Score::CorrectNone,
+            };
+            assert_eq!(s, want, "{} seed {seed}: {:?} ({})", case.label, report.verdict, report.reason);
+        }
+    }
+}
+
+/// A named effect shrinks the gap to the noise level: the extended model's RMSE is below
+/// the base's and within 1.5× the measurement noise's RMS (0.3 % of e ≈ 0.6–1.2, so
+/// about 0.0025), and its systematic stretches are gone.
+#[test]
+fn a_named_effect_shrinks_the_gap_and_its_report_round_trips() {
+    let case = cases().into_iter().find(|c| c.expect == Expect::Named("hardening")).unwrap();
+    let report = run(&case, 0).unwrap();
+    assert_eq!(report.verdict, Verdict::Effect);
+    let after = report.gap_after.unwrap();
+    let y_rms = (report.data.y.iter().map(|y| y * y).sum::<f64>() / report.data.y.len() as f64).sqrt();
+    assert!(after < report.gap_before && after < 1.5 * 0.003 * y_rms, "{after} vs {}", report.gap_before);
+    assert!(!report.disagreement.before.is_empty(), "the base misfits along a stretch");
+    assert!(report.disagreement.after.is_empty(), "{:?}", report.disagreement.after);
+    let winner = report.candidate("hardening").unwrap();
+    let h = &winner.model.as_ref().unwrap().parameters[2];
+    assert_eq!(h.excludes_null, Some(true));
+    // The truth, h = 0.005, lies inside the 95 % interval.
+    assert!(h.posterior.interval.0 < 0.005 && 0.005 < h.posterior.interval.1, "{:?}", h.posterior);
+    let json = serde_json::to_value(&report).unwrap();
+    for key in ["verdict", "effect", "gap_before", "gap_after", "candidates", "disagreement"] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    assert_eq!(json["verdict"], "effect");
+    assert_eq!(json["effect"], "hardening");
+    let back: DiscoveryReport = serde_json::from_value(json).unwrap();
+    assert_eq!(back, report);
+    let md = report.to_markdown();
+    assert!(md.contains("**Verdict: effect** — `hardening`"), "{md}");
+    assert!(md.contains("| hardening | h |"), "{md}");
+}
+
+/// The base model's own data give `none`, with no gap after and no candidate calibrated.
+#[test]
+fn the_base_models_own_data_give_none() {
+    let case = cases().into_iter().find(|c| c.effect.is_none()).unwrap();
+    let report = run(&case, 1).unwrap();
+    assert_eq!((report.verdict, report.effect.as_deref(), report.gap_after), (Verdict::None, None, None));
+    assert!(report.candidates.iter().all(|c| c.model.is_none() && c.absorbability.is_some()));
+    assert!(report.to_markdown().contains("**Verdict: none**"));
+}
