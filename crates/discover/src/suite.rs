@@ -80,3 +80,18 @@ pub fn score(case: &Case, report: &DiscoveryReport) -> Score {
         Expect::NoClaim => Score::CorrectNone,
     }
 }
+
+/// The targets of every case on `seeds` as CSV: `case,seed,stress_kpa,void_ratio`, values
+/// printed exactly (shortest round-trip form).
+pub fn targets_csv(seeds: impl Iterator<Item = u64> + Clone) -> String {
+    let mut out = String::from("case,seed,stress_kpa,void_ratio\n");
+    for case in cases() {
+        for seed in seeds.clone() {
+            let t = target(case.effect, seed);
+            for (x, y) in t.x.iter().zip(&t.y) {
+                out.push_str(&format!("{},{seed},{x},{y}\n", case.label));
+            }
+        }
+    }
+    out
+}

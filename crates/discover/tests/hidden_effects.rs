@@ -60,3 +60,25 @@ fn the_base_models_own_data_give_none() {
     assert!(report.candidates.iter().all(|c| c.model.is_none() && c.absorbability.is_some()));
     assert!(report.to_markdown().contains("**Verdict: none**"));
 }
+
+/// The stored targets are what the suite generates (to 1e-12 relative: a platform's `ln`
+/// and `powf` may differ in the last bits), so the data in the repository and the script
+/// that made it cannot drift apart.
+#[test]
+fn stored_targets_are_the_generated_ones() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data");
+    for (file, seeds) in [("hidden_effects_tuning.csv", 0..=9), ("hidden_effects_heldout.csv", 100..=149)] {
+        let stored = std::fs::read_to_string(format!("{dir}/{file}")).unwrap();
+        let generated = smectite_discover::suite::targets_csv(seeds);
+        let (s, g): (Vec<&str>, Vec<&str>) = (stored.lines().collect(), generated.lines().collect());
+        assert_eq!(s.len(), g.len(), "{file}");
+        for (a, b) in s.iter().zip(&g).skip(1) {
+            let (fa, fb): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+            assert_eq!(fa[..2], fb[..2], "{file}");
+            for k in 2..4 {
+                let (x, y): (f64, f64) = (fa[k].parse().unwrap(), fb[k].parse().unwrap());
+                assert!((x - y).abs() <= 1e-12 * y.abs(), "{file}: {a} vs {b}");
+            }
+        }
+    }
+}
