@@ -28,7 +28,8 @@ pub struct Case {
 }
 
 /// The cases: each discriminative effect at a size the data resolve, the same effects
-/// too small to show above the noise, one the re-tuned base absorbs, and the base itself.
+/// too small to show above the noise, one the re-tuned base absorbs, the base itself, and
+/// an effect no candidate describes (the answer must be `unexplained`, not a name).
 pub fn cases() -> Vec<Case> {
     let case = |label, effect, expect| Case { label, effect, expect };
     vec![
@@ -38,6 +39,7 @@ pub fn cases() -> Vec<Case> {
         case("hardening h=0.0005 (below noise)", Some(("hardening", 0.0005)), Expect::NoClaim),
         case("second_porosity m=0.005 (below noise)", Some(("second_porosity", 0.005)), Expect::NoClaim),
         case("bond_stress b=30 (absorbed by p_c)", Some(("bond_stress", 30.0)), Expect::NoClaim),
+        case("bump a=0.015 (no candidate)", Some(("bump", 0.015)), Expect::NoClaim),
     ]
 }
 

@@ -13,6 +13,11 @@
 //!   discriminative;
 //! - `bond_stress`: `p_c → p_c + b` — exactly a larger p_c, so the re-tuned base
 //!   absorbs it whenever `p_c + b` stays inside p_c's prior.
+//!
+//! Two more effects are known to the simulator but not to the catalogue: `creep`,
+//! `− c σ / 1000 kPa`, close in shape to `second_porosity` (a rival candidate for the
+//! specificity test, [`creep_candidate`]), and `bump`, `+ a exp(−ln²(σ / 50 kPa) / 0.5)`,
+//! a local swelling no candidate describes (the suite's unexplained case).
 
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -68,13 +73,16 @@ impl Simulator for AnalyticBed {
         let mut g = || rng.sample::<f64, _>(StandardNormal);
         let lambda = point.get("lambda")? * (1.0 + 0.002 * g());
         let mut p_c = point.get("p_c")?;
-        let (mut h, mut m) = (0.0, 0.0);
-        match variant.effect {
-            None => {}
-            Some("hardening") => h = point.get("h")?,
-            Some("second_porosity") => m = point.get("m")?,
-            Some("bond_stress") => p_c += point.get("b")?,
-            Some(_) => return None,
+        let (mut h, mut m, mut c, mut a) = (0.0, 0.0, 0.0, 0.0);
+        if let Some(effect) = variant.effect {
+            let v = point.get(effect_parameter(effect)?)?;
+            match effect {
+                "hardening" => h = v,
+                "second_porosity" => m = v,
+                "bond_stress" => p_c += v,
+                "creep" => c = v,
+                _ => a = v,
+            }
         }
         let p_c = p_c * (1.0 + 0.01 * g());
         let x = stresses();
@@ -82,10 +90,38 @@ impl Simulator for AnalyticBed {
             .iter()
             .map(|&s| {
                 let l = (1.0 + s / p_c).ln();
-                E0 - lambda * l + h * l * l - m * (1.0 + s / SIGMA_M_KPA).ln() + 0.0005 * g()
+                let bump = a * (-(s / 50.0).ln().powi(2) / 0.5).exp();
+                E0 - lambda * l + h * l * l - m * (1.0 + s / SIGMA_M_KPA).ln() - c * s / 1000.0
+                    + bump
+                    + 0.0005 * g()
             })
             .collect();
         Some(SimCurve { x, y })
+    }
+}
+
+/// The parameter name of each of the bed's effects.
+pub fn effect_parameter(effect: &str) -> Option<&'static str> {
+    Some(match effect {
+        "hardening" => "h",
+        "second_porosity" => "m",
+        "bond_stress" => "b",
+        "creep" => "c",
+        "bump" => "a",
+        _ => return None,
+    })
+}
+
+/// `creep` as a candidate (not in the catalogue: it mimics `second_porosity`).
+pub fn creep_candidate() -> crate::Candidate {
+    crate::Candidate {
+        name: "creep".into(),
+        description: "e loses c·σ/1000 kPa".into(),
+        extra: vec![crate::ExtraParameter {
+            prior: Parameter::linear("c", 0.0, 0.05),
+            null: 0.0,
+        }],
+        kinds: vec![crate::candidate::ANALYTIC.into()],
     }
 }
 
@@ -95,13 +131,8 @@ impl Simulator for AnalyticBed {
 pub fn target(effect: Option<(&str, f64)>, seed: u64) -> Target {
     let mut names = vec!["lambda".to_string(), "p_c".to_string()];
     let mut values = TRUTH.to_vec();
-    let param = |name: &str| match name {
-        "hardening" => "h",
-        "second_porosity" => "m",
-        _ => "b",
-    };
     if let Some((name, v)) = effect {
-        names.push(param(name).into());
+        names.push(effect_parameter(name).expect("one of the bed's effects").into());
         values.push(v);
     }
     let variant = Variant {
@@ -127,8 +158,8 @@ mod tests {
 
     #[test]
     fn every_effect_at_its_null_is_the_base_model_seed_for_seed() {
-        let names: Vec<String> = ["lambda", "p_c", "h", "m", "b"].map(String::from).to_vec();
-        let values = [0.12, 20.0, 0.0, 0.0, 0.0];
+        let names: Vec<String> = ["lambda", "p_c", "h", "m", "b", "c", "a"].map(String::from).to_vec();
+        let values = [0.12, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let point = Point { names: &names, values: &values };
         let run = |effect| {
             AnalyticBed
@@ -136,7 +167,7 @@ mod tests {
                 .unwrap()
         };
         let base = run(None);
-        for e in ["hardening", "second_porosity", "bond_stress"] {
+        for e in ["hardening", "second_porosity", "bond_stress", "creep", "bump"] {
             assert_eq!(run(Some(e)), base, "{e}");
         }
         assert!(AnalyticBed.simulate(Variant { kind: "analytic", effect: Some("x") }, point, 1).is_none());

@@ -82,3 +82,29 @@ fn stored_targets_are_the_generated_ones() {
         }
     }
 }
+
+/// With `creep` (close in shape to `second_porosity`) among the candidates, data made with
+/// `second_porosity` are explained by both: neither beats the other by 2 ln B ≥ 6, so the
+/// answer is `ambiguous` with both names, never one of them.
+#[test]
+fn a_rival_that_mimics_the_effect_makes_the_answer_ambiguous() {
+    use smectite_discover::candidate::{ANALYTIC, analytic_catalogue};
+    use smectite_discover::testbed::{AnalyticBed, base_parameters, creep_candidate, noise, target};
+    use smectite_discover::{DiscoverySettings, LaplaceImportance, Problem, discover};
+    let mut candidates = analytic_catalogue();
+    candidates.push(creep_candidate());
+    for seed in 0..3 {
+        let problem = Problem {
+            kind: ANALYTIC.into(),
+            base: base_parameters(),
+            target: target(Some(("second_porosity", 0.05)), seed),
+            candidates: candidates.clone(),
+        };
+        let settings = DiscoverySettings { seed, ..DiscoverySettings::new(noise()) };
+        let report = discover(&AnalyticBed, &LaplaceImportance::default(), &problem, &settings).unwrap();
+        let mut between = report.between.clone();
+        between.sort();
+        assert_eq!((report.verdict, report.effect.as_deref()), (Verdict::Ambiguous, None), "seed {seed}: {}", report.reason);
+        assert_eq!(between, ["creep", "second_porosity"], "seed {seed}");
+    }
+}
