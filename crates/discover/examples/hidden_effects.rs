@@ -14,9 +14,18 @@ fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
 }
 
 fn runs_of(report: &DiscoveryReport) -> usize {
-    let models = std::iter::once(&report.base).chain(report.candidates.iter().filter_map(|c| c.model.as_ref()));
-    let absorb: usize = report.candidates.iter().filter_map(|c| c.absorbability.as_ref()).map(|a| a.runs).sum();
-    models.map(|m| m.runs.calibration + m.runs.check).sum::<usize>() + absorb
+    let models = std::iter::once(&report.base)
+        .chain(report.candidates.iter().filter_map(|c| c.model.as_ref()));
+    let absorb: usize = report
+        .candidates
+        .iter()
+        .filter_map(|c| c.absorbability.as_ref())
+        .map(|a| a.runs)
+        .sum();
+    models
+        .map(|m| m.runs.calibration + m.runs.check)
+        .sum::<usize>()
+        + absorb
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -46,7 +55,8 @@ fn main() {
         return;
     }
     let verbose = args.iter().any(|a| a == "--verbose");
-    let (mut detected, mut discriminative, mut false_claims, mut no_claim, mut runs) = (0, 0, 0, 0, 0);
+    let (mut detected, mut discriminative, mut false_claims, mut no_claim, mut runs) =
+        (0, 0, 0, 0, 0);
     for case in cases() {
         let mut tally = [0usize; 4];
         let (mut before, mut after) = (Vec::new(), Vec::new());
@@ -67,9 +77,17 @@ fn main() {
                     .candidates
                     .iter()
                     .map(|c| {
-                        let bf = c.over_base.map_or("-".into(), |b| format!("{:.1}±{:.1}", b.two_ln_b, b.se));
-                        let ab = c.absorbability.as_ref().map_or("-".into(), |a| format!("{:.1}", a.delta_chi2));
-                        let p = c.model.as_ref().map_or("-".into(), |m| format!("{:.3}", m.p_value));
+                        let bf = c
+                            .over_base
+                            .map_or("-".into(), |b| format!("{:.1}±{:.1}", b.two_ln_b, b.se));
+                        let ab = c
+                            .absorbability
+                            .as_ref()
+                            .map_or("-".into(), |a| format!("{:.1}", a.delta_chi2));
+                        let p = c
+                            .model
+                            .as_ref()
+                            .map_or("-".into(), |m| format!("{:.3}", m.p_value));
                         format!("{}: 2lnB {bf} dchi2 {ab} p {p}", c.name)
                     })
                     .collect();

@@ -77,9 +77,17 @@ pub fn absorbability(
             let c = at_target(target, &sim.simulate(variant, Point { names, values }, s)?)?;
             sum.iter_mut().zip(&c).for_each(|(a, v)| *a += v);
         }
-        Some(sum.into_iter().map(|v| v / seeds.len() as f64).collect::<Vec<_>>())
+        Some(
+            sum.into_iter()
+                .map(|v| v / seeds.len() as f64)
+                .collect::<Vec<_>>(),
+        )
     };
-    let effect_at: Vec<f64> = candidate.extra.iter().map(|e| e.prior.from_unit(0.5)).collect();
+    let effect_at: Vec<f64> = candidate
+        .extra
+        .iter()
+        .map(|e| e.prior.from_unit(0.5))
+        .collect();
     let mut names: Vec<String> = base.iter().map(|p| p.name.clone()).collect();
     let base_names = names.clone();
     names.extend(candidate.extra.iter().map(|e| e.prior.name.clone()));
@@ -94,13 +102,25 @@ pub fn absorbability(
     let chi2 = |u: &[f64], curve: &mut dyn FnMut(&[f64]) -> Option<Vec<f64>>| {
         let values: Vec<f64> = base.iter().zip(u).map(|(p, &v)| p.from_unit(v)).collect();
         curve(&values).map_or(f64::INFINITY, |y| {
-            y.iter().zip(&y_ext).zip(&s).map(|((a, b), s)| ((a - b) / s).powi(2)).sum()
+            y.iter()
+                .zip(&y_ext)
+                .zip(&s)
+                .map(|((a, b), s)| ((a - b) / s).powi(2))
+                .sum()
         })
     };
     let mut curve = |values: &[f64]| mean_curve(base_variant, &base_names, values);
-    let start: Vec<f64> = base.iter().zip(base_at).map(|(p, &v)| p.to_unit(v)).collect();
+    let start: Vec<f64> = base
+        .iter()
+        .zip(base_at)
+        .map(|(p, &v)| p.to_unit(v))
+        .collect();
     let best = nelder_mead(|u| chi2(u, &mut curve), &start, 0.1, budget);
-    let refit = base.iter().zip(&best.x).map(|(p, &v)| p.from_unit(v)).collect();
+    let refit = base
+        .iter()
+        .zip(&best.x)
+        .map(|(p, &v)| p.from_unit(v))
+        .collect();
     Some(Absorbability {
         effect_at,
         refit,

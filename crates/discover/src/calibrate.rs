@@ -97,11 +97,19 @@ impl Calibrator for LaplaceImportance {
         let mut run = |u: &[f64], s: u64| {
             runs += 1;
             let values = physical(u);
-            sim.simulate(variant, Point { names: &names, values: &values }, s)
+            sim.simulate(
+                variant,
+                Point {
+                    names: &names,
+                    values: &values,
+                },
+                s,
+            )
         };
         let s_opt = derive(seed, 1, 0);
         let nll = |c: Option<smectite_calib::SimCurve>| {
-            c.and_then(|c| noise.log_likelihood(target, &c)).map_or(f64::INFINITY, |l| -l)
+            c.and_then(|c| noise.log_likelihood(target, &c))
+                .map_or(f64::INFINITY, |l| -l)
         };
         // Two passes: a broad one from the centre, a fine one from its best point.
         let half = self.optimiser_budget / 2;
@@ -114,7 +122,8 @@ impl Calibrator for LaplaceImportance {
             let r = relative_residuals(target, &c?)?;
             Some(r.iter().map(|v| v / noise.total()).collect())
         };
-        let r0 = standardised(run(&mode, s_opt)).ok_or_else(|| fail("the mode's run failed".into()))?;
+        let r0 =
+            standardised(run(&mode, s_opt)).ok_or_else(|| fail("the mode's run failed".into()))?;
         let h = 1e-3;
         let mut jac = DMatrix::<f64>::zeros(r0.len(), d);
         for j in 0..d {
@@ -127,8 +136,8 @@ impl Calibrator for LaplaceImportance {
                 }
             }
         }
-        let precision = (jac.transpose() * &jac + DMatrix::identity(d, d) * 12.0)
-            / self.inflation.powi(2);
+        let precision =
+            (jac.transpose() * &jac + DMatrix::identity(d, d) * 12.0) / self.inflation.powi(2);
         let chol_p = precision
             .clone()
             .cholesky()
@@ -142,8 +151,7 @@ impl Calibrator for LaplaceImportance {
         let mu = DVector::from_column_slice(&mode);
         let log_gauss = |u: &DVector<f64>| {
             let dv = u - &mu;
-            -0.5 * (dv.transpose() * &precision * &dv)[(0, 0)]
-                + 0.5 * log_det_precision
+            -0.5 * (dv.transpose() * &precision * &dv)[(0, 0)] + 0.5 * log_det_precision
                 - 0.5 * d as f64 * (2.0 * std::f64::consts::PI).ln()
         };
         let mut rng = Pcg64::seed_from_u64(derive(seed, 2, 0));
@@ -171,7 +179,9 @@ impl Calibrator for LaplaceImportance {
         }
         let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if !max.is_finite() {
-            return Err(fail("every importance sample failed or fell outside the prior".into()));
+            return Err(fail(
+                "every importance sample failed or fell outside the prior".into(),
+            ));
         }
         let w: Vec<f64> = log_w.iter().map(|l| (l - max).exp()).collect();
         let n = w.len() as f64;

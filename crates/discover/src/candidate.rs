@@ -34,7 +34,12 @@ fn extra(prior: Parameter, null: f64) -> ExtraParameter {
     ExtraParameter { prior, null }
 }
 
-fn candidate(name: &str, description: &str, extra: Vec<ExtraParameter>, kinds: &[&str]) -> Candidate {
+fn candidate(
+    name: &str,
+    description: &str,
+    extra: Vec<ExtraParameter>,
+    kinds: &[&str],
+) -> Candidate {
     Candidate {
         name: name.into(),
         description: description.into(),
@@ -94,13 +99,19 @@ pub fn dem_catalogue() -> Vec<Candidate> {
         candidate(
             "cohesion",
             "an attractive normal force ∝ contact area while in contact (LIGGGHTS cohesion sjkr)",
-            vec![extra(Parameter::log("cohesion_energy_density", 1e3, 1e7), 0.0)],
+            vec![extra(
+                Parameter::log("cohesion_energy_density", 1e3, 1e7),
+                0.0,
+            )],
             &["plain_sphere"],
         ),
         candidate(
             "hertz",
             "normal force ∝ δ^n from linear (n = 1) to Hertzian (n = 3/2)",
-            vec![extra(Parameter::linear("normal_force_exponent", 1.0, 1.5), 1.0)],
+            vec![extra(
+                Parameter::linear("normal_force_exponent", 1.0, 1.5),
+                1.0,
+            )],
             &["plain_sphere"],
         ),
     ]
@@ -131,7 +142,10 @@ pub fn select(
         if chosen.is_empty() {
             return Err(DiscoverError::field(
                 "model.kind",
-                format!("no candidate effect extends `{kind}`; expected one of {}", kinds(known)),
+                format!(
+                    "no candidate effect extends `{kind}`; expected one of {}",
+                    kinds(known)
+                ),
             ));
         }
         return Ok(chosen);
@@ -149,7 +163,10 @@ pub fn select(
             let all: Vec<&str> = known.iter().map(|c| c.name.as_str()).collect();
             DiscoverError::field(
                 &field,
-                format!("unknown candidate `{name}`; expected one of {}", all.join(", ")),
+                format!(
+                    "unknown candidate `{name}`; expected one of {}",
+                    all.join(", ")
+                ),
             )
         })?;
         if !c.kinds.iter().any(|k| k == kind) {
@@ -173,7 +190,10 @@ pub fn select(
 }
 
 fn kinds(known: &[Candidate]) -> String {
-    let mut ks: Vec<&str> = known.iter().flat_map(|c| c.kinds.iter().map(String::as_str)).collect();
+    let mut ks: Vec<&str> = known
+        .iter()
+        .flat_map(|c| c.kinds.iter().map(String::as_str))
+        .collect();
     ks.sort_unstable();
     ks.dedup();
     ks.join(", ")
@@ -212,13 +232,19 @@ mod tests {
             select(&all, kind, Some(&owned)).unwrap_err().to_string()
         };
         let e = ask(&["cohesion", "magnetism"], "plain_sphere");
-        assert!(e.starts_with("discover.candidates[1]: unknown candidate `magnetism`"), "{e}");
+        assert!(
+            e.starts_with("discover.candidates[1]: unknown candidate `magnetism`"),
+            "{e}"
+        );
         let e = ask(&["hertz"], "single_porosity");
         assert!(e.starts_with("discover.candidates[0]: candidate `hertz` cannot extend model kind `single_porosity`"), "{e}");
         let e = ask(&["hertz", "hertz"], "plain_sphere");
         assert!(e.contains("twice"), "{e}");
         assert!(ask(&[], "plain_sphere").starts_with("discover.candidates:"));
         let e = select(&all, "dual_porosity", None).unwrap_err().to_string();
-        assert!(e.starts_with("model.kind: no candidate effect extends `dual_porosity`"), "{e}");
+        assert!(
+            e.starts_with("model.kind: no candidate effect extends `dual_porosity`"),
+            "{e}"
+        );
     }
 }

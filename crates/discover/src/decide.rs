@@ -109,7 +109,10 @@ pub fn decide(base_p_value: f64, candidates: &[CandidateEvidence], t: &Threshold
             Verdict::None,
             None,
             &[],
-            format!("the base model passes the predictive check (p = {base_p_value:.3} ≥ {})", t.p_value),
+            format!(
+                "the base model passes the predictive check (p = {base_p_value:.3} ≥ {})",
+                t.p_value
+            ),
         );
     }
     let best = candidates
@@ -151,7 +154,10 @@ pub fn decide(base_p_value: f64, candidates: &[CandidateEvidence], t: &Threshold
             Verdict::Unexplained,
             None,
             &[&best.name],
-            format!("`{}` is the best candidate but still fails the predictive check", best.name),
+            format!(
+                "`{}` is the best candidate but still fails the predictive check",
+                best.name
+            ),
         );
     }
     decision(
@@ -170,10 +176,16 @@ mod tests {
     use super::*;
     use crate::evidence::{LogEvidence, bayes_factor};
 
-    const BASE: LogEvidence = LogEvidence { value: 0.0, se: 0.1 };
+    const BASE: LogEvidence = LogEvidence {
+        value: 0.0,
+        se: 0.1,
+    };
 
     fn cand(name: &str, ln_z: f64) -> CandidateEvidence {
-        let log_evidence = LogEvidence { value: ln_z, se: 0.1 };
+        let log_evidence = LogEvidence {
+            value: ln_z,
+            se: 0.1,
+        };
         CandidateEvidence {
             name: name.into(),
             over_base: bayes_factor(log_evidence, BASE, 2.0),
@@ -230,6 +242,9 @@ mod tests {
         let mut a = cand("a", 20.0);
         a.passes_check = false;
         let d = decide(0.001, &[a], &t);
-        assert_eq!((d.verdict, d.between.as_slice()), (Verdict::Unexplained, &["a".to_string()][..]));
+        assert_eq!(
+            (d.verdict, d.between.as_slice()),
+            (Verdict::Unexplained, &["a".to_string()][..])
+        );
     }
 }

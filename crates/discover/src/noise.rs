@@ -106,7 +106,12 @@ mod tests {
             observation: -1.0,
             simulator: 0.0,
         };
-        assert!(n.validate().unwrap_err().to_string().contains("noise.observation"));
+        assert!(
+            n.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("noise.observation")
+        );
         let n = NoiseModel {
             observation: 0.0,
             simulator: 0.0,

@@ -100,7 +100,10 @@ mod tests {
         let f = |x: &[f64]| (x[0] - 0.3).powi(2) + 10.0 * (x[1] - 0.7).powi(2);
         let m = nelder_mead(f, &[0.5, 0.5], 0.2, 200);
         assert!(m.evaluations <= 200);
-        assert!((m.x[0] - 0.3).abs() < 1e-3 && (m.x[1] - 0.7).abs() < 1e-3, "{m:?}");
+        assert!(
+            (m.x[0] - 0.3).abs() < 1e-3 && (m.x[1] - 0.7).abs() < 1e-3,
+            "{m:?}"
+        );
     }
 
     #[test]

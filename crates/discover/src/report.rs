@@ -145,8 +145,17 @@ impl DiscoveryReport {
             (None, [a, b]) => format!(" — between `{a}` and `{b}`"),
             _ => String::new(),
         };
-        let _ = writeln!(s, "**Verdict: {}**{named}. {}.\n", verdict.as_str().unwrap_or("?"), self.reason);
-        let _ = write!(s, "Gap (RMSE data − predictive mean): before {}", num(self.gap_before));
+        let _ = writeln!(
+            s,
+            "**Verdict: {}**{named}. {}.\n",
+            verdict.as_str().unwrap_or("?"),
+            self.reason
+        );
+        let _ = write!(
+            s,
+            "Gap (RMSE data − predictive mean): before {}",
+            num(self.gap_before)
+        );
         match (&self.gap_after, &self.disagreement.after_model) {
             (Some(g), Some(m)) => {
                 let _ = writeln!(s, ", after (`{m}`) {}.\n", num(*g));
@@ -169,12 +178,18 @@ impl DiscoveryReport {
             match &c.model {
                 Some(m) => model_row(&mut s, m, c.over_base.as_ref(), c.absorbability.as_ref()),
                 None => {
-                    let _ = writeln!(s, "| {} | not calibrated | | | | {} | |", c.name, absorb_cell(c.absorbability.as_ref()));
+                    let _ = writeln!(
+                        s,
+                        "| {} | not calibrated | | | | {} | |",
+                        c.name,
+                        absorb_cell(c.absorbability.as_ref())
+                    );
                 }
             }
         }
         s.push_str("\n## Parameters\n\n| model | parameter | prior | null | posterior mean ± std | 95 % interval | excludes null |\n|---|---|---|---|---|---|---|\n");
-        let models = std::iter::once(&self.base).chain(self.candidates.iter().filter_map(|c| c.model.as_ref()));
+        let models = std::iter::once(&self.base)
+            .chain(self.candidates.iter().filter_map(|c| c.model.as_ref()));
         for m in models {
             for p in &m.parameters {
                 let _ = writeln!(
@@ -190,7 +205,8 @@ impl DiscoveryReport {
                     num(p.posterior.std),
                     num(p.posterior.interval.0),
                     num(p.posterior.interval.1),
-                    p.excludes_null.map_or(String::new(), |b| if b { "yes" } else { "no" }.into())
+                    p.excludes_null
+                        .map_or(String::new(), |b| if b { "yes" } else { "no" }.into())
                 );
             }
         }
@@ -206,8 +222,20 @@ impl DiscoveryReport {
             .as_ref()
             .and_then(|n| self.candidate(n))
             .and_then(|c| c.model.as_ref());
-        let _ = writeln!(s, "| x | data | base mean | z before |{}", if after.is_some() { " extended mean | z after |" } else { "" });
-        let _ = writeln!(s, "|---|---|---|---|{}", if after.is_some() { "---|---|" } else { "" });
+        let _ = writeln!(
+            s,
+            "| x | data | base mean | z before |{}",
+            if after.is_some() {
+                " extended mean | z after |"
+            } else {
+                ""
+            }
+        );
+        let _ = writeln!(
+            s,
+            "|---|---|---|---|{}",
+            if after.is_some() { "---|---|" } else { "" }
+        );
         for i in 0..self.data.x.len() {
             let _ = write!(
                 s,
@@ -226,14 +254,22 @@ impl DiscoveryReport {
     }
 }
 
-fn model_row(s: &mut String, m: &ModelReport, bf: Option<&BayesFactor>, ab: Option<&Absorbability>) {
+fn model_row(
+    s: &mut String,
+    m: &ModelReport,
+    bf: Option<&BayesFactor>,
+    ab: Option<&Absorbability>,
+) {
     let _ = writeln!(
         s,
         "| {} | {:.2} ± {:.2} | {} | {:.3} | {} | {} | {} + {} |",
         m.name,
         m.log_evidence.value,
         m.log_evidence.se,
-        bf.map_or(String::new(), |b| format!("{:.1} ± {:.1}", b.two_ln_b, b.se)),
+        bf.map_or(String::new(), |b| format!(
+            "{:.1} ± {:.1}",
+            b.two_ln_b, b.se
+        )),
         m.p_value,
         num(m.gap),
         absorb_cell(ab),
@@ -244,7 +280,11 @@ fn model_row(s: &mut String, m: &ModelReport, bf: Option<&BayesFactor>, ab: Opti
 
 fn absorb_cell(ab: Option<&Absorbability>) -> String {
     ab.map_or(String::new(), |a| {
-        format!("{} ({:.1})", if a.absorbable { "yes" } else { "no" }, a.delta_chi2)
+        format!(
+            "{} ({:.1})",
+            if a.absorbable { "yes" } else { "no" },
+            a.delta_chi2
+        )
     })
 }
 

@@ -5,7 +5,10 @@
 
 use crate::candidate::{ANALYTIC, analytic_catalogue};
 use crate::testbed::{AnalyticBed, base_parameters, noise, target};
-use crate::{DiscoverError, DiscoveryReport, DiscoverySettings, LaplaceImportance, Problem, Verdict, discover};
+use crate::{
+    DiscoverError, DiscoveryReport, DiscoverySettings, LaplaceImportance, Problem, Verdict,
+    discover,
+};
 
 /// What a case expects.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,15 +34,43 @@ pub struct Case {
 /// too small to show above the noise, one the re-tuned base absorbs, the base itself, and
 /// an effect no candidate describes (the answer must be `unexplained`, not a name).
 pub fn cases() -> Vec<Case> {
-    let case = |label, effect, expect| Case { label, effect, expect };
+    let case = |label, effect, expect| Case {
+        label,
+        effect,
+        expect,
+    };
     vec![
         case("null", None, Expect::NoClaim),
-        case("hardening h=0.005", Some(("hardening", 0.005)), Expect::Named("hardening")),
-        case("second_porosity m=0.05", Some(("second_porosity", 0.05)), Expect::Named("second_porosity")),
-        case("hardening h=0.0005 (below noise)", Some(("hardening", 0.0005)), Expect::NoClaim),
-        case("second_porosity m=0.005 (below noise)", Some(("second_porosity", 0.005)), Expect::NoClaim),
-        case("bond_stress b=30 (absorbed by p_c)", Some(("bond_stress", 30.0)), Expect::NoClaim),
-        case("bump a=0.015 (no candidate)", Some(("bump", 0.015)), Expect::NoClaim),
+        case(
+            "hardening h=0.005",
+            Some(("hardening", 0.005)),
+            Expect::Named("hardening"),
+        ),
+        case(
+            "second_porosity m=0.05",
+            Some(("second_porosity", 0.05)),
+            Expect::Named("second_porosity"),
+        ),
+        case(
+            "hardening h=0.0005 (below noise)",
+            Some(("hardening", 0.0005)),
+            Expect::NoClaim,
+        ),
+        case(
+            "second_porosity m=0.005 (below noise)",
+            Some(("second_porosity", 0.005)),
+            Expect::NoClaim,
+        ),
+        case(
+            "bond_stress b=30 (absorbed by p_c)",
+            Some(("bond_stress", 30.0)),
+            Expect::NoClaim,
+        ),
+        case(
+            "bump a=0.015 (no candidate)",
+            Some(("bump", 0.015)),
+            Expect::NoClaim,
+        ),
     ]
 }
 
@@ -55,7 +86,12 @@ pub fn run(case: &Case, seed: u64) -> Result<DiscoveryReport, DiscoverError> {
         seed,
         ..DiscoverySettings::new(noise())
     };
-    discover(&AnalyticBed, &LaplaceImportance::default(), &problem, &settings)
+    discover(
+        &AnalyticBed,
+        &LaplaceImportance::default(),
+        &problem,
+        &settings,
+    )
 }
 
 /// How one report scores against its case.

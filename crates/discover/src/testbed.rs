@@ -132,7 +132,11 @@ pub fn target(effect: Option<(&str, f64)>, seed: u64) -> Target {
     let mut names = vec!["lambda".to_string(), "p_c".to_string()];
     let mut values = TRUTH.to_vec();
     if let Some((name, v)) = effect {
-        names.push(effect_parameter(name).expect("one of the bed's effects").into());
+        names.push(
+            effect_parameter(name)
+                .expect("one of the bed's effects")
+                .into(),
+        );
         values.push(v);
     }
     let variant = Variant {
@@ -141,7 +145,14 @@ pub fn target(effect: Option<(&str, f64)>, seed: u64) -> Target {
     };
     let run_seed = crate::seeds::derive(seed, 100, 0);
     let curve = AnalyticBed
-        .simulate(variant, Point { names: &names, values: &values }, run_seed)
+        .simulate(
+            variant,
+            Point {
+                names: &names,
+                values: &values,
+            },
+            run_seed,
+        )
         .expect("the bed's own effects always run");
     let mut rng = Pcg64::seed_from_u64(crate::seeds::derive(seed, 101, 0));
     let y = curve
@@ -158,19 +169,48 @@ mod tests {
 
     #[test]
     fn every_effect_at_its_null_is_the_base_model_seed_for_seed() {
-        let names: Vec<String> = ["lambda", "p_c", "h", "m", "b", "c", "a"].map(String::from).to_vec();
+        let names: Vec<String> = ["lambda", "p_c", "h", "m", "b", "c", "a"]
+            .map(String::from)
+            .to_vec();
         let values = [0.12, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let point = Point { names: &names, values: &values };
+        let point = Point {
+            names: &names,
+            values: &values,
+        };
         let run = |effect| {
             AnalyticBed
-                .simulate(Variant { kind: "analytic", effect }, point, 42)
+                .simulate(
+                    Variant {
+                        kind: "analytic",
+                        effect,
+                    },
+                    point,
+                    42,
+                )
                 .unwrap()
         };
         let base = run(None);
-        for e in ["hardening", "second_porosity", "bond_stress", "creep", "bump"] {
+        for e in [
+            "hardening",
+            "second_porosity",
+            "bond_stress",
+            "creep",
+            "bump",
+        ] {
             assert_eq!(run(Some(e)), base, "{e}");
         }
-        assert!(AnalyticBed.simulate(Variant { kind: "analytic", effect: Some("x") }, point, 1).is_none());
+        assert!(
+            AnalyticBed
+                .simulate(
+                    Variant {
+                        kind: "analytic",
+                        effect: Some("x")
+                    },
+                    point,
+                    1
+                )
+                .is_none()
+        );
     }
 
     /// Without the stochastic part the base curve is `e0 − λ ln(1 + σ/p_c)`; with it, the
@@ -179,18 +219,35 @@ mod tests {
     #[test]
     fn simulator_noise_matches_the_stated_model() {
         let names: Vec<String> = ["lambda", "p_c"].map(String::from).to_vec();
-        let point = Point { names: &names, values: &TRUTH };
+        let point = Point {
+            names: &names,
+            values: &TRUTH,
+        };
         let runs: Vec<SimCurve> = (0..200)
-            .map(|s| AnalyticBed.simulate(Variant { kind: "analytic", effect: None }, point, s).unwrap())
+            .map(|s| {
+                AnalyticBed
+                    .simulate(
+                        Variant {
+                            kind: "analytic",
+                            effect: None,
+                        },
+                        point,
+                        s,
+                    )
+                    .unwrap()
+            })
             .collect();
         let x = stresses();
         let mut rel2 = 0.0;
-        for i in 0..x.len() {
-            let exact = E0 - TRUTH[0] * (1.0 + x[i] / TRUTH[1]).ln();
+        for (i, &s) in x.iter().enumerate() {
+            let exact = E0 - TRUTH[0] * (1.0 + s / TRUTH[1]).ln();
             let mean = runs.iter().map(|r| r.y[i]).sum::<f64>() / 200.0;
             let var = runs.iter().map(|r| (r.y[i] - mean).powi(2)).sum::<f64>() / 199.0;
             // The mean of 200 runs is within 3 standard errors of the noise-free curve.
-            assert!((mean - exact).abs() < 3.0 * (var / 200.0).sqrt() + 1e-12, "{i}");
+            assert!(
+                (mean - exact).abs() < 3.0 * (var / 200.0).sqrt() + 1e-12,
+                "{i}"
+            );
             rel2 += var / (mean * mean);
         }
         let rel = (rel2 / x.len() as f64).sqrt();

@@ -11,9 +11,13 @@ use crate::check::{predictive_check, systematic_stretches};
 use crate::decide::{CandidateEvidence, Thresholds, decide};
 use crate::evidence::{bayes_factor, excludes_null, marginal};
 use crate::noise::at_target;
-use crate::report::{CandidateReport, Curve, Disagreement, DiscoveryReport, ModelReport, ParameterReport, Runs};
+use crate::report::{
+    CandidateReport, Curve, Disagreement, DiscoveryReport, ModelReport, ParameterReport, Runs,
+};
 use crate::seeds::derive;
-use crate::{Calibration, Calibrator, Candidate, DiscoverError, NoiseModel, Point, Simulator, Variant};
+use crate::{
+    Calibration, Calibrator, Candidate, DiscoverError, NoiseModel, Point, Simulator, Variant,
+};
 
 /// What to discover on: the base model kind and its free parameters, the data, the
 /// candidates to try (see [`crate::candidate::select`]).
@@ -79,7 +83,16 @@ pub fn discover(
         &settings.noise,
         derive(settings.seed, 10, 0),
     )?;
-    let base = model_report(sim, base_variant, &problem.base, &[], &base_cal, problem, settings, 0)?;
+    let base = model_report(
+        sim,
+        base_variant,
+        &problem.base,
+        &[],
+        &base_cal,
+        problem,
+        settings,
+        0,
+    )?;
     let base_passes = base.p_value >= t.p_value;
     let base_mean: Vec<f64> = base.parameters.iter().map(|p| p.posterior.mean).collect();
     let mut reports = Vec::with_capacity(problem.candidates.len());
@@ -117,8 +130,17 @@ pub fn discover(
             let mut params = problem.base.clone();
             params.extend(c.extra.iter().map(|e| e.prior.clone()));
             let nulls: Vec<f64> = c.extra.iter().map(|e| e.null).collect();
-            let cal = calibrator.calibrate(sim, variant, &params, target, &settings.noise, derive(settings.seed, 10, stage))?;
-            let m = model_report(sim, variant, &params, &nulls, &cal, problem, settings, stage)?;
+            let cal = calibrator.calibrate(
+                sim,
+                variant,
+                &params,
+                target,
+                &settings.noise,
+                derive(settings.seed, 10, stage),
+            )?;
+            let m = model_report(
+                sim, variant, &params, &nulls, &cal, problem, settings, stage,
+            )?;
             let over_base = bayes_factor(m.log_evidence, base.log_evidence, t.se_factor);
             let e = CandidateEvidence {
                 name: c.name.clone(),
@@ -137,7 +159,10 @@ pub fn discover(
         reports.push(report);
     }
     let decision = decide(base.p_value, &evidence, t);
-    let after_name = decision.effect.clone().or_else(|| decision.between.first().cloned());
+    let after_name = decision
+        .effect
+        .clone()
+        .or_else(|| decision.between.first().cloned());
     let after = after_name
         .as_ref()
         .and_then(|n| reports.iter().find(|r| &r.name == n))
@@ -173,7 +198,12 @@ fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), Disco
     for p in &problem.base {
         p.validate()?;
     }
-    let most_extra = problem.candidates.iter().map(|c| c.extra.len()).max().unwrap_or(0);
+    let most_extra = problem
+        .candidates
+        .iter()
+        .map(|c| c.extra.len())
+        .max()
+        .unwrap_or(0);
     let needed = (problem.base.len() + most_extra + 1).max(3);
     if problem.target.x.len() < needed {
         return Err(DiscoverError::field(
@@ -188,7 +218,10 @@ fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), Disco
     if settings.replicates < 20 {
         return Err(DiscoverError::field(
             "discover.replicates",
-            format!("{}; expected at least 20 replicate runs for the predictive check", settings.replicates),
+            format!(
+                "{}; expected at least 20 replicate runs for the predictive check",
+                settings.replicates
+            ),
         ));
     }
     if settings.absorb.seeds == 0 || settings.absorb.budget < 10 {
@@ -203,7 +236,10 @@ fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), Disco
             if problem.base.iter().any(|p| p.name == e.prior.name) {
                 return Err(DiscoverError::field(
                     format!("discover.candidates[{i}]"),
-                    format!("`{}` adds `{}`, already a free parameter of the base model; expected a new parameter", c.name, e.prior.name),
+                    format!(
+                        "`{}` adds `{}`, already a free parameter of the base model; expected a new parameter",
+                        c.name, e.prior.name
+                    ),
                 ));
             }
         }
@@ -239,11 +275,22 @@ fn model_report(
     let curves: Vec<Vec<f64>> = (0..k)
         .filter_map(|j| {
             let draw = &cal.draws[j * cal.draws.len() / k];
-            let run = sim.simulate(variant, Point { names: &names, values: draw }, derive(settings.seed, 20 + stage, j as u64))?;
+            let run = sim.simulate(
+                variant,
+                Point {
+                    names: &names,
+                    values: draw,
+                },
+                derive(settings.seed, 20 + stage, j as u64),
+            )?;
             at_target(target, &run)
         })
         .collect();
-    let obs_std: Vec<f64> = target.y.iter().map(|y| settings.noise.observation * y.abs()).collect();
+    let obs_std: Vec<f64> = target
+        .y
+        .iter()
+        .map(|y| settings.noise.observation * y.abs())
+        .collect();
     let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
     let check = predictive_check(&target.y, &curves, &obs_std, &mut rng)
         .ok_or_else(|| fail("fewer than 3 replicate runs of the predictive check succeeded"))?;

@@ -35,7 +35,10 @@ impl Simulator for Line {
 /// share's excess variance on 600 samples).
 #[test]
 fn laplace_importance_evidence_matches_the_gaussian_integral() {
-    let params = [Parameter::linear("a", 0.0, 2.0), Parameter::linear("b", 0.0, 1.0)];
+    let params = [
+        Parameter::linear("a", 0.0, 2.0),
+        Parameter::linear("b", 0.0, 1.0),
+    ];
     let (a0, b0) = (1.0, 0.3);
     // Data off the line by a fixed pattern, so the best fit is not exact.
     let y: Vec<f64> = T
@@ -43,36 +46,80 @@ fn laplace_importance_evidence_matches_the_gaussian_integral() {
         .enumerate()
         .map(|(i, t)| (a0 + b0 * t) * (1.0 + 0.004 * if i % 2 == 0 { 1.0 } else { -1.0 }))
         .collect();
-    let target = Target { x: T.to_vec(), y: y.clone() };
-    let noise = NoiseModel { observation: 0.004, simulator: 0.0 };
+    let target = Target {
+        x: T.to_vec(),
+        y: y.clone(),
+    };
+    let noise = NoiseModel {
+        observation: 0.004,
+        simulator: 0.0,
+    };
     let s = noise.total();
     // Jacobian of r_i = (a + b t − y_i)/|y_i| in unit coordinates (a = 2u, b = v).
     let j = nalgebra::DMatrix::from_fn(8, 2, |i, k| if k == 0 { 2.0 } else { T[i] } / y[i].abs());
     let h = j.transpose() * &j / (s * s);
     let r = nalgebra::DVector::from_fn(8, |i, _| -y[i] / y[i].abs());
     // Least squares: J u* = −r0, r0 the residuals at u = 0.
-    let u_star = (j.transpose() * &j).lu().solve(&(-(j.transpose() * &r))).unwrap();
+    let u_star = (j.transpose() * &j)
+        .lu()
+        .solve(&(-(j.transpose() * &r)))
+        .unwrap();
     let res = &j * &u_star + &r;
-    let norm: f64 = y.iter().map(|v| (s * v.abs()).ln() + 0.5 * (2.0 * std::f64::consts::PI).ln()).sum();
+    let norm: f64 = y
+        .iter()
+        .map(|v| (s * v.abs()).ln() + 0.5 * (2.0 * std::f64::consts::PI).ln())
+        .sum();
     let ln_l_max = -0.5 * res.norm_squared() / (s * s) - norm;
     let exact = ln_l_max + (2.0 * std::f64::consts::PI).ln() - 0.5 * h.determinant().ln();
     let cal = LaplaceImportance::default()
-        .calibrate(&Line, Variant { kind: "line", effect: None }, &params, &target, &noise, 3)
+        .calibrate(
+            &Line,
+            Variant {
+                kind: "line",
+                effect: None,
+            },
+            &params,
+            &target,
+            &noise,
+            3,
+        )
         .unwrap();
     let err = (cal.log_evidence.value - exact).abs();
-    assert!(err < 3.0 * cal.log_evidence.se + 0.05, "ln Z {} vs exact {exact} (se {})", cal.log_evidence.value, cal.log_evidence.se);
+    assert!(
+        err < 3.0 * cal.log_evidence.se + 0.05,
+        "ln Z {} vs exact {exact} (se {})",
+        cal.log_evidence.value,
+        cal.log_evidence.se
+    );
     // The draws' mean sits at the least-squares point (within 3 posterior stds / √400 draws... and resampling): 0.3 std.
     let cov = h.clone().try_inverse().unwrap();
     let mean_a: f64 = cal.draws.iter().map(|d| d[0]).sum::<f64>() / cal.draws.len() as f64;
-    assert!((mean_a / 2.0 - u_star[0]).abs() < 0.3 * cov[(0, 0)].sqrt(), "{mean_a}");
+    assert!(
+        (mean_a / 2.0 - u_star[0]).abs() < 0.3 * cov[(0, 0)].sqrt(),
+        "{mean_a}"
+    );
 }
 
 fn absorb(name: &str) -> f64 {
-    let c = analytic_catalogue().into_iter().find(|c| c.name == name).unwrap();
+    let c = analytic_catalogue()
+        .into_iter()
+        .find(|c| c.name == name)
+        .unwrap();
     let t = target(None, 0);
-    absorbability(&AnalyticBed, ANALYTIC, &base_parameters(), &TRUTH, &c, &t, &noise(), &[1, 2], 80, 6.0)
-        .unwrap()
-        .delta_chi2
+    absorbability(
+        &AnalyticBed,
+        ANALYTIC,
+        &base_parameters(),
+        &TRUTH,
+        &c,
+        &t,
+        &noise(),
+        &[1, 2],
+        80,
+        6.0,
+    )
+    .unwrap()
+    .delta_chi2
 }
 
 /// `bond_stress` is exactly a larger p_c: the re-fit reaches it (Δχ² ≪ 1). `hardening`
@@ -82,7 +129,11 @@ fn absorb(name: &str) -> f64 {
 fn absorbability_separates_a_reparametrisation_from_a_new_shape() {
     assert!(absorb("bond_stress") < 0.5, "{}", absorb("bond_stress"));
     assert!(absorb("hardening") > 20.0, "{}", absorb("hardening"));
-    assert!(absorb("second_porosity") > 20.0, "{}", absorb("second_porosity"));
+    assert!(
+        absorb("second_porosity") > 20.0,
+        "{}",
+        absorb("second_porosity")
+    );
 }
 
 fn problem(target: Target) -> Problem {
@@ -97,26 +148,58 @@ fn problem(target: Target) -> Problem {
 #[test]
 fn a_target_with_too_few_points_is_refused_naming_the_field() {
     let full = target(None, 0);
-    let short = Target { x: full.x[..3].to_vec(), y: full.y[..3].to_vec() };
-    let err = discover(&AnalyticBed, &LaplaceImportance::default(), &problem(short), &DiscoverySettings::new(noise()))
-        .unwrap_err()
-        .to_string();
-    assert!(err.starts_with("target: 3 points; expected at least 4"), "{err}");
+    let short = Target {
+        x: full.x[..3].to_vec(),
+        y: full.y[..3].to_vec(),
+    };
+    let err = discover(
+        &AnalyticBed,
+        &LaplaceImportance::default(),
+        &problem(short),
+        &DiscoverySettings::new(noise()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with("target: 3 points; expected at least 4"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_candidate_reusing_a_base_parameter_and_bad_noise_are_refused() {
     let mut p = problem(target(None, 0));
     p.candidates[1].extra[0].prior.name = "p_c".into();
-    let err = discover(&AnalyticBed, &LaplaceImportance::default(), &p, &DiscoverySettings::new(noise()))
-        .unwrap_err()
-        .to_string();
-    assert!(err.starts_with("discover.candidates[1]: `second_porosity` adds `p_c`"), "{err}");
-    let settings = DiscoverySettings::new(NoiseModel { observation: f64::NAN, simulator: 0.0 });
-    let err = discover(&AnalyticBed, &LaplaceImportance::default(), &problem(target(None, 0)), &settings)
-        .unwrap_err()
-        .to_string();
+    let err = discover(
+        &AnalyticBed,
+        &LaplaceImportance::default(),
+        &p,
+        &DiscoverySettings::new(noise()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with("discover.candidates[1]: `second_porosity` adds `p_c`"),
+        "{err}"
+    );
+    let settings = DiscoverySettings::new(NoiseModel {
+        observation: f64::NAN,
+        simulator: 0.0,
+    });
+    let err = discover(
+        &AnalyticBed,
+        &LaplaceImportance::default(),
+        &problem(target(None, 0)),
+        &settings,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.starts_with("noise.observation"), "{err}");
-    let err = select(&analytic_catalogue(), ANALYTIC, Some(&["cohesion".into()])).unwrap_err().to_string();
-    assert!(err.starts_with("discover.candidates[0]: unknown candidate `cohesion`"), "{err}");
+    let err = select(&analytic_catalogue(), ANALYTIC, Some(&["cohesion".into()]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("discover.candidates[0]: unknown candidate `cohesion`"),
+        "{err}"
+    );
 }

@@ -15,7 +15,11 @@ fn small_suite_names_every_discriminative_effect_and_claims_nothing_else() {
                 Expect::Named(_) => Score::Detected,
                 Expect::NoClaim => Score::CorrectNone,
             };
-            assert_eq!(s, want, "{} seed {seed}: {:?} ({})", case.label, report.verdict, report.reason);
+            assert_eq!(
+                s, want,
+                "{} seed {seed}: {:?} ({})",
+                case.label, report.verdict, report.reason
+            );
         }
     }
 }
@@ -25,21 +29,47 @@ fn small_suite_names_every_discriminative_effect_and_claims_nothing_else() {
 /// about 0.0025), and its systematic stretches are gone.
 #[test]
 fn a_named_effect_shrinks_the_gap_and_its_report_round_trips() {
-    let case = cases().into_iter().find(|c| c.expect == Expect::Named("hardening")).unwrap();
+    let case = cases()
+        .into_iter()
+        .find(|c| c.expect == Expect::Named("hardening"))
+        .unwrap();
     let report = run(&case, 0).unwrap();
     assert_eq!(report.verdict, Verdict::Effect);
     let after = report.gap_after.unwrap();
-    let y_rms = (report.data.y.iter().map(|y| y * y).sum::<f64>() / report.data.y.len() as f64).sqrt();
-    assert!(after < report.gap_before && after < 1.5 * 0.003 * y_rms, "{after} vs {}", report.gap_before);
-    assert!(!report.disagreement.before.is_empty(), "the base misfits along a stretch");
-    assert!(report.disagreement.after.is_empty(), "{:?}", report.disagreement.after);
+    let y_rms =
+        (report.data.y.iter().map(|y| y * y).sum::<f64>() / report.data.y.len() as f64).sqrt();
+    assert!(
+        after < report.gap_before && after < 1.5 * 0.003 * y_rms,
+        "{after} vs {}",
+        report.gap_before
+    );
+    assert!(
+        !report.disagreement.before.is_empty(),
+        "the base misfits along a stretch"
+    );
+    assert!(
+        report.disagreement.after.is_empty(),
+        "{:?}",
+        report.disagreement.after
+    );
     let winner = report.candidate("hardening").unwrap();
     let h = &winner.model.as_ref().unwrap().parameters[2];
     assert_eq!(h.excludes_null, Some(true));
     // The truth, h = 0.005, lies inside the 95 % interval.
-    assert!(h.posterior.interval.0 < 0.005 && 0.005 < h.posterior.interval.1, "{:?}", h.posterior);
+    assert!(
+        h.posterior.interval.0 < 0.005 && 0.005 < h.posterior.interval.1,
+        "{:?}",
+        h.posterior
+    );
     let json = serde_json::to_value(&report).unwrap();
-    for key in ["verdict", "effect", "gap_before", "gap_after", "candidates", "disagreement"] {
+    for key in [
+        "verdict",
+        "effect",
+        "gap_before",
+        "gap_after",
+        "candidates",
+        "disagreement",
+    ] {
         assert!(json.get(key).is_some(), "{key}");
     }
     assert_eq!(json["verdict"], "effect");
@@ -56,8 +86,16 @@ fn a_named_effect_shrinks_the_gap_and_its_report_round_trips() {
 fn the_base_models_own_data_give_none() {
     let case = cases().into_iter().find(|c| c.effect.is_none()).unwrap();
     let report = run(&case, 1).unwrap();
-    assert_eq!((report.verdict, report.effect.as_deref(), report.gap_after), (Verdict::None, None, None));
-    assert!(report.candidates.iter().all(|c| c.model.is_none() && c.absorbability.is_some()));
+    assert_eq!(
+        (report.verdict, report.effect.as_deref(), report.gap_after),
+        (Verdict::None, None, None)
+    );
+    assert!(
+        report
+            .candidates
+            .iter()
+            .all(|c| c.model.is_none() && c.absorbability.is_some())
+    );
     assert!(report.to_markdown().contains("**Verdict: none**"));
 }
 
@@ -67,10 +105,14 @@ fn the_base_models_own_data_give_none() {
 #[test]
 fn stored_targets_are_the_generated_ones() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data");
-    for (file, seeds) in [("hidden_effects_tuning.csv", 0..=9), ("hidden_effects_heldout.csv", 100..=149)] {
+    for (file, seeds) in [
+        ("hidden_effects_tuning.csv", 0..=9),
+        ("hidden_effects_heldout.csv", 100..=149),
+    ] {
         let stored = std::fs::read_to_string(format!("{dir}/{file}")).unwrap();
         let generated = smectite_discover::suite::targets_csv(seeds);
-        let (s, g): (Vec<&str>, Vec<&str>) = (stored.lines().collect(), generated.lines().collect());
+        let (s, g): (Vec<&str>, Vec<&str>) =
+            (stored.lines().collect(), generated.lines().collect());
         assert_eq!(s.len(), g.len(), "{file}");
         for (a, b) in s.iter().zip(&g).skip(1) {
             let (fa, fb): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
@@ -89,7 +131,9 @@ fn stored_targets_are_the_generated_ones() {
 #[test]
 fn a_rival_that_mimics_the_effect_makes_the_answer_ambiguous() {
     use smectite_discover::candidate::{ANALYTIC, analytic_catalogue};
-    use smectite_discover::testbed::{AnalyticBed, base_parameters, creep_candidate, noise, target};
+    use smectite_discover::testbed::{
+        AnalyticBed, base_parameters, creep_candidate, noise, target,
+    };
     use smectite_discover::{DiscoverySettings, LaplaceImportance, Problem, discover};
     let mut candidates = analytic_catalogue();
     candidates.push(creep_candidate());
@@ -100,11 +144,25 @@ fn a_rival_that_mimics_the_effect_makes_the_answer_ambiguous() {
             target: target(Some(("second_porosity", 0.05)), seed),
             candidates: candidates.clone(),
         };
-        let settings = DiscoverySettings { seed, ..DiscoverySettings::new(noise()) };
-        let report = discover(&AnalyticBed, &LaplaceImportance::default(), &problem, &settings).unwrap();
+        let settings = DiscoverySettings {
+            seed,
+            ..DiscoverySettings::new(noise())
+        };
+        let report = discover(
+            &AnalyticBed,
+            &LaplaceImportance::default(),
+            &problem,
+            &settings,
+        )
+        .unwrap();
         let mut between = report.between.clone();
         between.sort();
-        assert_eq!((report.verdict, report.effect.as_deref()), (Verdict::Ambiguous, None), "seed {seed}: {}", report.reason);
+        assert_eq!(
+            (report.verdict, report.effect.as_deref()),
+            (Verdict::Ambiguous, None),
+            "seed {seed}: {}",
+            report.reason
+        );
         assert_eq!(between, ["creep", "second_porosity"], "seed {seed}");
     }
 }
