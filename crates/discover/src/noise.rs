@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use smectite_calib::{SimCurve, Target, relative_residuals};
 
-use crate::DiscoverError;
+use crate::{DiscoverError, Point, Simulator, Variant};
 
 /// Relative standard deviations (noise std at point i = `std × |y_obs_i|`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,6 +67,35 @@ pub fn at_target(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
             .map(|(ri, yi)| yi + ri * yi.abs())
             .collect(),
     )
+}
+
+/// The simulator's seed-to-seed scatter as the noise model takes it: runs at one point
+/// with each of `seeds`, read at the target's abscissae; the RMS over the points of the
+/// relative std across runs. `None` with fewer than 2 successful runs.
+pub fn simulator_scatter(
+    sim: &dyn Simulator,
+    variant: Variant<'_>,
+    point: Point<'_>,
+    target: &Target,
+    seeds: impl IntoIterator<Item = u64>,
+) -> Option<f64> {
+    let runs: Vec<Vec<f64>> = seeds
+        .into_iter()
+        .filter_map(|s| at_target(target, &sim.simulate(variant, point, s)?))
+        .collect();
+    let n = runs.len() as f64;
+    if runs.len() < 2 {
+        return None;
+    }
+    let m = target.x.len();
+    let rel2: f64 = (0..m)
+        .map(|i| {
+            let mean = runs.iter().map(|r| r[i]).sum::<f64>() / n;
+            let var = runs.iter().map(|r| (r[i] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            var / (mean * mean)
+        })
+        .sum();
+    Some((rel2 / m as f64).sqrt())
 }
 
 #[cfg(test)]

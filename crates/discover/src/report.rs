@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use serde::{Deserialize, Serialize};
-use smectite_calib::Parameter;
+use smectite_calib::{Parameter, Scale};
 
 use crate::NoiseModel;
 use crate::absorb::Absorbability;
@@ -194,12 +194,15 @@ impl DiscoveryReport {
             for p in &m.parameters {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | [{}, {}] {:?} | {} | {} ± {} | [{}, {}] | {} |",
+                    "| {} | {} | [{}, {}] {} | {} | {} ± {} | [{}, {}] | {} |",
                     m.name,
                     p.prior.name,
                     num(p.prior.lo),
                     num(p.prior.hi),
-                    p.prior.scale,
+                    match p.prior.scale {
+                        Scale::Linear => "linear",
+                        Scale::Log => "log",
+                    },
                     p.null.map_or(String::new(), num),
                     num(p.posterior.mean),
                     num(p.posterior.std),

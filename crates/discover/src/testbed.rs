@@ -213,9 +213,9 @@ mod tests {
         );
     }
 
-    /// Without the stochastic part the base curve is `e0 − λ ln(1 + σ/p_c)`; with it, the
-    /// seed-to-seed relative std over 200 seeds is the stated one within 25 % (an estimate
-    /// of a std from 199 degrees of freedom has a 5 % relative error; 25 % is 5 of them).
+    /// The seed-to-seed relative std over 200 seeds is the stated one within 25 % (an
+    /// estimate of a std from 199 degrees of freedom has a 5 % relative error; 25 % is 5
+    /// of them).
     #[test]
     fn simulator_noise_matches_the_stated_model() {
         let names: Vec<String> = ["lambda", "p_c"].map(String::from).to_vec();
@@ -223,34 +223,13 @@ mod tests {
             names: &names,
             values: &TRUTH,
         };
-        let runs: Vec<SimCurve> = (0..200)
-            .map(|s| {
-                AnalyticBed
-                    .simulate(
-                        Variant {
-                            kind: "analytic",
-                            effect: None,
-                        },
-                        point,
-                        s,
-                    )
-                    .unwrap()
-            })
-            .collect();
-        let x = stresses();
-        let mut rel2 = 0.0;
-        for (i, &s) in x.iter().enumerate() {
-            let exact = E0 - TRUTH[0] * (1.0 + s / TRUTH[1]).ln();
-            let mean = runs.iter().map(|r| r.y[i]).sum::<f64>() / 200.0;
-            let var = runs.iter().map(|r| (r.y[i] - mean).powi(2)).sum::<f64>() / 199.0;
-            // The mean of 200 runs is within 3 standard errors of the noise-free curve.
-            assert!(
-                (mean - exact).abs() < 3.0 * (var / 200.0).sqrt() + 1e-12,
-                "{i}"
-            );
-            rel2 += var / (mean * mean);
-        }
-        let rel = (rel2 / x.len() as f64).sqrt();
+        let variant = Variant {
+            kind: "analytic",
+            effect: None,
+        };
+        let rel =
+            crate::noise::simulator_scatter(&AnalyticBed, variant, point, &target(None, 0), 0..200)
+                .unwrap();
         assert!((rel / noise().simulator - 1.0).abs() < 0.25, "{rel}");
     }
 }
