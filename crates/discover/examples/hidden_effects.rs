@@ -1,12 +1,13 @@
 //! The hidden-effect suite: every case of `smectite_discover::suite` on a range of seeds,
 //! one line per case (and with `--verbose` per seed), then the detection and false-claim
-//! counts. `--data FILE` writes the targets instead (`data/hidden_effects_targets.csv`).
+//! counts. `--calibrator filter` calibrates with the iterative Bayesian filter instead of
+//! the Laplace importance sampler; `--data FILE` writes the targets instead.
 //!
 //! `cargo run --release -p smectite-discover --example hidden_effects -- --seeds 100..109`
 //! (seeds 0..9 are the tuning seeds, 100 and above the held-out ones).
 
-use smectite_discover::DiscoveryReport;
 use smectite_discover::suite::{Expect, Score, cases, run, score, targets_csv};
+use smectite_discover::{Calibrator, DiscoveryReport, FilterCalibrator, LaplaceImportance};
 
 fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     let i = args.iter().position(|a| a == name)?;
@@ -54,6 +55,14 @@ fn main() {
         }
         return;
     }
+    let calibrator: Box<dyn Calibrator> = match arg(&args, "--calibrator").unwrap_or("laplace") {
+        "laplace" => Box::new(LaplaceImportance::default()),
+        "filter" => Box::new(FilterCalibrator::default()),
+        other => {
+            eprintln!("--calibrator {other}: expected laplace or filter");
+            std::process::exit(2)
+        }
+    };
     let verbose = args.iter().any(|a| a == "--verbose");
     let (mut detected, mut discriminative, mut false_claims, mut no_claim, mut runs) =
         (0, 0, 0, 0, 0);
@@ -61,7 +70,7 @@ fn main() {
         let mut tally = [0usize; 4];
         let (mut before, mut after) = (Vec::new(), Vec::new());
         for seed in a..=b {
-            let report = run(&case, seed).unwrap_or_else(|e| {
+            let report = run(&case, seed, calibrator.as_ref()).unwrap_or_else(|e| {
                 eprintln!("{} seed {seed}: {e}", case.label);
                 std::process::exit(1)
             });

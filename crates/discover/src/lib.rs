@@ -22,7 +22,7 @@ pub mod suite;
 pub mod testbed;
 pub mod workflow;
 
-pub use calibrate::{Calibration, Calibrator, LaplaceImportance};
+pub use calibrate::{Calibration, Calibrator, FilterCalibrator, LaplaceImportance};
 pub use candidate::{Candidate, ExtraParameter};
 pub use decide::{Thresholds, Verdict};
 pub use error::DiscoverError;

@@ -6,8 +6,7 @@
 use crate::candidate::{ANALYTIC, analytic_catalogue};
 use crate::testbed::{AnalyticBed, base_parameters, noise, target};
 use crate::{
-    DiscoverError, DiscoveryReport, DiscoverySettings, LaplaceImportance, Problem, Verdict,
-    discover,
+    Calibrator, DiscoverError, DiscoveryReport, DiscoverySettings, Problem, Verdict, discover,
 };
 
 /// What a case expects.
@@ -74,8 +73,12 @@ pub fn cases() -> Vec<Case> {
     ]
 }
 
-/// Runs one case at one seed with the default settings and the suite's calibrator.
-pub fn run(case: &Case, seed: u64) -> Result<DiscoveryReport, DiscoverError> {
+/// Runs one case at one seed with the default settings and `calibrator`.
+pub fn run(
+    case: &Case,
+    seed: u64,
+    calibrator: &dyn Calibrator,
+) -> Result<DiscoveryReport, DiscoverError> {
     let problem = Problem {
         kind: ANALYTIC.into(),
         base: base_parameters(),
@@ -86,12 +89,7 @@ pub fn run(case: &Case, seed: u64) -> Result<DiscoveryReport, DiscoverError> {
         seed,
         ..DiscoverySettings::new(noise())
     };
-    discover(
-        &AnalyticBed,
-        &LaplaceImportance::default(),
-        &problem,
-        &settings,
-    )
+    discover(&AnalyticBed, calibrator, &problem, &settings)
 }
 
 /// How one report scores against its case.

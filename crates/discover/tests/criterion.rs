@@ -7,8 +7,8 @@ use smectite_discover::absorb::absorbability;
 use smectite_discover::candidate::{ANALYTIC, analytic_catalogue, select};
 use smectite_discover::testbed::{AnalyticBed, TRUTH, base_parameters, noise, target};
 use smectite_discover::{
-    Calibrator, DiscoverySettings, LaplaceImportance, NoiseModel, Point, Problem, Simulator,
-    Variant, discover,
+    Calibrator, DiscoverySettings, FilterCalibrator, LaplaceImportance, NoiseModel, Point, Problem,
+    Simulator, Variant, discover,
 };
 
 /// A straight line `y = a + b t` at `t = 1..=8`, deterministic (no seed dependence).
@@ -26,16 +26,15 @@ impl Simulator for Line {
     }
 }
 
-/// With a model linear in its parameters, relative residuals are linear too, so the
-/// likelihood is exactly Gaussian in the unit cube: `Z = L_max (2π)^{d/2} det(H)^{-1/2}`
-/// (H = JᵀJ/s², J the Jacobian of the relative residuals in unit coordinates), the prior
-/// being 1 on the cube and the posterior far inside it (its std is under 1 % of the box,
-/// so the mass outside is below 1e-20). The estimate must be within 3 of its own standard
-/// errors plus 0.05 (the Laplace proposal is exact here; 0.05 covers the 0.1 defensive
-/// share's excess variance on 600 samples).
-#[test]
-fn laplace_importance_evidence_matches_the_gaussian_integral() {
-    let params = [
+/// A line fit with its exact evidence. With a model linear in its parameters, relative
+/// residuals are linear too, so the likelihood is exactly Gaussian in the unit cube:
+/// `Z = L_max (2π)^{d/2} det(H)^{-1/2}` (H = JᵀJ/s², J the Jacobian of the relative
+/// residuals in unit coordinates), the prior being 1 on the cube and the posterior far
+/// inside it (its std is under 1 % of the box, so the mass outside is below 1e-20).
+/// Returns the parameters, target, noise, exact ln Z and the exact posterior mean of `a`
+/// with its std.
+fn line_problem() -> (Vec<Parameter>, Target, NoiseModel, f64, (f64, f64)) {
+    let params = vec![
         Parameter::linear("a", 0.0, 2.0),
         Parameter::linear("b", 0.0, 1.0),
     ];
@@ -71,7 +70,21 @@ fn laplace_importance_evidence_matches_the_gaussian_integral() {
         .sum();
     let ln_l_max = -0.5 * res.norm_squared() / (s * s) - norm;
     let exact = ln_l_max + (2.0 * std::f64::consts::PI).ln() - 0.5 * h.determinant().ln();
-    let cal = LaplaceImportance::default()
+    let cov = h.try_inverse().unwrap();
+    (
+        params,
+        target,
+        noise,
+        exact,
+        (2.0 * u_star[0], 2.0 * cov[(0, 0)].sqrt()),
+    )
+}
+
+/// Checks one calibrator on the line: ln Z within 3 of its own standard errors plus
+/// `slack`, the draws' mean of `a` within `z_max` posterior stds of the exact mean.
+fn check_line(cal: &dyn Calibrator, slack: f64, z_max: f64) {
+    let (params, target, noise, exact, (mean_a, std_a)) = line_problem();
+    let c = cal
         .calibrate(
             &Line,
             Variant {
@@ -84,20 +97,41 @@ fn laplace_importance_evidence_matches_the_gaussian_integral() {
             3,
         )
         .unwrap();
-    let err = (cal.log_evidence.value - exact).abs();
+    let err = (c.log_evidence.value - exact).abs();
     assert!(
-        err < 3.0 * cal.log_evidence.se + 0.05,
+        err < 3.0 * c.log_evidence.se + slack,
         "ln Z {} vs exact {exact} (se {})",
-        cal.log_evidence.value,
-        cal.log_evidence.se
+        c.log_evidence.value,
+        c.log_evidence.se
     );
-    // The draws' mean sits at the least-squares point (within 3 posterior stds / √400 draws... and resampling): 0.3 std.
-    let cov = h.clone().try_inverse().unwrap();
-    let mean_a: f64 = cal.draws.iter().map(|d| d[0]).sum::<f64>() / cal.draws.len() as f64;
+    let got: f64 = c.draws.iter().map(|d| d[0]).sum::<f64>() / c.draws.len() as f64;
+    eprintln!(
+        "ln Z error {err:.3} (se {:.3}), mean z {:.2}, ESS {:.0}, runs {}",
+        c.log_evidence.se,
+        (got - mean_a) / std_a,
+        c.ess,
+        c.runs
+    );
     assert!(
-        (mean_a / 2.0 - u_star[0]).abs() < 0.3 * cov[(0, 0)].sqrt(),
-        "{mean_a}"
+        (got - mean_a).abs() < z_max * std_a,
+        "{got} vs {mean_a} ± {std_a}"
     );
+}
+
+/// The Laplace proposal is exact here; 0.05 covers the 0.1 defensive share's excess
+/// variance on 600 samples; 400 draws put the mean within 0.05 std by chance, 0.3 leaves
+/// room for the resampling.
+#[test]
+fn laplace_importance_evidence_matches_the_gaussian_integral() {
+    check_line(&LaplaceImportance::default(), 0.05, 0.3);
+}
+
+/// The filter's evidence (5 × 28 runs, σ fixed to the noise model) on the same integral:
+/// 0.5 is the filter issue's own bound on |ln Z − exact|; its goal for the mean is a
+/// median |z| ≤ 0.3 over seeds, and one seed may sit further out, so 1 std here.
+#[test]
+fn filter_evidence_matches_the_gaussian_integral() {
+    check_line(&FilterCalibrator::default(), 0.5, 1.0);
 }
 
 fn absorb(name: &str) -> f64 {

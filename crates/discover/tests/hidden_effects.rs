@@ -3,13 +3,13 @@
 //! claim; the report must say the same in JSON and in text.
 
 use smectite_discover::suite::{Expect, Score, cases, run, score};
-use smectite_discover::{DiscoveryReport, Verdict};
+use smectite_discover::{DiscoveryReport, LaplaceImportance, Verdict};
 
 #[test]
 fn small_suite_names_every_discriminative_effect_and_claims_nothing_else() {
     for case in cases() {
         for seed in 0..3 {
-            let report = run(&case, seed).unwrap();
+            let report = run(&case, seed, &LaplaceImportance::default()).unwrap();
             let s = score(&case, &report);
             let want = match case.expect {
                 Expect::Named(_) => Score::Detected,
@@ -33,7 +33,7 @@ fn a_named_effect_shrinks_the_gap_and_its_report_round_trips() {
         .into_iter()
         .find(|c| c.expect == Expect::Named("hardening"))
         .unwrap();
-    let report = run(&case, 0).unwrap();
+    let report = run(&case, 0, &LaplaceImportance::default()).unwrap();
     assert_eq!(report.verdict, Verdict::Effect);
     let after = report.gap_after.unwrap();
     let y_rms =
@@ -85,7 +85,7 @@ fn a_named_effect_shrinks_the_gap_and_its_report_round_trips() {
 #[test]
 fn the_base_models_own_data_give_none() {
     let case = cases().into_iter().find(|c| c.effect.is_none()).unwrap();
-    let report = run(&case, 1).unwrap();
+    let report = run(&case, 1, &LaplaceImportance::default()).unwrap();
     assert_eq!(
         (report.verdict, report.effect.as_deref(), report.gap_after),
         (Verdict::None, None, None)
@@ -134,7 +134,7 @@ fn a_rival_that_mimics_the_effect_makes_the_answer_ambiguous() {
     use smectite_discover::testbed::{
         AnalyticBed, base_parameters, creep_candidate, noise, target,
     };
-    use smectite_discover::{DiscoverySettings, LaplaceImportance, Problem, discover};
+    use smectite_discover::{DiscoverySettings, Problem, discover};
     let mut candidates = analytic_catalogue();
     candidates.push(creep_candidate());
     for seed in 0..3 {

@@ -1,7 +1,5 @@
-//! Calibrating one model variant: a posterior (as equally weighted draws) and its log
-//! evidence with a Monte Carlo error. [`Calibrator`] is what the workflow needs of a
-//! filter; [`LaplaceImportance`] implements it for cheap simulators such as the analytic
-//! test-bed.
+//! [`LaplaceImportance`]: importance sampling from a Laplace approximation, for cheap
+//! simulators such as the analytic test-bed.
 
 use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
@@ -9,37 +7,11 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use smectite_calib::{Parameter, Target, relative_residuals};
 
+use super::{Calibration, Calibrator, resample};
 use crate::evidence::LogEvidence;
 use crate::optimise::nelder_mead;
 use crate::seeds::derive;
 use crate::{DiscoverError, NoiseModel, Point, Simulator, Variant};
-
-/// What a calibration returns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibration {
-    /// ln Z under the prior (uniform in each parameter's scaled space) and the noise model.
-    pub log_evidence: LogEvidence,
-    /// Equally weighted posterior draws, physical units, in the parameters' order.
-    pub draws: Vec<Vec<f64>>,
-    /// Effective sample size of the weights the draws came from.
-    pub ess: f64,
-    /// Simulator runs spent.
-    pub runs: usize,
-}
-
-/// Calibrates `params` of `variant` against `target` under `noise`; deterministic in `seed`.
-pub trait Calibrator {
-    /// One calibration.
-    fn calibrate(
-        &self,
-        sim: &dyn Simulator,
-        variant: Variant<'_>,
-        params: &[Parameter],
-        target: &Target,
-        noise: &NoiseModel,
-        seed: u64,
-    ) -> Result<Calibration, DiscoverError>;
-}
 
 /// Importance sampling from a Laplace approximation: a budgeted Nelder–Mead finds the mode
 /// in the unit cube (one simulator seed throughout, so the objective is smooth), the
@@ -193,19 +165,8 @@ impl Calibrator for LaplaceImportance {
             value: max + mean.ln(),
             se: (var / n).sqrt() / mean,
         };
-        // Systematic resampling: one uniform offset, draws at equal steps of the CDF.
-        let total = mean * n;
-        let offset: f64 = rng.random();
-        let mut draws = Vec::with_capacity(self.draws);
-        let (mut k, mut cum) = (0, w[0]);
-        for j in 0..self.draws {
-            let t = (j as f64 + offset) / self.draws as f64 * total;
-            while cum < t && k + 1 < w.len() {
-                k += 1;
-                cum += w[k];
-            }
-            draws.push(physical(&points[k]));
-        }
+        let physical_points: Vec<Vec<f64>> = points.iter().map(|u| physical(u)).collect();
+        let draws = resample(&w, &physical_points, self.draws, rng.random());
         Ok(Calibration {
             log_evidence,
             draws,
