@@ -1,7 +1,8 @@
 //! The hidden-effect suite: every case of `smectite_discover::suite` on a range of seeds,
 //! one line per case (and with `--verbose` per seed), then the detection and false-claim
 //! counts. `--calibrator filter` calibrates with the iterative Bayesian filter instead of
-//! the Laplace importance sampler; `--data FILE` writes the targets instead.
+//! the Laplace importance sampler (`--iterations N`, `--samples N` set its budget);
+//! `--data FILE` writes the targets instead.
 //!
 //! `cargo run --release -p smectite-discover --example hidden_effects -- --seeds 100..109`
 //! (seeds 0..9 are the tuning seeds, 100 and above the held-out ones).
@@ -57,7 +58,21 @@ fn main() {
     }
     let calibrator: Box<dyn Calibrator> = match arg(&args, "--calibrator").unwrap_or("laplace") {
         "laplace" => Box::new(LaplaceImportance::default()),
-        "filter" => Box::new(FilterCalibrator::default()),
+        "filter" => {
+            let mut f = FilterCalibrator::default();
+            let number = |name: &str, default: usize| {
+                arg(&args, name).map_or(default, |v| {
+                    v.parse().unwrap_or_else(|_| {
+                        eprintln!("{name} {v}: expected a count");
+                        std::process::exit(2)
+                    })
+                })
+            };
+            f.settings.max_iterations = number("--iterations", f.settings.max_iterations);
+            f.settings.samples_per_iteration =
+                number("--samples", f.settings.samples_per_iteration);
+            Box::new(f)
+        }
         other => {
             eprintln!("--calibrator {other}: expected laplace or filter");
             std::process::exit(2)

@@ -126,7 +126,7 @@ fn laplace_importance_evidence_matches_the_gaussian_integral() {
     check_line(&LaplaceImportance::default(), 0.05, 0.3);
 }
 
-/// The filter's evidence (5 × 28 runs, σ fixed to the noise model) on the same integral:
+/// The filter's evidence (at most 8 × 40 runs, σ fixed to the noise model) on the same integral:
 /// 0.5 is the filter issue's own bound on |ln Z − exact|; its goal for the mean is a
 /// median |z| ≤ 0.3 over seeds, and one seed may sit further out, so 1 std here.
 #[test]

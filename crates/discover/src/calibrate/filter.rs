@@ -13,6 +13,9 @@ use crate::{DiscoverError, NoiseModel, Point, Simulator, Variant};
 /// The filter with the given settings, except two the discovery owns: σ is fixed to the
 /// noise model's relative variance (the same noise model for every model compared, and
 /// one under which the filter's evidence is defined) and the seed is the calibration's.
+/// The default budget is 8 iterations × 40 samples: at the filter's own 5 × 28 the base
+/// calibration of the hidden-effect suite missed its mode often enough to turn null data
+/// into claims (`crates/discover/README.md`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FilterCalibrator {
     /// The filter's settings (`sigma_rule` and `seed` are replaced).
@@ -24,7 +27,11 @@ pub struct FilterCalibrator {
 impl Default for FilterCalibrator {
     fn default() -> Self {
         Self {
-            settings: FilterSettings::default(),
+            settings: FilterSettings {
+                max_iterations: 8,
+                samples_per_iteration: 40,
+                ..FilterSettings::default()
+            },
             draws: 400,
         }
     }
