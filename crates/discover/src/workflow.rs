@@ -231,6 +231,17 @@ fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), Disco
         ));
     }
     for (i, c) in problem.candidates.iter().enumerate() {
+        if !c.kinds.contains(&problem.kind) {
+            return Err(DiscoverError::field(
+                format!("discover.candidates[{i}]"),
+                format!(
+                    "candidate `{}` cannot extend model kind `{}`; it extends {}",
+                    c.name,
+                    problem.kind,
+                    c.kinds.join(", ")
+                ),
+            ));
+        }
         for e in &c.extra {
             e.prior.validate()?;
             if problem.base.iter().any(|p| p.name == e.prior.name) {

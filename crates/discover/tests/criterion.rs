@@ -237,3 +237,22 @@ fn a_candidate_reusing_a_base_parameter_and_bad_noise_are_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn a_candidate_the_model_kind_cannot_take_is_refused_by_the_driver_too() {
+    let mut p = problem(target(None, 0));
+    p.candidates
+        .push(smectite_discover::candidate::dem_catalogue().remove(1));
+    let err = discover(
+        &AnalyticBed,
+        &LaplaceImportance::default(),
+        &p,
+        &DiscoverySettings::new(noise()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with("discover.candidates[3]: candidate `rolling_resistance` cannot extend model kind `analytic`"),
+        "{err}"
+    );
+}

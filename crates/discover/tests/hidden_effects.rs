@@ -166,3 +166,17 @@ fn a_rival_that_mimics_the_effect_makes_the_answer_ambiguous() {
         assert_eq!(between, ["creep", "second_porosity"], "seed {seed}");
     }
 }
+
+/// Same seed, same report, to the last bit (every run's seed derives from the discovery's).
+#[test]
+fn a_discovery_replays_exactly_from_its_seed() {
+    let case = cases()
+        .into_iter()
+        .find(|c| c.expect == Expect::Named("second_porosity"))
+        .unwrap();
+    let a = run(&case, 4, &LaplaceImportance::default()).unwrap();
+    let b = run(&case, 4, &LaplaceImportance::default()).unwrap();
+    assert_eq!(a, b);
+    let c = run(&case, 5, &LaplaceImportance::default()).unwrap();
+    assert_ne!(a.base.log_evidence, c.base.log_evidence);
+}
