@@ -4,7 +4,10 @@
 //!
 //! The criterion is a set of pure functions ([`check`], [`evidence`], [`absorb`],
 //! [`decide`]); [`workflow::discover`] runs them over an abstract [`Simulator`] and
-//! [`Calibrator`], and [`report`] holds the `report.json` shape and its text rendering.
+//! [`Calibrator`] ([`LaplaceImportance`] for cheap simulators, [`FilterCalibrator`] for the
+//! iterative Bayesian filter), and [`report`] holds the `report.json` shape and its text
+//! rendering. [`testbed`] and [`suite`] are the analytic test-bed and the hidden-effect
+//! suite.
 
 pub mod absorb;
 pub mod calibrate;
