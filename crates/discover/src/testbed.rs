@@ -28,7 +28,7 @@ use crate::{NoiseModel, Point, Simulator, Variant};
 
 /// `e0` of the test-bed.
 pub const E0: f64 = 1.2;
-/// The onset stress of `second_porosity` [kPa].
+/// The onset stress of `second_porosity`, kPa.
 pub const SIGMA_M_KPA: f64 = 1000.0;
 
 /// The analytic simulator.
