@@ -87,15 +87,12 @@ impl Calibrator for LaplaceImportance {
         let half = self.optimiser_budget / 2;
         let first = nelder_mead(|u| nll(run(u, s_opt)), &vec![0.5; d], 0.25, half);
         let mode = nelder_mead(|u| nll(run(u, s_opt)), &first.x, 0.05, half).x;
-        if !nll(run(&mode, s_opt)).is_finite() {
-            return Err(fail("every run of the mode search failed".into()));
-        }
         let standardised = |c: Option<smectite_calib::SimCurve>| -> Option<Vec<f64>> {
             let r = relative_residuals(target, &c?)?;
             Some(r.iter().map(|v| v / noise.total()).collect())
         };
-        let r0 =
-            standardised(run(&mode, s_opt)).ok_or_else(|| fail("the mode's run failed".into()))?;
+        let r0 = standardised(run(&mode, s_opt))
+            .ok_or_else(|| fail("the mode search found no run that succeeded".into()))?;
         let h = 1e-3;
         let mut jac = DMatrix::<f64>::zeros(r0.len(), d);
         for j in 0..d {
