@@ -1,9 +1,10 @@
 //! [`FilterCalibrator`]: the iterative Bayesian filter of `smectite-calib`, run to its stop
-//! with every batch simulated in turn, under the discovery's noise model.
+//! by the filter's own driver (`smectite_calib::calibrate`), under the discovery's noise
+//! model.
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
-use smectite_calib::{FilterSettings, Next, Parameter, SigmaRule, Target, next_iteration, start};
+use smectite_calib::{FilterSettings, Parameter, SigmaRule, Target};
 
 use super::{Calibration, Calibrator, resample};
 use crate::evidence::LogEvidence;
@@ -55,28 +56,17 @@ impl Calibrator for FilterCalibrator {
             ..self.settings.clone()
         };
         let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
-        let (mut state, mut batch) = start(params, &settings, target)?;
-        let mut runs = 0;
-        let posterior = loop {
-            let results: Vec<_> = batch
-                .iter()
-                .enumerate()
-                .map(|(j, values)| {
-                    let point = Point {
-                        names: &names,
-                        values,
-                    };
-                    sim.simulate(variant, point, derive(seed, 4, (runs + j) as u64))
-                })
-                .collect();
-            runs += batch.len();
-            let out = next_iteration(&state, &results)?;
-            state = out.state;
-            match out.next {
-                Next::Proposals(next) => batch = next,
-                Next::Stop(_) => break out.posterior,
-            }
-        };
+        let run = smectite_calib::calibrate(params, &settings, target, |values, run_seed| {
+            sim.simulate(
+                variant,
+                Point {
+                    names: &names,
+                    values,
+                },
+                run_seed,
+            )
+        })?;
+        let posterior = run.posterior();
         let (value, se) = posterior
             .log_evidence
             .zip(posterior.log_evidence_se)
@@ -84,13 +74,18 @@ impl Calibrator for FilterCalibrator {
                 model: variant.label().into(),
                 problem: "the filter gave no evidence; expected importance-corrected weights (weighting other than last_batch)".into(),
             })?;
-        let points: Vec<Vec<f64>> = state.samples.iter().map(|s| s.physical.clone()).collect();
+        let points: Vec<Vec<f64>> = run
+            .state
+            .samples
+            .iter()
+            .map(|s| s.physical.clone())
+            .collect();
         let offset = Pcg64::seed_from_u64(derive(seed, 5, 0)).random();
         Ok(Calibration {
             log_evidence: LogEvidence { value, se },
             draws: resample(&posterior.weights, &points, self.draws, offset),
             ess: posterior.ess,
-            runs,
+            runs: run.calls,
         })
     }
 }
