@@ -76,9 +76,11 @@ pub fn analytic_catalogue() -> Vec<Candidate> {
 }
 
 /// The DEM effects. `micro_porosity` takes the dual-porosity model's names from the engine
-/// (`delta0`, `rk_c` in `smectite_dem::ModelParameters::set`); the plain-sphere effects'
-/// names follow the LIGGGHTS/LAMMPS options they reproduce and wait for the plain-sphere
-/// model kind to give them engine slots.
+/// (`delta0`, `rk_c` in `smectite_dem::ModelParameters::set`); `mu_r` and
+/// `cohesion_energy_density` are the plain-sphere model's calibration names
+/// (`SphereModel::set`, LIGGGHTS `rolling_friction cdt` and `cohesion sjkr`); `hertz` is
+/// that model's `normal = hertz` switch, which has no continuous parameter (and its k_n
+/// is in N/m², so a simulator must map the base's k_n onto it).
 pub fn dem_catalogue() -> Vec<Candidate> {
     vec![
         candidate(
@@ -107,11 +109,8 @@ pub fn dem_catalogue() -> Vec<Candidate> {
         ),
         candidate(
             "hertz",
-            "normal force ∝ δ^n from linear (n = 1) to Hertzian (n = 3/2)",
-            vec![extra(
-                Parameter::linear("normal_force_exponent", 1.0, 1.5),
-                1.0,
-            )],
+            "Hertzian normal and Mindlin tangential contact instead of linear springs (LAMMPS gran/hertz/history): a switch, no extra parameter",
+            vec![],
             &["plain_sphere"],
         ),
     ]
