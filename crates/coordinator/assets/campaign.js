@@ -142,7 +142,7 @@ function renderHistory(el, its) {
             title: "Effective sample size",
             width: 420,
             height: 220,
-            x: { label: "iteration (–)" },
+            x: { label: "iteration (–)", integer: true },
             y: { label: "ESS (samples)" },
             series: [
               { kind: "line", x: finished.map((it) => it.iteration), y: finished.map((it) => it.posterior.ess), colour: OKABE_ITO.blue, width: 2 },

@@ -35,6 +35,7 @@ export function num(v) {
 /// Seconds as "2 h 5 min", "3 min 20 s", "12 s".
 export function duration(s) {
   if (s === null || s === undefined || !Number.isFinite(s)) return "–";
+  if (s < 10) return `${fmt(s)} s`;
   const r = Math.round(s);
   if (r >= 3600) return `${Math.floor(r / 3600)} h ${Math.round((r % 3600) / 60)} min`;
   if (r >= 60) return `${Math.floor(r / 60)} min ${r % 60} s`;

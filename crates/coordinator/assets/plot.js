@@ -55,6 +55,11 @@ export function scale(lo, hi, p0, p1, log) {
   s.log = log;
   s.domain = log ? [10 ** a, 10 ** b] : [a, b];
   s.ticks = () => (log ? logTicks(10 ** a, 10 ** b) : linearTicks(a, b));
+  s.integer = () => {
+    const t = s.ticks().filter(Number.isInteger);
+    s.ticks = () => t;
+    return s;
+  };
   return s;
 }
 
@@ -230,6 +235,7 @@ export function drawChart(p, spec) {
   const [xl, xh] = extent(xs, spec.x.log);
   const [yl, yh] = extent(ys.concat(spec.zero ? [0] : []), spec.y.log);
   const sx = scale(xl, xh, box[0], box[2], spec.x.log);
+  if (spec.x.integer) sx.integer();
   const padY = (yh - yl) * 0.05 || 0.05;
   const sy = spec.y.log ? scale(yl, yh, box[3], box[1], true) : scale(yl - padY, yh + padY, box[3], box[1], false);
   p.text(box[0], 16, spec.title, { anchor: "start", size: 13 });
@@ -246,6 +252,7 @@ export function drawChart(p, spec) {
   }
   // Legend: labelled series, top right.
   const labelled = spec.series.filter((s) => s.label);
+  if (labelled.length) p.rect(box[2] - 156, box[1] + 2, 152, labelled.length * 15 + 6, "rgba(255,255,255,0.85)", "#ccc");
   labelled.forEach((s, i) => {
     const y = box[1] + 14 + i * 15;
     const x = box[2] - 150;
@@ -277,11 +284,18 @@ export function drawCorner(p, spec) {
   const top = 30;
   const counts = [];
   const order = spec.points.map((_, i) => i).sort((a, b) => (spec.weights[a] ?? -1) - (spec.weights[b] ?? -1));
-  const wmax = Math.max(0, ...spec.weights.filter((w) => w !== null));
+  const weighted = spec.weights.some((w) => w !== null);
+  const wmax = weighted ? Math.max(0, ...spec.weights.filter((w) => w !== null)) : 0;
   const colour = (w) => (w === null || wmax === 0 ? "#999999" : viridis(w / wmax));
+  // Smaller points as samples grow, so ten thousand still show structure.
+  const radius = Math.min(2.5, Math.max(0.6, 2.5 * Math.sqrt(200 / Math.max(1, spec.points.length))));
   const scales = spec.names.map((_, j) => {
     const [lo, hi] = extent(spec.points.map((pt) => pt[j]), spec.logs[j]);
-    return (p0, p1) => scale(lo, hi, p0, p1, spec.logs[j]);
+    // 4 % margins (on the axis's own scale), so no sample sits on the frame.
+    const f = spec.logs[j] ? Math.log10 : (v) => v;
+    const g = spec.logs[j] ? (v) => 10 ** v : (v) => v;
+    const pad = (f(hi) - f(lo)) * 0.04;
+    return (p0, p1) => scale(g(f(lo) - pad), g(f(hi) + pad), p0, p1, spec.logs[j]);
   });
   p.text(left, 18, spec.title, { anchor: "start", size: 13 });
   for (let r = 0; r < n; r++) {
@@ -296,7 +310,7 @@ export function drawCorner(p, spec) {
         const bins = histogram(spec.points.map((pt) => pt[c]), spec.weights, sx, box[0], box[2], 24);
         const hmax = Math.max(...bins.map((b) => b.h)) || 1;
         const sy = scale(0, hmax * 1.1, box[3], box[1], false);
-        axes(p, sx, sy, box, xlabel, c === 0 ? "weight" : "", { xTicks: r === n - 1, yTicks: false });
+        axes(p, sx, sy, box, xlabel, c === 0 ? (weighted ? "weight" : "samples") : "", { xTicks: r === n - 1, yTicks: false });
         for (const b of bins) p.rect(b.x0, sy(b.h), b.x1 - b.x0 - 0.5, box[3] - sy(b.h), OKABE_ITO.blue);
         continue;
       }
@@ -308,7 +322,7 @@ export function drawCorner(p, spec) {
         const x = sx(pt[c]);
         const y = sy(pt[r]);
         if (!Number.isFinite(x) || !Number.isFinite(y)) continue;
-        p.point(x, y, colour(spec.weights[i]), 1.6, "sample");
+        p.point(x, y, colour(spec.weights[i]), radius, "sample");
         drawn += 1;
       }
       counts.push(drawn);
@@ -317,10 +331,15 @@ export function drawCorner(p, spec) {
   // The weight colour bar, right of the top panels.
   const bx = left + Math.max(1, n) * cell - 150;
   const by = top + 10;
+  if (!weighted) {
+    p.rect(bx, by, 12, 10, "#999999");
+    p.text(bx + 18, by + 9, "not weighted yet", { anchor: "start", size: 10 });
+    return counts;
+  }
   for (let i = 0; i < 100; i++) p.rect(bx + i * 1.2, by, 1.3, 10, viridis(i / 99));
   p.text(bx, by + 24, "0", { anchor: "start", size: 10 });
   p.text(bx + 120, by + 24, `${fmt(wmax)} (max weight)`, { anchor: "end", size: 10 });
-  if (n > 1) p.text(bx + 60, by - 4, "weight (viridis; grey: not yet weighted)", { size: 10 });
+  p.text(bx + 60, by - 4, "weight (viridis)", { size: 10 });
   return counts;
 }
 

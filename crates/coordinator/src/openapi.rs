@@ -15,13 +15,17 @@ pub(crate) fn base() -> OpenApi {
                 .version(env!("CARGO_PKG_VERSION"))
                 .description(Some(
                     "Campaigns, the job queue and results. Bearer tokens: the user token for \
-                     /api/v1/campaigns and /api/v1/jobs/{id}/curve, the worker token for the worker endpoints.",
+                     /api/v1/campaigns, GET /api/v1/jobs/{id}, /api/v1/jobs/{id}/curve and \
+                     GET /api/v1/workers, the worker token for the worker endpoints.",
                 ))
                 .build(),
         )
         .components(Some(
             ComponentsBuilder::new()
-                .security_scheme(BEARER, SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()))
+                .security_scheme(
+                    BEARER,
+                    SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
+                )
                 .build(),
         ))
         .build()

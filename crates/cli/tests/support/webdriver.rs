@@ -9,7 +9,7 @@ use std::process::Command;
 use std::time::Duration;
 
 /// The key under which WebDriver names an element.
-const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecb";
+const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
 
 /// A chromedriver process and one browser session on it.
 pub struct Browser {
@@ -165,10 +165,10 @@ impl Browser {
     }
 
     fn element_path(&self, e: &Element, tail: &str) -> String {
-        format!(
-            "/element/{}{tail}",
-            e.0[ELEMENT].as_str().expect("an element id")
-        )
+        let id = e.0[ELEMENT]
+            .as_str()
+            .unwrap_or_else(|| panic!("not an element: {}", e.0));
+        format!("/element/{id}{tail}")
     }
 
     pub fn click(&self, css: &str) {
