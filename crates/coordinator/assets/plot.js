@@ -307,7 +307,7 @@ export function drawCorner(p, spec) {
       const label = (j) => spec.names[j] + (spec.logs[j] ? " (log)" : "");
       const xlabel = r === n - 1 ? label(c) : "";
       if (r === c) {
-        const bins = histogram(spec.points.map((pt) => pt[c]), spec.weights, sx, box[0], box[2], 24);
+        const bins = histogram(spec.points.map((pt) => pt[c]), spec.weights, sx, 24);
         const hmax = Math.max(...bins.map((b) => b.h)) || 1;
         const sy = scale(0, hmax * 1.1, box[3], box[1], false);
         axes(p, sx, sy, box, xlabel, c === 0 ? (weighted ? "weight" : "samples") : "", { xTicks: r === n - 1, yTicks: false });
@@ -343,9 +343,11 @@ export function drawCorner(p, spec) {
   return counts;
 }
 
-/// Weighted histogram of `values` on the pixel range [p0, p1] (bins even on
+/// Weighted histogram of `values` over their own pixel range (bins even on
 /// the axis's scale, so log axes get log bins). Unweighted samples count 1.
-function histogram(values, weights, sx, p0, p1, nbins) {
+function histogram(values, weights, sx, nbins) {
+  const [p0, p1] = extent(values.map(sx), false);
+  if (!(p1 > p0)) return [{ x0: p0 - 2, x1: p0 + 2, h: values.length ? 1 : 0 }];
   const bins = Array.from({ length: nbins }, (_, i) => ({ x0: p0 + ((p1 - p0) * i) / nbins, x1: p0 + ((p1 - p0) * (i + 1)) / nbins, h: 0 }));
   const any = weights.some((w) => w !== null);
   values.forEach((v, i) => {
