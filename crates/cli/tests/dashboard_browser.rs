@@ -119,11 +119,14 @@ fn the_dashboard_follows_a_campaign_live_and_its_downloads_match_the_api() {
         "the page to show the campaign finished",
         Duration::from_secs(120),
         || {
+            // Status first: a row is redrawn whole, so the count read after a
+            // finished status is the final one.
+            let stopped = cell(&b, id, "status") != "running";
             let done: u64 = cell(&b, id, "done").as_str()?.parse().ok()?;
             if done != *seen.last().unwrap() {
                 seen.push(done);
             }
-            (cell(&b, id, "status") != "running").then_some(())
+            stopped.then_some(())
         },
     );
     let finished = api.campaign(id);
