@@ -32,7 +32,7 @@ export function campaignView(el, id) {
       status = c.status;
       renderActions(actions, c, refresh);
     }
-    renderHistory(history, its);
+    renderHistory(history, its, c.status);
     const finished = its.filter((it) => it.posterior).length;
     const key = `${finished}/${its.length}/${c.status}`;
     if (key !== shown) {
@@ -119,7 +119,7 @@ function renderActions(el, c, refresh) {
   fill(el, items, h("span", { class: "action-result", role: "status" }));
 }
 
-function renderHistory(el, its) {
+function renderHistory(el, its, status) {
   const now = Date.now() / 1000;
   const evidence = (p) => (p && p.log_evidence !== undefined && p.log_evidence !== null ? `${fmt(p.log_evidence)}${p.log_evidence_se ? ` ± ${fmt(p.log_evidence_se)}` : ""}` : "–");
   const rows = its.map((it) => {
@@ -129,7 +129,7 @@ function renderHistory(el, its) {
       `${it.jobs.done} done, ${it.jobs.failed} failed of ${total}`,
       num(it.posterior ? it.posterior.ess : null),
       evidence(it.posterior),
-      it.duration_s !== null ? duration(it.duration_s) : `running for ${duration(now - it.started_at)}`,
+      it.duration_s !== null ? duration(it.duration_s) : status === "running" ? `running for ${duration(now - it.started_at)}` : `not finished (${status})`,
     ];
   });
   const finished = its.filter((it) => it.posterior);
@@ -191,7 +191,7 @@ async function renderSamples(el, c, its, n, onSelect) {
         document.getElementById("iteration-select")?.focus(); // keep the keyboard user's place
       },
     },
-    its.map((it) => h("option", { value: it.iteration, selected: it.iteration === n }, `iteration ${it.iteration}${it.posterior ? "" : " (running)"}`)),
+    its.map((it) => h("option", { value: it.iteration, selected: it.iteration === n }, `iteration ${it.iteration}${it.posterior ? "" : c.status === "running" ? " (running)" : " (not finished)"}`)),
   );
   const spec = {
     title: `Samples of iteration ${n} (${list.length}), coloured by weight`,
