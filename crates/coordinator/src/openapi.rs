@@ -22,7 +22,8 @@ pub(crate) fn base() -> OpenApi {
                 .version(env!("CARGO_PKG_VERSION"))
                 .description(Some(
                     "Campaigns, the job queue and results. Bearer tokens: the user token for \
-                     /api/v1/campaigns and /api/v1/jobs/{id}/curve, the worker token for the worker endpoints, which after registration also need the \
+                     /api/v1/campaigns, GET /api/v1/jobs/{id}, /api/v1/jobs/{id}/curve and \
+                     GET /api/v1/workers, the worker token for the worker endpoints, which after registration also need the \
                      worker's own secret in the X-Smectite-Worker-Secret header. \
                      Bounds the schemas cannot state (a parameter's lo below its hi, target x \
                      positive and increasing with as many y, names the model knows, a stiffness mode \
