@@ -155,6 +155,9 @@ impl std::fmt::Display for StopCondition {
             Self::StressAtLeast { measure, pa } => {
                 write!(f, "{measure} reached {} kPa", pa / 1e3)
             }
+            Self::StressAtMost { measure, pa } => {
+                write!(f, "{measure} fell to {} kPa", pa / 1e3)
+            }
             Self::StressFactorAtLeast { measure, factor } => {
                 write!(
                     f,
@@ -433,6 +436,11 @@ mod tests {
             pa: 1000.0,
         };
         assert_eq!(stop.to_string(), "mean stress reached 1 kPa");
+        let unload = StopCondition::StressAtMost {
+            measure: StressMeasure::Zz,
+            pa: 500.0,
+        };
+        assert_eq!(unload.to_string(), "σ_zz fell to 0.5 kPa");
         assert_eq!(StopCondition::Steps(20).to_string(), "20 steps ran");
     }
 }
