@@ -173,7 +173,6 @@ mod tests {
             particles_per_cluster: 20,
             templates: 3,
             strain_rate_scale: 10.0,
-            timeout_s: 86_400,
             stiffness: Default::default(),
             observable: Observable {
                 stages: vec!["chemical".into()],
