@@ -28,13 +28,7 @@ pub fn run(args: BackupArgs) -> anyhow::Result<()> {
         .context("could not start the async runtime")?;
     runtime
         .block_on(smectite_store::backup(&args.db, &args.out))
-        .with_context(|| {
-            format!(
-                "backing up {} to {}",
-                args.db.display(),
-                args.out.display()
-            )
-        })?;
+        .with_context(|| format!("backing up {} to {}", args.db.display(), args.out.display()))?;
     println!("backed up {} to {}", args.db.display(), args.out.display());
     Ok(())
 }

@@ -113,10 +113,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         )
         .init();
     let config = args.config()?;
-    let tls = args
-        .tls()
-        .map(|files| files.server_config())
-        .transpose()?;
+    let tls = args.tls().map(|files| files.server_config()).transpose()?;
     if config.insecure_dev {
         tracing::warn!("--insecure-dev: every request is accepted without a token");
     }
@@ -130,7 +127,12 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             .await
             .with_context(|| format!("--listen {}", args.listen))?;
         let addr = listener.local_addr()?;
-        check_bind(addr, tls.is_some(), args.allow_plain_http, config.insecure_dev)?;
+        check_bind(
+            addr,
+            tls.is_some(),
+            args.allow_plain_http,
+            config.insecure_dev,
+        )?;
         match tls {
             Some(tls) => {
                 tracing::info!("coordinator listening on https://{addr}");

@@ -311,8 +311,8 @@ fn worker_environment(
     ];
     if let Some(path) = ca_cert {
         // The tasks start in another directory: hand them an absolute path.
-        let path = std::path::absolute(path)
-            .with_context(|| format!("--ca-cert {}", path.display()))?;
+        let path =
+            std::path::absolute(path).with_context(|| format!("--ca-cert {}", path.display()))?;
         env.push(("SMECTITE_CA_CERT".into(), path.into_os_string()));
     }
     Ok(env)
@@ -530,7 +530,9 @@ mod tests {
     #[test]
     fn a_refused_request_reports_the_coordinators_message() {
         let url = one_request_server(campaign_json());
-        let err = fetch_campaign(&url, "bad", None, 3).unwrap_err().to_string();
+        let err = fetch_campaign(&url, "bad", None, 3)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("401"), "{err}");
         assert!(err.contains("expected a user-scope bearer token"), "{err}");
     }

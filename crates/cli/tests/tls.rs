@@ -120,14 +120,17 @@ fn workers_and_the_cli_verify_an_https_coordinator_against_the_given_ca() {
         .args(["worker", "--coordinator", &url, "--name", "tls-worker"])
         .arg("--ca-cert")
         .arg(&pki.ca)
-        .args(["--slots", "2", "--idle-timeout", "60", "--poll-interval", "0.1"])
+        .args([
+            "--slots",
+            "2",
+            "--idle-timeout",
+            "60",
+            "--poll-interval",
+            "0.1",
+        ])
         .args(["--backoff-cap", "0.5", "--seed", "1"])
         .env("SMECTITE_WORKER_TOKEN", WORKER_TOKEN);
-    let worker = Proc::spawn(
-        worker,
-        dir.join("worker.log"),
-        Some(dir.join("worker.out")),
-    );
+    let worker = Proc::spawn(worker, dir.join("worker.log"), Some(dir.join("worker.out")));
     let done = wait_finished(&api, id, Duration::from_secs(120));
     assert_eq!(
         done["jobs"]["done"].as_u64(),

@@ -31,7 +31,10 @@ async fn call(app: &Router, uri: &str, token: &str, body: &Value) -> (StatusCode
     let resp = app.clone().oneshot(req).await.unwrap();
     let status = resp.status();
     let bytes = resp.into_body().collect().await.unwrap().to_bytes();
-    (status, serde_json::from_slice(&bytes).unwrap_or(Value::Null))
+    (
+        status,
+        serde_json::from_slice(&bytes).unwrap_or(Value::Null),
+    )
 }
 
 /// POSTs until the answer is 200, counting refusals in `refused`; panics

@@ -23,10 +23,10 @@ pub use iterations::{Decision, IterationInputs, IterationRow};
 pub use jobs::{ClaimedJob, ExpiredLease};
 pub use metrics::MetricsSnapshot;
 
+use sqlx::migrate::Migrator;
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
-use sqlx::migrate::Migrator;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -113,9 +113,9 @@ pub async fn backup(db: &Path, out: &Path) -> Result<(), StoreError> {
 }
 
 async fn vacuum_into(conn: &mut sqlx::SqliteConnection, out: &Path) -> Result<(), StoreError> {
-    let out = out.to_str().ok_or_else(|| {
-        StoreError::Conflict(format!("{}: expected a UTF-8 path", out.display()))
-    })?;
+    let out = out
+        .to_str()
+        .ok_or_else(|| StoreError::Conflict(format!("{}: expected a UTF-8 path", out.display())))?;
     sqlx::query("VACUUM INTO ?")
         .bind(out)
         .execute(&mut *conn)

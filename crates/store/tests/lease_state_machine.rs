@@ -262,7 +262,7 @@ async fn release_requeues_without_counting() {
 }
 
 #[tokio::test]
-async fn advance_waits_for_all_jobs_then_moves_on_atomically_and_survives_reopen() {
+async fn an_iteration_is_decided_only_once_complete_and_its_decision_applies_once_after_reopen() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("q.sqlite");
     let (c, w) = {

@@ -2,10 +2,10 @@
 
 use anyhow::{Context, bail};
 use serde::de::DeserializeOwned;
-use std::path::Path;
 use smectite_api::{
     API_PREFIX, CampaignView, CreateCampaign, ErrorBody, IterationView, PosteriorView,
 };
+use std::path::Path;
 
 /// A coordinator and the token to talk to it.
 #[derive(Debug, Clone)]
