@@ -2,11 +2,11 @@
 
 use anyhow::{Context, bail};
 use serde::de::DeserializeOwned;
-use std::path::Path;
 use smectite_api::{
     API_PREFIX, CampaignView, CreateCampaign, Curve, ErrorBody, ExtendCampaign, IterationView,
     PosteriorView, SampleView,
 };
+use std::path::Path;
 
 /// A coordinator and the token to talk to it.
 #[derive(Debug, Clone)]
