@@ -30,10 +30,20 @@ pub struct ServeArgs {
     #[arg(long)]
     insecure_dev: bool,
     /// PEM certificate chain to serve HTTPS with (needs --tls-key).
-    #[arg(long, env = "SMECTITE_TLS_CERT", requires = "tls_key")]
+    #[arg(
+        long,
+        env = "SMECTITE_TLS_CERT",
+        hide_env_values = true,
+        requires = "tls_key"
+    )]
     tls_cert: Option<PathBuf>,
     /// PEM private key of --tls-cert.
-    #[arg(long, env = "SMECTITE_TLS_KEY", requires = "tls_cert")]
+    #[arg(
+        long,
+        env = "SMECTITE_TLS_KEY",
+        hide_env_values = true,
+        requires = "tls_cert"
+    )]
     tls_key: Option<PathBuf>,
     /// Serve plain HTTP on a non-loopback address (tokens then cross the
     /// network in clear; for a network that is private end to end).
@@ -43,7 +53,7 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 4 << 20)]
     body_limit_bytes: usize,
     /// Refuse campaigns whose model.kind is `command` (422).
-    #[arg(long, env = "SMECTITE_REFUSE_COMMAND_MODELS")]
+    #[arg(long, env = "SMECTITE_REFUSE_COMMAND_MODELS", hide_env_values = true)]
     refuse_command_models: bool,
 }
 

@@ -46,7 +46,7 @@ struct SubmitArgs {
     /// trusted here and handed to the workers (a path the compute nodes can
     /// read) [default: $SMECTITE_CONFIG_DIR/ca.pem, else
     /// ~/.config/smectite/ca.pem, if it exists].
-    #[arg(long, env = "SMECTITE_CA_CERT")]
+    #[arg(long, env = "SMECTITE_CA_CERT", hide_env_values = true)]
     ca_cert: Option<PathBuf>,
     /// File holding the user-scope token, used when SMECTITE_USER_TOKEN is
     /// not set [default: $SMECTITE_CONFIG_DIR/user-token, else

@@ -32,7 +32,7 @@ pub struct WorkerArgs {
     token: String,
     /// PEM file of the CA that signed an HTTPS coordinator's certificate
     /// (trusted beside the system's roots).
-    #[arg(long, env = "SMECTITE_CA_CERT")]
+    #[arg(long, env = "SMECTITE_CA_CERT", hide_env_values = true)]
     ca_cert: Option<PathBuf>,
     /// Jobs run at once [default: cores / threads per job].
     #[arg(long)]
@@ -47,6 +47,7 @@ pub struct WorkerArgs {
         long = "allow-command",
         value_name = "PATH",
         env = "SMECTITE_ALLOW_COMMAND",
+        hide_env_values = true,
         value_delimiter = ':'
     )]
     allow_command: Vec<String>,

@@ -61,11 +61,19 @@ fn simulate_refuses_a_folder_holding_an_earlier_run() {
 
 #[test]
 fn help_names_environment_variables_without_an_empty_value() {
-    for command in [&["campaign", "list", "--help"][..], &["worker", "--help"]] {
+    for command in [
+        &["campaign", "list", "--help"][..],
+        &["worker", "--help"],
+        &["slurm", "submit", "--help"],
+    ] {
         let out = run(command);
         assert!(out.status.success(), "{}", stderr(&out));
         let help = String::from_utf8_lossy(&out.stdout);
         assert!(help.contains("[env: SMECTITE_COORDINATOR]"), "{help}");
         assert!(!help.contains("=]"), "{help}");
     }
+    let out = run(&["serve", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("[env: SMECTITE_TLS_CERT]"), "{help}");
+    assert!(!help.contains("=]"), "{help}");
 }

@@ -37,7 +37,7 @@ pub struct CampaignArgs {
     token: Option<String>,
     /// PEM file of the CA that signed an HTTPS coordinator's certificate
     /// (trusted beside the system's roots).
-    #[arg(long, global = true, env = "SMECTITE_CA_CERT")]
+    #[arg(long, global = true, env = "SMECTITE_CA_CERT", hide_env_values = true)]
     ca_cert: Option<PathBuf>,
     #[command(subcommand)]
     action: Action,
