@@ -31,9 +31,14 @@ pub struct CurveRecord {
     pub sigma_zz_pa: f64,
     /// Mean stress tr σ/3 [Pa].
     pub sigma_mean_pa: f64,
-    /// Kinetic over elastic energy K/U.
+    /// Translational kinetic over elastic energy K/U; infinite without
+    /// elastic energy (no contacts), written as an empty field / `null`.
+    #[serde(with = "unbounded")]
     pub ke_over_ue: f64,
-    /// Inertia number I = 2 r |ε̇| / sqrt(σ_zz/ρ) (thesis §3.2.2).
+    /// Inertia number I = 2 r̄ |ε̇| / sqrt(σ_aa/ρ) on the fastest-strained
+    /// axis a (thesis §3.2.2); infinite when the contact stress on that axis
+    /// is not compressive, written as an empty field / `null`.
+    #[serde(with = "unbounded")]
     pub inertia_number: f64,
     /// Mean number of contacts per particle.
     pub coordination: f64,
@@ -42,6 +47,25 @@ pub struct CurveRecord {
     /// intra-cluster law). Curves written before the column existed read as 0.
     #[serde(default)]
     pub delta0: f64,
+}
+
+/// A ratio that is infinite when its denominator vanishes. JSON has no
+/// infinity (serde_json writes `null` and then refuses to read it back) and
+/// CSV would write `inf`, so both files write the infinite value as missing
+/// (an empty CSV field, JSON `null`) and read missing back as infinity.
+mod unbounded {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &f64, out: S) -> Result<S::Ok, S::Error> {
+        match value.is_finite() {
+            true => out.serialize_some(value),
+            false => out.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(input: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(input)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 /// A whole recorded run.
@@ -176,6 +200,65 @@ mod tests {
         }
         assert_eq!(text.lines().count(), 3);
         assert_eq!(Curve::read_csv(bytes.as_slice()).unwrap(), curve);
+    }
+
+    /// Infinite ratios (no contacts, no compressive stress) are written as
+    /// missing in both files, CSV and JSON alike, and read back as infinite.
+    #[test]
+    fn infinite_ratios_are_missing_in_csv_and_json_and_read_back() {
+        let mut loose = record("isotropic", 10, 1.0, 0.0);
+        loose.inertia_number = f64::INFINITY;
+        loose.ke_over_ue = f64::INFINITY;
+        let curve = Curve {
+            records: vec![loose, record(UNIAXIAL_STAGE, 20, 0.9, 200.0)],
+        };
+        let mut bytes = Vec::new();
+        curve.write_csv(&mut bytes).unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let column = |name: &str| {
+            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            let at = header.iter().position(|c| *c == name).unwrap();
+            let rows: Vec<String> = text
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').nth(at).unwrap().to_string())
+                .collect();
+            rows
+        };
+        for (name, finite) in [("inertia_number", 1e-4), ("ke_over_ue", 1e-6)] {
+            let rows = column(name);
+            assert_eq!(rows[0], "", "{name}");
+            assert_eq!(rows[1].parse::<f64>().unwrap(), finite, "{name}");
+        }
+        assert!(!text.contains("inf"), "CSV spells infinity: {text}");
+
+        let json = serde_json::to_value(&curve).unwrap();
+        let first = &json["records"][0];
+        assert!(first["inertia_number"].is_null() && first["ke_over_ue"].is_null());
+        assert_eq!(json["records"][1]["inertia_number"], 1e-4);
+
+        let from_json: Curve = serde_json::from_value(json).unwrap();
+        assert_eq!(from_json, curve);
+        assert_eq!(Curve::read_csv(bytes.as_slice()).unwrap(), curve);
+    }
+
+    /// The README's `curve.csv` table documents every column the file has.
+    #[test]
+    fn readme_documents_every_curve_column() {
+        let readme = include_str!("../../../../README.md");
+        let mut bytes = Vec::new();
+        Curve {
+            records: vec![record(UNIAXIAL_STAGE, 20, 0.9, 200.0)],
+        }
+        .write_csv(&mut bytes)
+        .unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        for column in text.lines().next().unwrap().split(',') {
+            assert!(
+                readme.contains(&format!("| `{column}` |")),
+                "README has no row for curve.csv column `{column}`"
+            );
+        }
     }
 
     #[test]
