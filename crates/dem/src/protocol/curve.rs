@@ -133,6 +133,43 @@ impl Curve {
         })
     }
 
+    /// One line per stage and check for records no physical sample has: a
+    /// negative macro void ratio (the aggregates' measured volumes exceed the
+    /// box) or a negative σ_zz (tension along the loading axis). Stages that
+    /// share a name (a chemical cycle's two legs) are reported together.
+    pub fn meaningless_record_warnings(&self) -> Vec<String> {
+        let mut stages: Vec<&str> = Vec::new();
+        for r in &self.records {
+            if !stages.contains(&r.stage.as_str()) {
+                stages.push(&r.stage);
+            }
+        }
+        let checks: [(&str, fn(&CurveRecord) -> f64, &str); 2] = [
+            ("e_M", |r| r.e_macro, "the aggregates' volumes exceed the box's"),
+            ("σ_zz [Pa]", |r| r.sigma_zz_pa, "tension along the loading axis"),
+        ];
+        let mut warnings = Vec::new();
+        for stage in stages {
+            let records: Vec<&CurveRecord> = self.stage(stage).collect();
+            for (name, value, meaning) in checks {
+                let negative: Vec<&CurveRecord> =
+                    records.iter().copied().filter(|r| value(r) < 0.0).collect();
+                let Some(first) = negative.first() else {
+                    continue;
+                };
+                let lowest = negative.iter().map(|r| value(r)).fold(f64::INFINITY, f64::min);
+                warnings.push(format!(
+                    "stage `{stage}`: {} of {} records have {name} < 0 (lowest {lowest:.3e}, \
+                     first at step {}): {meaning}",
+                    negative.len(),
+                    records.len(),
+                    first.step
+                ));
+            }
+        }
+        warnings
+    }
+
     /// Mean σ_zz of the given stage's samples whose void ratio lies within
     /// `window` of `e`: the stress at a void ratio, averaged over the
     /// fluctuations of a small sample (the anchor of the stiffness scaling).
@@ -259,6 +296,40 @@ mod tests {
                 "README has no row for curve.csv column `{column}`"
             );
         }
+    }
+
+    #[test]
+    fn negative_macro_void_ratio_and_tension_are_warned_per_stage() {
+        let mut tension = record(UNIAXIAL_STAGE, 30, 0.8, -50.0);
+        tension.e_macro = -0.01;
+        let mut deeper = record(UNIAXIAL_STAGE, 40, 0.7, -80.0);
+        deeper.e_macro = -0.02;
+        let curve = Curve {
+            records: vec![
+                record("isotropic", 10, 1.0, 100.0),
+                record(UNIAXIAL_STAGE, 20, 0.9, 200.0),
+                tension,
+                deeper,
+            ],
+        };
+        let warnings = curve.meaningless_record_warnings();
+        assert_eq!(warnings.len(), 2, "{warnings:?}");
+        assert!(
+            warnings[0].starts_with("stage `uniaxial`: 2 of 3 records have e_M < 0")
+                && warnings[0].contains("lowest -2.000e-2, first at step 30"),
+            "{}",
+            warnings[0]
+        );
+        assert!(
+            warnings[1].starts_with("stage `uniaxial`: 2 of 3 records have σ_zz [Pa] < 0")
+                && warnings[1].contains("lowest -8.000e1, first at step 30"),
+            "{}",
+            warnings[1]
+        );
+        let sound = Curve {
+            records: vec![record(UNIAXIAL_STAGE, 20, 0.9, 0.0)],
+        };
+        assert!(sound.meaningless_record_warnings().is_empty());
     }
 
     #[test]

@@ -96,7 +96,9 @@ pub struct Diagnostics {
     pub particles: usize,
     /// Particle-steps of the protocol (particles × steps).
     pub particle_steps: u64,
-    /// Quasi-static limits exceeded, one line per stage and limit.
+    /// Quasi-static limits exceeded, one line per stage and limit, then
+    /// physically meaningless records (negative e_M or σ_zz), one line per
+    /// stage and check.
     pub warnings: Vec<String>,
     /// Per stage.
     pub stages: Vec<StageSummary>,
@@ -491,6 +493,9 @@ pub(crate) fn run_stages(
             write_stage_files(sim, dir, index, &stage.name)?;
         }
     }
+    diagnostics
+        .warnings
+        .extend(curve.meaningless_record_warnings());
     diagnostics.wall_time_s = started.elapsed().as_secs_f64();
     Ok(RunOutput { curve, diagnostics })
 }
