@@ -73,6 +73,46 @@ pub struct RunSummary {
     pub unreported: usize,
 }
 
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StopReason::Shutdown => "shutdown requested",
+            StopReason::Idle => "idle for the whole idle timeout",
+            StopReason::MaxRunTime => "maximum run time reached",
+        })
+    }
+}
+
+/// "worker 7 stopped (idle …): 5 jobs leased, 4 done, 1 failed": the
+/// outcomes that happened, in words.
+impl std::fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "worker {} stopped", self.worker_id)?;
+        if let Some(stop) = self.stop {
+            write!(f, " ({stop})")?;
+        }
+        write!(
+            f,
+            ": {} job{} leased",
+            self.leased,
+            if self.leased == 1 { "" } else { "s" }
+        )?;
+        for (n, what) in [
+            (self.completed, "done"),
+            (self.failed, "failed"),
+            (self.stale, "stale (lease gone before the report)"),
+            (self.released, "handed back"),
+            (self.lease_lost, "abandoned (lease lost)"),
+            (self.unreported, "not reported"),
+        ] {
+            if n > 0 {
+                write!(f, ", {n} {what}")?;
+            }
+        }
+        Ok(())
+    }
+}
+
 impl RunSummary {
     fn count(&mut self, outcome: JobOutcome) {
         let counter = match outcome {
@@ -250,6 +290,38 @@ pub async fn run(
     }
     summary.stop = stop;
     summary.worker_id = env.worker_id;
-    tracing::info!("worker stopped: {summary:?}");
+    tracing::info!("{summary}");
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_stop_summary_reads_as_words_with_only_the_outcomes_that_happened() {
+        let summary = RunSummary {
+            stop: Some(StopReason::Idle),
+            worker_id: 7,
+            leased: 5,
+            completed: 4,
+            failed: 1,
+            ..RunSummary::default()
+        };
+        assert_eq!(
+            summary.to_string(),
+            "worker 7 stopped (idle for the whole idle timeout): 5 jobs leased, 4 done, 1 failed"
+        );
+        let one = RunSummary {
+            stop: Some(StopReason::Shutdown),
+            worker_id: 2,
+            leased: 1,
+            released: 1,
+            ..RunSummary::default()
+        };
+        assert_eq!(
+            one.to_string(),
+            "worker 2 stopped (shutdown requested): 1 job leased, 1 handed back"
+        );
+    }
 }

@@ -181,7 +181,18 @@ async fn post_result(
     })
     .await;
     match posted {
-        Ok(_) => JobOutcome::Completed,
+        Ok(_) => {
+            tracing::info!(
+                "{}",
+                done_message(
+                    job.job_id,
+                    wall,
+                    body.curve.x.len(),
+                    &body.diagnostics.warnings
+                )
+            );
+            JobOutcome::Completed
+        }
         Err(e) if e.status() == Some(409) => {
             tracing::warn!("{what}: {e}");
             JobOutcome::Stale
@@ -206,6 +217,22 @@ async fn post_result(
             JobOutcome::Unreported
         }
     }
+}
+
+/// The log line of an accepted result, e.g. "job 12 done in 3.2 s: 54
+/// points, 1 warning: …".
+fn done_message(job_id: i64, wall: Duration, points: usize, warnings: &[String]) -> String {
+    let mut line = format!(
+        "job {job_id} done in {:.1} s: {points} point{}",
+        wall.as_secs_f64(),
+        if points == 1 { "" } else { "s" }
+    );
+    match warnings {
+        [] => {}
+        [one] => line += &format!(", 1 warning: {one}"),
+        many => line += &format!(", {} warnings: {}", many.len(), many.join("; ")),
+    }
+    line
 }
 
 async fn post_failure(
@@ -250,7 +277,10 @@ async fn release(env: &JobEnv, job: &LeasedJob, lease: &LeaseRef) -> JobOutcome 
     })
     .await
     {
-        Ok(_) => JobOutcome::Released,
+        Ok(_) => {
+            tracing::info!("job {}: handed back unfinished", job.job_id);
+            JobOutcome::Released
+        }
         Err(e) if e.status() == Some(409) => {
             tracing::warn!("{what}: {e}");
             JobOutcome::LeaseLost
@@ -260,5 +290,27 @@ async fn release(env: &JobEnv, job: &LeasedJob, lease: &LeaseRef) -> JobOutcome 
             tracing::warn!("{what}: {e}");
             JobOutcome::Unreported
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_finished_job_is_logged_in_words_with_its_points_and_warnings() {
+        let wall = Duration::from_millis(3_240);
+        assert_eq!(
+            done_message(12, wall, 54, &[]),
+            "job 12 done in 3.2 s: 54 points"
+        );
+        assert_eq!(
+            done_message(3, wall, 1, &["K/U high".into()]),
+            "job 3 done in 3.2 s: 1 point, 1 warning: K/U high"
+        );
+        assert_eq!(
+            done_message(4, wall, 2, &["a".into(), "b".into()]),
+            "job 4 done in 3.2 s: 2 points, 2 warnings: a; b"
+        );
     }
 }

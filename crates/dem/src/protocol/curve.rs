@@ -145,8 +145,16 @@ impl Curve {
             }
         }
         let checks: [(&str, fn(&CurveRecord) -> f64, &str); 2] = [
-            ("e_M", |r| r.e_macro, "the aggregates' volumes exceed the box's"),
-            ("σ_zz [Pa]", |r| r.sigma_zz_pa, "tension along the loading axis"),
+            (
+                "e_M",
+                |r| r.e_macro,
+                "the aggregates' volumes exceed the box's",
+            ),
+            (
+                "σ_zz [Pa]",
+                |r| r.sigma_zz_pa,
+                "tension along the loading axis",
+            ),
         ];
         let mut warnings = Vec::new();
         for stage in stages {
@@ -157,7 +165,10 @@ impl Curve {
                 let Some(first) = negative.first() else {
                     continue;
                 };
-                let lowest = negative.iter().map(|r| value(r)).fold(f64::INFINITY, f64::min);
+                let lowest = negative
+                    .iter()
+                    .map(|r| value(r))
+                    .fold(f64::INFINITY, f64::min);
                 warnings.push(format!(
                     "stage `{stage}`: {} of {} records have {name} < 0 (lowest {lowest:.3e}, \
                      first at step {}): {meaning}",
