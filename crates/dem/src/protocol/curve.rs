@@ -68,6 +68,9 @@ mod unbounded {
     }
 }
 
+/// Reads one number of a record.
+type Field = fn(&CurveRecord) -> f64;
+
 /// A whole recorded run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Curve {
@@ -144,7 +147,7 @@ impl Curve {
                 stages.push(&r.stage);
             }
         }
-        let checks: [(&str, fn(&CurveRecord) -> f64, &str); 2] = [
+        let checks: [(&str, Field, &str); 2] = [
             (
                 "e_M",
                 |r| r.e_macro,

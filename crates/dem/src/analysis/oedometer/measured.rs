@@ -45,16 +45,53 @@ pub enum MeasuredDataError {
         /// Its void ratio.
         e: f64,
     },
+    /// A number column holding text.
+    #[error("row {row} (line {line}), column `{column}`: expected a number, got `{value}`")]
+    NotANumber {
+        /// Data row, 1-based (the first row after the header is 1).
+        row: u64,
+        /// Line of the file (the header is line 1).
+        line: u64,
+        /// The column's name.
+        column: &'static str,
+        /// What the field holds.
+        value: String,
+    },
     /// A header and no rows.
     #[error("no measured points: expected at least one row after the header")]
     Empty,
 }
 
+/// The fluid, read by name; the number columns are parsed by hand so that
+/// text in one is named with its column and row.
 #[derive(Deserialize)]
 struct Row {
     fluid: String,
-    sigma_v_kpa: f64,
-    e: f64,
+    #[serde(rename = "sigma_v_kpa")]
+    _sigma_v_kpa: String,
+    #[serde(rename = "e")]
+    _e: String,
+}
+
+fn number(
+    record: &csv::StringRecord,
+    headers: &csv::StringRecord,
+    row: u64,
+    column: &'static str,
+) -> Result<f64, MeasuredDataError> {
+    // `Row` deserialized, so the column exists.
+    let value = headers
+        .iter()
+        .position(|h| h == column)
+        .and_then(|i| record.get(i))
+        .unwrap_or_default()
+        .trim();
+    value.parse().map_err(|_| MeasuredDataError::NotANumber {
+        row,
+        line: record.position().map_or(0, |p| p.line()),
+        column,
+        value: value.to_string(),
+    })
 }
 
 impl MeasuredData {
@@ -63,12 +100,12 @@ impl MeasuredData {
         let mut data = Self::default();
         let mut reader = csv::Reader::from_reader(input);
         let headers = reader.headers()?.clone();
-        for record in reader.records() {
+        for (index, record) in (1..).zip(reader.records()) {
             let record = record?;
             let row: Row = record.deserialize(Some(&headers))?;
             let point = MeasuredPoint {
-                sigma_v_kpa: row.sigma_v_kpa,
-                e: row.e,
+                sigma_v_kpa: number(&record, &headers, index, "sigma_v_kpa")?,
+                e: number(&record, &headers, index, "e")?,
             };
             if !point.is_valid() {
                 return Err(MeasuredDataError::BadPoint {
@@ -126,6 +163,25 @@ mod tests {
             ]
         );
         assert_eq!(data.fluid("x"), None);
+    }
+
+    #[test]
+    fn text_in_a_number_column_names_the_column_the_value_and_the_row() {
+        let text = "fluid,sigma_v_kpa,e\nw,500,0.9\nw,1000,abc\n";
+        let message = MeasuredData::read_csv(text.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "row 2 (line 3), column `e`: expected a number, got `abc`"
+        );
+        let stress = MeasuredData::read_csv("fluid,sigma_v_kpa,e\nw,5OO,0.9\n".as_bytes());
+        assert!(
+            stress
+                .unwrap_err()
+                .to_string()
+                .starts_with("row 1 (line 2), column `sigma_v_kpa`: expected a number, got `5OO`")
+        );
     }
 
     #[test]
