@@ -74,14 +74,24 @@ fn the_load_unload_reload_example_stops_each_stage_at_its_threshold_and_follows_
     let mut previous_end: Option<&Record> = None;
     for (name, strain_per_step, threshold, loading) in STAGES {
         let records: Vec<&Record> = curve.iter().filter(|r| r.stage == name).collect();
-        assert!(records.len() >= 2, "stage {name}: {} records", records.len());
+        assert!(
+            records.len() >= 2,
+            "stage {name}: {} records",
+            records.len()
+        );
         let (last, before) = (records[records.len() - 1], records[records.len() - 2]);
         // The threshold is tested at each record (sample_every = 100), so the
         // stage ends on the first record past it.
         if loading {
-            assert!(last.sigma_zz >= threshold && before.sigma_zz < threshold, "{name}");
+            assert!(
+                last.sigma_zz >= threshold && before.sigma_zz < threshold,
+                "{name}"
+            );
         } else {
-            assert!(last.sigma_zz <= threshold && before.sigma_zz > threshold, "{name}");
+            assert!(
+                last.sigma_zz <= threshold && before.sigma_zz > threshold,
+                "{name}"
+            );
         }
         // x and y fixed: the volume, hence 1 + e, goes as the z length,
         // (1 + ε)^n after n steps. The reference is the previous stage's end
