@@ -5,6 +5,11 @@
 # any failure. Bounded: at most ST_EXAMPLES cases per operation and
 # ST_MAX_TIME seconds per scope (four scopes; about 3 minutes on 2 cores).
 # One schemathesis worker: with two, its Python (3.11) raised internal errors.
+# Worker routes after registration need a worker's secret beside the worker
+# token: the script registers one worker with curl and sends its secret on the
+# worker scope, so those routes are exercised past the 401.
+# .ci/schemathesis.toml holds the one per-operation setting (POST campaigns:
+# cross-field rules JSON Schema cannot state answer 422), with its reason.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,20 +41,28 @@ for _ in $(seq 100); do
 done
 curl -fsS "$base/healthz" >/dev/null || { cat "$tmp/serve.log"; exit 1; }
 
+registered="$(curl -fsS -X POST "$base/api/v1/workers" \
+    -H "Authorization: Bearer $worker" -H 'Content-Type: application/json' \
+    -d '{"name": "schemathesis", "host": "localhost", "slots": 1}')"
+secret="$(printf '%s' "$registered" | python3 -c 'import json, sys; print(json.load(sys.stdin)["worker_secret"])')"
+
+config="$PWD/.ci/schemathesis.toml"
 status=0
-scope() { # scope TAG [TOKEN]
+scope() { # scope TAG [TOKEN [HEADER...]]
     local tag="$1" token="${2:-}" auth=()
     [ -n "$token" ] && auth=(--header "Authorization: Bearer $token")
+    shift $(($# < 2 ? $# : 2))
+    for h in "$@"; do auth+=(--header "$h"); done
     echo "== schemathesis: tag $tag"
     # From the temporary folder: schemathesis keeps a cache in its working directory.
-    (cd "$tmp" && schemathesis run "$base/api/openapi.json" --url "$base" --checks all \
+    (cd "$tmp" && schemathesis --config-file "$config" run "$base/api/openapi.json" --url "$base" --checks all \
         --include-tag "$tag" "${auth[@]}" --max-examples "$EXAMPLES" \
         --max-time "$MAX_TIME" --seed 1 --workers 1 --no-color \
         --report-dir "$tmp/report-$tag") || status=1
 }
 scope campaigns "$user"
 scope reads "$user"
-scope workers "$worker"
+scope workers "$worker" "X-Smectite-Worker-Secret: $secret"
 scope ops
 if [ "$status" -ne 0 ]; then
     echo "schemathesis reported failures; the server log:"

@@ -139,6 +139,7 @@ fn default_lease_seconds() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct ExtendCampaign {
     /// Iterations to add.
+    #[serde(deserialize_with = "crate::whole_number")]
     #[schema(minimum = 1, maximum = 1000)]
     pub iterations: u32,
 }

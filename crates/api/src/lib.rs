@@ -10,6 +10,7 @@ mod model;
 mod monitor;
 mod reads;
 mod template;
+mod whole;
 mod workers;
 
 pub use campaigns::*;
@@ -17,6 +18,7 @@ pub use model::*;
 pub use monitor::*;
 pub use reads::*;
 pub use template::*;
+pub use whole::whole_number;
 pub use workers::*;
 
 use serde::{Deserialize, Serialize};

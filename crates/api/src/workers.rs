@@ -17,6 +17,7 @@ pub struct RegisterWorker {
     #[schema(max_length = 200)]
     pub host: String,
     /// How many jobs it runs at once.
+    #[serde(deserialize_with = "crate::whole_number")]
     #[schema(minimum = 1, maximum = 1000)]
     pub slots: u32,
     /// Free-form labels, e.g. `slurm_job_id`, `slurm_array_task_id` (keys at
@@ -47,8 +48,10 @@ pub struct WorkerRegistered {
 #[serde(deny_unknown_fields)]
 pub struct LeaseRequest {
     /// The registered worker asking.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub worker_id: i64,
     /// At most this many jobs.
+    #[serde(deserialize_with = "crate::whole_number")]
     #[schema(minimum = 1, maximum = 1000)]
     pub max_jobs: u32,
 }
@@ -92,8 +95,10 @@ pub struct LeaseResponse {
 #[serde(deny_unknown_fields)]
 pub struct LeaseRef {
     /// The worker holding the lease.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub worker_id: i64,
     /// The attempt number it was given.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub attempt: i64,
 }
 
@@ -109,8 +114,10 @@ pub struct HeartbeatResponse {
 #[serde(deny_unknown_fields)]
 pub struct JobResult {
     /// The worker that ran the job.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub worker_id: i64,
     /// The attempt it was given.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub attempt: i64,
     /// The simulated curve.
     pub curve: Curve,
@@ -143,8 +150,10 @@ pub struct ResultResponse {
 #[serde(deny_unknown_fields)]
 pub struct JobFailure {
     /// The worker that ran the job.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub worker_id: i64,
     /// The attempt it was given.
+    #[serde(deserialize_with = "crate::whole_number")]
     pub attempt: i64,
     /// What went wrong (kept as the job's last error).
     #[schema(max_length = 8192)]

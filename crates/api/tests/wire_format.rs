@@ -1,7 +1,8 @@
 //! The JSON spelling of the contract, as the worker and the server rely on it.
 
 use smectite_api::{
-    CreateCampaign, LeaseResponse, ModelSpec, ResultStatus, SampleRecord, SampleView,
+    CreateCampaign, ExtendCampaign, LeaseRef, LeaseRequest, LeaseResponse, ModelSpec, ResultStatus,
+    SampleRecord, SampleView,
 };
 
 #[test]
@@ -105,4 +106,36 @@ fn a_sample_is_one_flat_object_with_its_weight() {
         (&3.into(), &0.25.into())
     );
     assert_eq!(serde_json::from_value::<SampleView>(json).unwrap(), view);
+}
+
+/// JSON Schema counts `243.0` as an integer, so integer request fields take a
+/// whole-number float as the integer; a fraction, a value out of the field's
+/// range or one too large for a float to hold exactly is refused, naming why.
+#[test]
+fn integer_fields_take_whole_number_floats_and_refuse_fractions() {
+    let e: ExtendCampaign = serde_json::from_str(r#"{"iterations": 243.0}"#).unwrap();
+    assert_eq!(e.iterations, 243);
+    let e: ExtendCampaign = serde_json::from_str(r#"{"iterations": 243}"#).unwrap();
+    assert_eq!(e.iterations, 243);
+    let l: LeaseRef = serde_json::from_str(r#"{"worker_id": -7.0, "attempt": 2.0}"#).unwrap();
+    assert_eq!((l.worker_id, l.attempt), (-7, 2));
+    let r: LeaseRequest = serde_json::from_str(r#"{"worker_id": 1, "max_jobs": 4.0}"#).unwrap();
+    assert_eq!(r.max_jobs, 4);
+
+    let err = serde_json::from_str::<ExtendCampaign>(r#"{"iterations": 243.5}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("243.5 is not a whole number"), "{err}");
+    // u32 cannot hold a negative count.
+    let err = serde_json::from_str::<ExtendCampaign>(r#"{"iterations": -1.0}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("out of this field's range"), "{err}");
+    // 2^60 as a float is past the exactly-representable integers.
+    let err =
+        serde_json::from_str::<LeaseRef>(r#"{"worker_id": 1.152921504606847e18, "attempt": 1}"#)
+            .unwrap_err()
+            .to_string();
+    assert!(err.contains("not a whole number"), "{err}");
+    assert!(serde_json::from_str::<LeaseRef>(r#"{"worker_id": "1", "attempt": 1}"#).is_err());
 }

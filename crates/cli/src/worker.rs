@@ -4,8 +4,8 @@
 //! programs given with `--allow-command`; the process is made non-dumpable
 //! first, so those programs cannot read its token from /proc.
 
-use std::path::PathBuf;
 use std::collections::BTreeSet;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
