@@ -17,7 +17,7 @@ where
     T: TryFrom<i64> + TryFrom<u64>,
 {
     struct V<T>(PhantomData<T>);
-    impl<T: TryFrom<i64> + TryFrom<u64>> Visitor<'de> for V<T> {
+    impl<'de, T: TryFrom<i64> + TryFrom<u64>> Visitor<'de> for V<T> {
         type Value = T;
         fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
             f.write_str("a whole number (e.g. 243 or 243.0)")
