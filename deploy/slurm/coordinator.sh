@@ -86,9 +86,10 @@ ensure_certificate() {
     echo "coordinator: made a server certificate for $san, signed by $config_dir/ca.pem"
 }
 
-# curl's option to trust the CA that signed our certificate, if we made it.
+# curl's option to trust the CA that signed our certificate, if we made it
+# (two words: curl takes no --cacert=FILE form).
 ca_option() {
-    [[ -s $config_dir/ca.pem ]] && echo "--cacert=$config_dir/ca.pem"
+    [[ -s $config_dir/ca.pem ]] && echo "--cacert $config_dir/ca.pem"
 }
 
 running_pid() {
