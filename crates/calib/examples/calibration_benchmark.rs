@@ -89,7 +89,7 @@ fn main() -> Result<(), Error> {
             line.log_evidence_err,
             line.within_2se,
             scores.len(),
-            median(&ess)
+            benchmark::median(&ess)
         );
         worst.update(calls, &line);
     }
@@ -118,7 +118,8 @@ struct Line {
 
 fn summarise(scores: &[Score]) -> Line {
     let entries = scores[0].abs_z.len();
-    let med = |f: &dyn Fn(&Score) -> f64| median(&scores.iter().map(f).collect::<Vec<_>>());
+    let med =
+        |f: &dyn Fn(&Score) -> f64| benchmark::median(&scores.iter().map(f).collect::<Vec<_>>());
     let z: Vec<f64> = (0..entries).map(|k| med(&|s| s.abs_z[k])).collect();
     let r: Vec<f64> = (0..entries).map(|k| med(&|s| s.std_ratio[k])).collect();
     Line {
@@ -198,15 +199,4 @@ fn parse_seeds(v: &str) -> Result<Vec<u64>, Error> {
 
 fn round(v: &[f64]) -> Vec<f64> {
     v.iter().map(|x| (x * 100.0).round() / 100.0).collect()
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
 }

@@ -13,6 +13,7 @@
 
 use std::path::PathBuf;
 
+use smectite_calib::benchmark::median;
 use smectite_calib::{
     FilterSettings, MixtureSpace, Next, SigmaRule, SimCurve, Target, Weighting, next_iteration,
     start, synthetic,
@@ -328,17 +329,6 @@ fn read_reference(path: &std::path::Path) -> Result<Reference, Box<dyn std::erro
         mean: get("posterior_mean_search")?,
         std: get("posterior_std_search")?,
     })
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
 }
 
 fn min(v: &[f64]) -> f64 {

@@ -538,3 +538,16 @@ pub fn score(problem: &Problem, post: &PosteriorSummary) -> Score {
         log_evidence_z: err.zip(se).map(|(e, s)| e / s),
     }
 }
+
+/// The median of `v` (the mean of the middle two for an even count), as the
+/// benchmark examples report their per-seed figures.
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
