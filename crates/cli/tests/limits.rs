@@ -178,10 +178,7 @@ fn oversized_inputs_of_each_kind_are_refused_naming_the_field_with_bounded_memor
     );
     refused(
         "a body over the limit",
-        user.post_raw(
-            campaigns,
-            format!("{{\"name\": \"{}\"}}", "x".repeat(5 << 20)),
-        ),
+        user.post_announcing(campaigns, 5 << 20),
         413,
         "bytes",
     );

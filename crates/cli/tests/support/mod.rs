@@ -294,6 +294,53 @@ impl Api {
         (r.status().as_u16(), r.text().expect("body"))
     }
 
+    /// POST headers announcing a `content_length`-byte body with
+    /// `Expect: 100-continue`, and send the body only if the server asks for
+    /// it: (status, body text). A server that refuses by the header answers
+    /// before any body byte is sent, so the answer cannot be lost to a reset
+    /// of a connection still being written to.
+    pub fn post_announcing(&self, path: &str, content_length: usize) -> (u16, String) {
+        use std::io::{BufRead, BufReader, Read, Write};
+        let addr = self.base.trim_start_matches("http://");
+        let mut stream = std::net::TcpStream::connect(addr).expect("connect");
+        stream
+            .set_read_timeout(Some(Duration::from_secs(30)))
+            .expect("read timeout");
+        write!(
+            stream,
+            "POST {path} HTTP/1.1\r\nHost: {addr}\r\nAuthorization: Bearer {}\r\n\
+             Content-Type: application/json\r\nContent-Length: {content_length}\r\n\
+             Expect: 100-continue\r\nConnection: close\r\n\r\n",
+            self.token
+        )
+        .expect("write headers");
+        let mut reader = BufReader::new(stream);
+        let mut status_line = String::new();
+        reader.read_line(&mut status_line).expect("status line");
+        let status: u16 = status_line
+            .split_whitespace()
+            .nth(1)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("status line {status_line:?}"));
+        assert_ne!(status, 100, "the server asked for a body it should refuse by its length");
+        let mut length = 0;
+        loop {
+            let mut line = String::new();
+            reader.read_line(&mut line).expect("header line");
+            if line.trim().is_empty() {
+                break;
+            }
+            if let Some((name, value)) = line.split_once(':')
+                && name.eq_ignore_ascii_case("content-length")
+            {
+                length = value.trim().parse().expect("content-length");
+            }
+        }
+        let mut body = vec![0; length];
+        reader.read_exact(&mut body).expect("body");
+        (status, String::from_utf8(body).expect("UTF-8 body"))
+    }
+
     /// GET JSON, expecting 200.
     pub fn get(&self, path: &str) -> Value {
         let (status, text) = self.get_raw(path).expect("GET");
