@@ -204,8 +204,6 @@ fn assert_rejected(what: &str, (status, body): (u16, String), expected: u16, nee
 #[test]
 fn bad_requests_get_a_4xx_naming_the_problem_and_the_server_keeps_serving() {
     let dir = tempfile::tempdir().unwrap();
-    // A small body limit, so the oversized body fits the loopback socket buffers
-    // and the client reads the 413 instead of a broken pipe.
     let mut server = Server::start_with(dir.path(), free_port(), &["--body-limit-bytes", "65536"]);
     let api = server.api();
     let path = "/api/v1/campaigns";
@@ -249,8 +247,12 @@ fn bad_requests_get_a_4xx_naming_the_problem_and_the_server_keeps_serving() {
         422,
         "target",
     );
-    let huge = format!("{{\"name\": \"{}\"}}", "x".repeat(100_000));
-    assert_rejected("huge body", api.post_raw(path, huge), 413, "bytes");
+    assert_rejected(
+        "huge body",
+        api.post_announcing(path, 100_000),
+        413,
+        "65536 bytes",
+    );
 
     let anonymous = Api::new(&server.url(), "");
     assert_rejected(
