@@ -37,17 +37,38 @@ pub fn calibrate(
     target: &Target,
     simulate: impl Fn(&[f64], u64) -> Option<SimCurve>,
 ) -> Result<Calibration, CalibError> {
+    calibrate_batches(params, settings, target, |batch| {
+        batch.iter().map(|(p, seed)| simulate(p, *seed)).collect()
+    })
+}
+
+/// [`calibrate`] with each iteration's runs handed over at once, as `(physical
+/// parameters, run seed)` pairs, so a caller can run them in parallel; `simulate` returns
+/// one result per pair, in order. The seeds are [`calibrate`]'s: both give the same numbers.
+pub fn calibrate_batches(
+    params: &[Parameter],
+    settings: &FilterSettings,
+    target: &Target,
+    simulate: impl Fn(&[(Vec<f64>, u64)]) -> Vec<Option<SimCurve>>,
+) -> Result<Calibration, CalibError> {
     let (mut state, mut batch) = start(params, settings, target)?;
     let mut posteriors = vec![];
     let mut calls = 0u64;
     loop {
-        let results: Vec<Option<SimCurve>> = batch
-            .iter()
-            .map(|p| {
-                calls += 1;
-                simulate(p, run_seed(settings.seed, calls - 1))
-            })
+        let runs: Vec<(Vec<f64>, u64)> = batch
+            .into_iter()
+            .enumerate()
+            .map(|(i, p)| (p, run_seed(settings.seed, calls + i as u64)))
             .collect();
+        calls += runs.len() as u64;
+        let results = simulate(&runs);
+        if results.len() != runs.len() {
+            return Err(CalibError::State(format!(
+                "{} results for {} runs; expected one per run",
+                results.len(),
+                runs.len()
+            )));
+        }
         let out = next_iteration(&state, &results)?;
         state = out.state;
         posteriors.push(out.posterior);

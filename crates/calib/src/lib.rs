@@ -20,7 +20,7 @@ pub mod synthetic;
 mod weights;
 
 pub use curve::{SimCurve, Target, misfit, relative_residuals};
-pub use driver::{Calibration, calibrate, run_seed};
+pub use driver::{Calibration, calibrate, calibrate_batches, run_seed};
 pub use error::CalibError;
 pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,

@@ -8,6 +8,7 @@ mod calibrate;
 mod campaign;
 mod chemistry;
 mod compare;
+mod discover;
 mod logging;
 mod report;
 mod serve;
@@ -33,6 +34,8 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Compare run folders' uniaxial stages with measured (σ_v, e) points, as simulated and rescaled.
     Compare(compare::CompareArgs),
+    /// Find whether the calibrated base model misses an effect, and which candidate explains it.
+    Discover(discover::DiscoverArgs),
     /// Regenerate a campaign folder's posterior tables and plots from its database.
     Report(report::ReportArgs),
     /// Run the coordinator: REST API, job queue and campaign scheduler.
@@ -69,6 +72,7 @@ fn main() -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Campaign(args) => campaign::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Discover(args) => discover::run(args),
         Command::Report(args) => report::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Simulate(args) => simulate::run(args),

@@ -16,7 +16,8 @@ use smectite_calib::{Parameter, Target};
 
 use crate::noise::at_target;
 use crate::optimise::nelder_mead;
-use crate::{Candidate, NoiseModel, Point, Simulator, Variant};
+use crate::simulator::Run;
+use crate::{Candidate, NoiseModel, Simulator, Variant};
 
 /// How far the re-tuned base stays from the candidate at its prior's scale.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,10 +72,17 @@ pub fn absorbability(
 ) -> Option<Absorbability> {
     let mut runs = 0;
     let mut mean_curve = |variant: Variant<'_>, names: &[String], values: &[f64]| {
+        let batch: Vec<Run> = seeds
+            .iter()
+            .map(|&seed| Run {
+                values: values.to_vec(),
+                seed,
+            })
+            .collect();
+        runs += batch.len();
         let mut sum = vec![0.0; target.x.len()];
-        for &s in seeds {
-            runs += 1;
-            let c = at_target(target, &sim.simulate(variant, Point { names, values }, s)?)?;
+        for c in sim.simulate_batch(variant, names, &batch) {
+            let c = at_target(target, &c?)?;
             sum.iter_mut().zip(&c).for_each(|(a, v)| *a += v);
         }
         Some(

@@ -19,7 +19,7 @@ pub mod evidence;
 pub mod noise;
 mod optimise;
 pub mod report;
-mod seeds;
+pub mod seeds;
 pub mod simulator;
 pub mod suite;
 pub mod testbed;
@@ -31,5 +31,7 @@ pub use decide::{Thresholds, Verdict};
 pub use error::DiscoverError;
 pub use noise::NoiseModel;
 pub use report::DiscoveryReport;
-pub use simulator::{Point, Simulator, Variant};
-pub use workflow::{DiscoverySettings, Problem, discover};
+pub use simulator::{Point, Run, Simulator, Variant};
+pub use workflow::{
+    DiscoverySettings, Problem, Progress, Silent, discover, discover_with_progress, expected_runs,
+};

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use smectite_calib::{SimCurve, Target, relative_residuals};
 
+use crate::simulator::Run;
 use crate::{DiscoverError, Point, Simulator, Variant};
 
 /// Relative standard deviations (noise std at point i = `std × |y_obs_i|`).
@@ -79,9 +80,17 @@ pub fn simulator_scatter(
     target: &Target,
     seeds: impl IntoIterator<Item = u64>,
 ) -> Option<f64> {
-    let runs: Vec<Vec<f64>> = seeds
+    let batch: Vec<Run> = seeds
         .into_iter()
-        .filter_map(|s| at_target(target, &sim.simulate(variant, point, s)?))
+        .map(|seed| Run {
+            values: point.values.to_vec(),
+            seed,
+        })
+        .collect();
+    let runs: Vec<Vec<f64>> = sim
+        .simulate_batch(variant, point.names, &batch)
+        .into_iter()
+        .filter_map(|c| at_target(target, &c?))
         .collect();
     let n = runs.len() as f64;
     if runs.len() < 2 {

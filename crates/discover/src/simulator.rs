@@ -38,9 +38,38 @@ impl Point<'_> {
     }
 }
 
+/// One run of a batch: physical values in the order of the batch's names, and a seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Values, physical units.
+    pub values: Vec<f64>,
+    /// The run's seed.
+    pub seed: u64,
+}
+
 /// A simulator of compression curves. Implementations must be deterministic in
 /// `(variant, point, seed)`; different seeds give the simulator's own sample-to-sample noise.
 pub trait Simulator: Sync {
     /// One run; `None` when the run failed.
     fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve>;
+
+    /// Independent runs of one variant, results in the order of `runs`. The workflow hands
+    /// every batch it can form (importance samples, check replicates, filter iterations)
+    /// here, so a simulator may run them at once; the default runs them in turn.
+    fn simulate_batch(
+        &self,
+        variant: Variant<'_>,
+        names: &[String],
+        runs: &[Run],
+    ) -> Vec<Option<SimCurve>> {
+        runs.iter()
+            .map(|r| {
+                let point = Point {
+                    names,
+                    values: &r.values,
+                };
+                self.simulate(variant, point, r.seed)
+            })
+            .collect()
+    }
 }

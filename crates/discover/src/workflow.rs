@@ -15,9 +15,8 @@ use crate::report::{
     CandidateReport, Curve, Disagreement, DiscoveryReport, ModelReport, ParameterReport, Runs,
 };
 use crate::seeds::derive;
-use crate::{
-    Calibration, Calibrator, Candidate, DiscoverError, NoiseModel, Point, Simulator, Variant,
-};
+use crate::simulator::Run;
+use crate::{Calibration, Calibrator, Candidate, DiscoverError, NoiseModel, Simulator, Variant};
 
 /// What to discover on: the base model kind and its free parameters, the data, the
 /// candidates to try (see [`crate::candidate::select`]).
@@ -61,12 +60,64 @@ impl DiscoverySettings {
     }
 }
 
+/// What the workflow reports as it goes: each stage as it starts (`base calibration`,
+/// `base check`, `<candidate> absorbability`, `<candidate> calibration`, `<candidate>
+/// check`) with the most runs it will spend.
+pub trait Progress {
+    /// A stage starts.
+    fn stage(&self, name: &str, runs: usize);
+}
+
+/// No progress reports.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Progress for Silent {
+    fn stage(&self, _name: &str, _runs: usize) {}
+}
+
+/// The most runs an absorbability estimate spends: the extension's curve and every
+/// re-fit evaluation, each over every seed.
+fn absorb_budget(settings: &DiscoverySettings) -> usize {
+    settings.absorb.seeds * (1 + settings.absorb.budget)
+}
+
+/// The most runs a discovery spends when the base misfits (every candidate calibrated
+/// and checked); with a passing base, it stops after the absorbability estimates.
+pub fn expected_runs(
+    calibrator: &dyn Calibrator,
+    problem: &Problem,
+    settings: &DiscoverySettings,
+) -> usize {
+    let d = problem.base.len();
+    let base = calibrator.budget(d) + settings.replicates;
+    let candidates: usize = problem
+        .candidates
+        .iter()
+        .map(|c| {
+            absorb_budget(settings) + calibrator.budget(d + c.extra.len()) + settings.replicates
+        })
+        .sum();
+    base + candidates
+}
+
 /// Runs the discovery.
 pub fn discover(
     sim: &dyn Simulator,
     calibrator: &dyn Calibrator,
     problem: &Problem,
     settings: &DiscoverySettings,
+) -> Result<DiscoveryReport, DiscoverError> {
+    discover_with_progress(sim, calibrator, problem, settings, &Silent)
+}
+
+/// [`discover`], announcing each stage to `progress`.
+pub fn discover_with_progress(
+    sim: &dyn Simulator,
+    calibrator: &dyn Calibrator,
+    problem: &Problem,
+    settings: &DiscoverySettings,
+    progress: &dyn Progress,
 ) -> Result<DiscoveryReport, DiscoverError> {
     validate(problem, settings)?;
     let t = &settings.thresholds;
@@ -75,6 +126,7 @@ pub fn discover(
         kind: &problem.kind,
         effect: None,
     };
+    progress.stage("base calibration", calibrator.budget(problem.base.len()));
     let base_cal = calibrator.calibrate(
         sim,
         base_variant,
@@ -83,6 +135,7 @@ pub fn discover(
         &settings.noise,
         derive(settings.seed, 10, 0),
     )?;
+    progress.stage("base check", settings.replicates);
     let base = model_report(
         sim,
         base_variant,
@@ -102,6 +155,10 @@ pub fn discover(
         let seeds: Vec<u64> = (0..settings.absorb.seeds as u64)
             .map(|k| derive(settings.seed, 40 + stage, k))
             .collect();
+        progress.stage(
+            &format!("{} absorbability", c.name),
+            absorb_budget(settings),
+        );
         let absorb = absorbability(
             sim,
             &problem.kind,
@@ -130,6 +187,10 @@ pub fn discover(
             let mut params = problem.base.clone();
             params.extend(c.extra.iter().map(|e| e.prior.clone()));
             let nulls: Vec<f64> = c.extra.iter().map(|e| e.null).collect();
+            progress.stage(
+                &format!("{} calibration", c.name),
+                calibrator.budget(params.len()),
+            );
             let cal = calibrator.calibrate(
                 sim,
                 variant,
@@ -138,6 +199,7 @@ pub fn discover(
                 &settings.noise,
                 derive(settings.seed, 10, stage),
             )?;
+            progress.stage(&format!("{} check", c.name), settings.replicates);
             let m = model_report(
                 sim, variant, &params, &nulls, &cal, problem, settings, stage,
             )?;
@@ -283,19 +345,16 @@ fn model_report(
     }
     // Replicates at draws spread evenly over the (equally weighted) posterior draws.
     let k = settings.replicates;
-    let curves: Vec<Vec<f64>> = (0..k)
-        .filter_map(|j| {
-            let draw = &cal.draws[j * cal.draws.len() / k];
-            let run = sim.simulate(
-                variant,
-                Point {
-                    names: &names,
-                    values: draw,
-                },
-                derive(settings.seed, 20 + stage, j as u64),
-            )?;
-            at_target(target, &run)
+    let batch: Vec<Run> = (0..k)
+        .map(|j| Run {
+            values: cal.draws[j * cal.draws.len() / k].clone(),
+            seed: derive(settings.seed, 20 + stage, j as u64),
         })
+        .collect();
+    let curves: Vec<Vec<f64>> = sim
+        .simulate_batch(variant, &names, &batch)
+        .into_iter()
+        .filter_map(|c| at_target(target, &c?))
         .collect();
     let obs_std: Vec<f64> = target
         .y

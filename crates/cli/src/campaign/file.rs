@@ -4,6 +4,7 @@
 
 use anyhow::{Context, bail};
 use serde::Deserialize;
+use serde::de::DeserializeOwned;
 use smectite_api::{CreateCampaign, FilterSpec, ModelSpec, ParameterSpec, TargetSpec};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -63,14 +64,14 @@ struct Target {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Raw {
+struct Raw<M, D> {
     name: String,
     seed: u64,
     #[serde(default)]
     lease_seconds: Option<f64>,
     #[serde(default)]
     max_attempts: Option<u32>,
-    model: ModelSpec,
+    model: M,
     parameters: Vec<ParameterSpec>,
     #[serde(default)]
     fixed: BTreeMap<String, f64>,
@@ -79,6 +80,146 @@ struct Raw {
     filter: FilterSpec,
     #[serde(default)]
     local: Local,
+    #[serde(default)]
+    discover: D,
+}
+
+/// A campaign file's keys, checked, over any model table `M` and `[discover]` table `D`
+/// (`smectite discover` reads the same file with its own table and model kinds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parts<M, D> {
+    /// `name`.
+    pub name: String,
+    /// `seed`.
+    pub seed: u64,
+    /// `lease_seconds`, if given.
+    pub lease_seconds: Option<f64>,
+    /// `max_attempts`, if given.
+    pub max_attempts: Option<u32>,
+    /// `[model]`.
+    pub model: M,
+    /// `[[parameters]]`.
+    pub parameters: Vec<ParameterSpec>,
+    /// `[fixed]`.
+    pub fixed: BTreeMap<String, f64>,
+    /// `[target]`, stresses in Pa.
+    pub target: TargetSpec,
+    /// `[filter]`.
+    pub filter: FilterSpec,
+    /// `[local]`.
+    pub local: Local,
+    /// `[discover]`.
+    pub discover: D,
+}
+
+impl<M, D> Parts<M, D> {
+    /// The same parts with the model table replaced by `f` of it.
+    pub fn map_model<N>(self, f: impl FnOnce(M) -> N) -> Parts<N, D> {
+        Parts {
+            name: self.name,
+            seed: self.seed,
+            lease_seconds: self.lease_seconds,
+            max_attempts: self.max_attempts,
+            model: f(self.model),
+            parameters: self.parameters,
+            fixed: self.fixed,
+            target: self.target,
+            filter: self.filter,
+            local: self.local,
+            discover: self.discover,
+        }
+    }
+}
+
+/// Parses a campaign file's text with model table `M` and `[discover]` table `D`, and
+/// checks the target and the local settings. Unknown keys are refused with their line
+/// and column.
+pub fn parse_parts<M: DeserializeOwned, D: DeserializeOwned + Default>(
+    text: &str,
+) -> anyhow::Result<Parts<M, D>> {
+    let raw: Raw<M, D> = toml::from_str(text)?;
+    let t = &raw.target;
+    // The coordinator checks x (positive, increasing) and names `target.x`.
+    let general = !(t.x.is_empty() && t.y.is_empty());
+    if general && !(t.stress_kpa.is_empty() && t.void_ratio.is_empty()) {
+        bail!("target: expected either stress_kpa and void_ratio, or x and y, not both");
+    }
+    if t.x.len() != t.y.len() {
+        bail!(
+            "target: x has {} values and y {}; expected one y per x",
+            t.x.len(),
+            t.y.len()
+        );
+    }
+    if t.stress_kpa.len() != t.void_ratio.len() {
+        bail!(
+            "target: stress_kpa has {} values and void_ratio {}; expected one void ratio per stress",
+            t.stress_kpa.len(),
+            t.void_ratio.len()
+        );
+    }
+    if let Some(i) = t
+        .stress_kpa
+        .iter()
+        .position(|s| !(s.is_finite() && *s > 0.0))
+    {
+        bail!(
+            "target.stress_kpa[{i}] = {}: expected a positive stress in kPa",
+            t.stress_kpa[i]
+        );
+    }
+    if t.stress_kpa.windows(2).any(|w| w[1] <= w[0]) {
+        bail!("target.stress_kpa: expected strictly increasing stresses");
+    }
+    if let Some(n) = raw.local.workers.filter(|n| *n == 0) {
+        bail!("local.workers = {n}: expected at least 1 (or leave it out for one per core)");
+    }
+    if raw.local.threads_per_job == 0 {
+        bail!("local.threads_per_job = 0: expected at least 1");
+    }
+    let target = if general {
+        TargetSpec {
+            x: t.x.clone(),
+            y: t.y.clone(),
+        }
+    } else {
+        TargetSpec {
+            x: t.stress_kpa.iter().map(|s| s * 1e3).collect(),
+            y: t.void_ratio.clone(),
+        }
+    };
+    Ok(Parts {
+        name: raw.name,
+        seed: raw.seed,
+        lease_seconds: raw.lease_seconds,
+        max_attempts: raw.max_attempts,
+        model: raw.model,
+        parameters: raw.parameters,
+        fixed: raw.fixed,
+        target,
+        filter: raw.filter,
+        local: raw.local,
+        discover: raw.discover,
+    })
+}
+
+/// The checks of a campaign model table the API's schema leaves to the file.
+pub fn check_model(model: &ModelSpec) -> anyhow::Result<()> {
+    if let ModelSpec::DemOedometer {
+        clusters,
+        particles_per_cluster,
+        strain_rate_scale,
+        ..
+    } = model
+    {
+        if *clusters == 0 || *particles_per_cluster == 0 {
+            bail!("model.clusters and model.particles_per_cluster: expected at least 1 each");
+        }
+        if !(strain_rate_scale.is_finite() && *strain_rate_scale > 0.0) {
+            bail!("model.strain_rate_scale = {strain_rate_scale}: expected a positive factor");
+        }
+    }
+    Ok(())
 }
 
 impl CampaignFile {
@@ -94,78 +235,17 @@ impl CampaignFile {
         }
     }
 
-    /// Parses and checks a campaign file's text.
+    /// Parses and checks a campaign file's text. A `[discover]` table is
+    /// `smectite discover`'s and is not read here: the file calibrates its base model.
     pub fn parse(text: &str) -> anyhow::Result<Self> {
-        let raw: Raw = toml::from_str(text)?;
-        let t = &raw.target;
-        // The coordinator checks x (positive, increasing) and names `target.x`.
-        let general = !(t.x.is_empty() && t.y.is_empty());
-        if general && !(t.stress_kpa.is_empty() && t.void_ratio.is_empty()) {
-            bail!("target: expected either stress_kpa and void_ratio, or x and y, not both");
-        }
-        if t.x.len() != t.y.len() {
-            bail!(
-                "target: x has {} values and y {}; expected one y per x",
-                t.x.len(),
-                t.y.len()
-            );
-        }
-        if t.stress_kpa.len() != t.void_ratio.len() {
-            bail!(
-                "target: stress_kpa has {} values and void_ratio {}; expected one void ratio per stress",
-                t.stress_kpa.len(),
-                t.void_ratio.len()
-            );
-        }
-        if let Some(i) = t
-            .stress_kpa
-            .iter()
-            .position(|s| !(s.is_finite() && *s > 0.0))
-        {
-            bail!(
-                "target.stress_kpa[{i}] = {}: expected a positive stress in kPa",
-                t.stress_kpa[i]
-            );
-        }
-        if t.stress_kpa.windows(2).any(|w| w[1] <= w[0]) {
-            bail!("target.stress_kpa: expected strictly increasing stresses");
-        }
-        if let Some(n) = raw.local.workers.filter(|n| *n == 0) {
-            bail!("local.workers = {n}: expected at least 1 (or leave it out for one per core)");
-        }
-        if raw.local.threads_per_job == 0 {
-            bail!("local.threads_per_job = 0: expected at least 1");
-        }
-        if let ModelSpec::DemOedometer {
-            clusters,
-            particles_per_cluster,
-            strain_rate_scale,
-            ..
-        } = &raw.model
-        {
-            if *clusters == 0 || *particles_per_cluster == 0 {
-                bail!("model.clusters and model.particles_per_cluster: expected at least 1 each");
-            }
-            if !(strain_rate_scale.is_finite() && *strain_rate_scale > 0.0) {
-                bail!("model.strain_rate_scale = {strain_rate_scale}: expected a positive factor");
-            }
-        }
+        let raw: Parts<ModelSpec, Option<toml::Value>> = parse_parts(text)?;
+        check_model(&raw.model)?;
         let mut spec = CreateCampaign {
             name: raw.name,
             model: raw.model,
             parameters: raw.parameters,
             fixed: raw.fixed,
-            target: if general {
-                TargetSpec {
-                    x: t.x.clone(),
-                    y: t.y.clone(),
-                }
-            } else {
-                TargetSpec {
-                    x: t.stress_kpa.iter().map(|s| s * 1e3).collect(),
-                    y: t.void_ratio.clone(),
-                }
-            },
+            target: raw.target,
             filter: raw.filter,
             seed: raw.seed,
             // The API's own defaults, taken from a minimal submission.

@@ -2,7 +2,7 @@
 //! database alone: `posterior.csv`, `posterior.md` and `plots/`. PATH is a
 //! campaign folder (holding campaign.db) or a coordinator's database file.
 
-mod axis;
+pub(crate) mod axis;
 pub mod load;
 pub mod plots;
 pub mod summary;

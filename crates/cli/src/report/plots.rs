@@ -23,7 +23,8 @@ pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 }
 
 /// The chart type of a campaign's curve figures (see [`CurveAxes`]).
-type CurveChart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<XCoord, RangedCoordf64>>;
+pub(crate) type CurveChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<XCoord, RangedCoordf64>>;
 
 /// A chart with a log vertical-stress axis [kPa] over `x` and a linear void
 /// ratio axis over `y`, its mesh drawn: the start of every σ–e figure.
@@ -105,7 +106,7 @@ fn without_trailing_zeros(text: &str) -> String {
 
 /// A chart of a campaign's curves: the x axis of `axes` over `x` (plotted
 /// units) and a linear `y` labelled `y_desc`, its mesh drawn.
-fn curve_chart<'a, 'b>(
+pub(crate) fn curve_chart<'a, 'b>(
     root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     caption: &str,
     axes: &CurveAxes,
@@ -282,7 +283,7 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
 
 /// The common end of the curve figures: the measured points (plotted units),
 /// the legend, and the file written.
-fn finish_curve_plot<'a, 'b: 'a>(
+pub(crate) fn finish_curve_plot<'a, 'b: 'a>(
     mut chart: CurveChart<'a, 'b>,
     root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     measured: &[(f64, f64)],

@@ -1,5 +1,5 @@
 //! [`FilterCalibrator`]: the iterative Bayesian filter of `smectite-calib`, run to its stop
-//! by the filter's own driver (`smectite_calib::calibrate`), under the discovery's noise
+//! by the filter's own driver (`smectite_calib::calibrate_batches`, one batch per iteration), under the discovery's noise
 //! model.
 
 use rand::{RngExt, SeedableRng};
@@ -9,7 +9,8 @@ use smectite_calib::{FilterSettings, Parameter, SigmaRule, Target};
 use super::{Calibration, Calibrator, resample};
 use crate::evidence::LogEvidence;
 use crate::seeds::derive;
-use crate::{DiscoverError, NoiseModel, Point, Simulator, Variant};
+use crate::simulator::Run;
+use crate::{DiscoverError, NoiseModel, Simulator, Variant};
 
 /// The filter with the given settings, except two the discovery owns: σ is fixed to the
 /// noise model's relative variance (the same noise model for every model compared, and
@@ -39,6 +40,10 @@ impl Default for FilterCalibrator {
 }
 
 impl Calibrator for FilterCalibrator {
+    fn budget(&self, _dimension: usize) -> usize {
+        self.settings.max_iterations * self.settings.samples_per_iteration
+    }
+
     fn calibrate(
         &self,
         sim: &dyn Simulator,
@@ -56,15 +61,15 @@ impl Calibrator for FilterCalibrator {
             ..self.settings.clone()
         };
         let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
-        let run = smectite_calib::calibrate(params, &settings, target, |values, run_seed| {
-            sim.simulate(
-                variant,
-                Point {
-                    names: &names,
-                    values,
-                },
-                run_seed,
-            )
+        let run = smectite_calib::calibrate_batches(params, &settings, target, |batch| {
+            let runs: Vec<Run> = batch
+                .iter()
+                .map(|(values, seed)| Run {
+                    values: values.clone(),
+                    seed: *seed,
+                })
+                .collect();
+            sim.simulate_batch(variant, &names, &runs)
         })?;
         let posterior = run.posterior();
         let (value, se) = posterior

@@ -11,6 +11,7 @@ use super::{Calibration, Calibrator, resample};
 use crate::evidence::LogEvidence;
 use crate::optimise::nelder_mead;
 use crate::seeds::derive;
+use crate::simulator::Run;
 use crate::{DiscoverError, NoiseModel, Point, Simulator, Variant};
 
 /// Importance sampling from a Laplace approximation: a budgeted Nelder–Mead finds the mode
@@ -47,6 +48,11 @@ impl Default for LaplaceImportance {
 }
 
 impl Calibrator for LaplaceImportance {
+    fn budget(&self, dimension: usize) -> usize {
+        // The mode search, its point and one step per parameter, the importance samples.
+        self.optimiser_budget + 1 + dimension + self.samples
+    }
+
     fn calibrate(
         &self,
         sim: &dyn Simulator,
@@ -124,27 +130,37 @@ impl Calibrator for LaplaceImportance {
                 - 0.5 * d as f64 * (2.0 * std::f64::consts::PI).ln()
         };
         let mut rng = Pcg64::seed_from_u64(derive(seed, 2, 0));
-        let mut points = Vec::with_capacity(self.samples);
-        let mut log_w = Vec::with_capacity(self.samples);
-        for k in 0..self.samples {
-            let u: DVector<f64> = if rng.random::<f64>() < self.defensive {
-                DVector::from_fn(d, |_, _| rng.random::<f64>())
-            } else {
-                let z = DVector::from_fn(d, |_, _| rng.sample::<f64, _>(StandardNormal));
-                &mu + &cov_chol * z
-            };
-            let inside = u.iter().all(|v| (0.0..=1.0).contains(v));
-            let lw = if inside {
-                // Mixture density on the cube: the prior's is 1.
-                let q = self.defensive + (1.0 - self.defensive) * log_gauss(&u).exp();
-                let ll = run(u.as_slice(), derive(seed, 3, k as u64))
-                    .and_then(|c| noise.log_likelihood(target, &c));
-                ll.map_or(f64::NEG_INFINITY, |l| l - q.ln())
-            } else {
-                f64::NEG_INFINITY
-            };
-            points.push(u.as_slice().to_vec());
-            log_w.push(lw);
+        let points: Vec<Vec<f64>> = (0..self.samples)
+            .map(|_| {
+                let u: DVector<f64> = if rng.random::<f64>() < self.defensive {
+                    DVector::from_fn(d, |_, _| rng.random::<f64>())
+                } else {
+                    let z = DVector::from_fn(d, |_, _| rng.sample::<f64, _>(StandardNormal));
+                    &mu + &cov_chol * z
+                };
+                u.as_slice().to_vec()
+            })
+            .collect();
+        // The draws inside the prior's cube, run as one batch, each with its own seed.
+        let inside: Vec<usize> = (0..points.len())
+            .filter(|&k| points[k].iter().all(|v| (0.0..=1.0).contains(v)))
+            .collect();
+        let batch: Vec<Run> = inside
+            .iter()
+            .map(|&k| Run {
+                values: physical(&points[k]),
+                seed: derive(seed, 3, k as u64),
+            })
+            .collect();
+        runs += batch.len();
+        let curves = sim.simulate_batch(variant, &names, &batch);
+        let mut log_w = vec![f64::NEG_INFINITY; points.len()];
+        for (&k, c) in inside.iter().zip(curves) {
+            let u = DVector::from_column_slice(&points[k]);
+            // Mixture density on the cube: the prior's is 1.
+            let q = self.defensive + (1.0 - self.defensive) * log_gauss(&u).exp();
+            let ll = c.and_then(|c| noise.log_likelihood(target, &c));
+            log_w[k] = ll.map_or(f64::NEG_INFINITY, |l| l - q.ln());
         }
         let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if !max.is_finite() {

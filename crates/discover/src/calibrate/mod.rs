@@ -39,6 +39,9 @@ pub trait Calibrator {
         noise: &NoiseModel,
         seed: u64,
     ) -> Result<Calibration, DiscoverError>;
+
+    /// The most simulator runs one calibration of `dimension` free parameters spends.
+    fn budget(&self, dimension: usize) -> usize;
 }
 
 /// `n` equally weighted draws from weighted points by systematic resampling: one offset
