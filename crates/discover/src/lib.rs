@@ -34,4 +34,5 @@ pub use report::DiscoveryReport;
 pub use simulator::{Point, Run, Simulator, Variant};
 pub use workflow::{
     DiscoverySettings, Problem, Progress, Silent, discover, discover_with_progress, expected_runs,
+    validate,
 };

@@ -253,8 +253,9 @@ pub fn discover_with_progress(
     })
 }
 
-/// The inputs' checks: target, noise, settings, parameter names.
-fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), DiscoverError> {
+/// The inputs' checks: target, noise, settings, parameter names ([`discover`] makes them
+/// first; a caller can make them before it spends anything).
+pub fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), DiscoverError> {
     problem.target.validate()?;
     settings.noise.validate()?;
     for p in &problem.base {

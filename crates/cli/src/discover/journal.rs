@@ -1,5 +1,6 @@
 //! The run journal, `DIR/runs.jsonl`: every run's curve appended and fsynced as the run
-//! completes, keyed by (variant, parameter names and values, seed). A discovery is a
+//! completes (fsynced at the end of each batch of runs and at least once a second),
+//! keyed by (variant, parameter names and values, seed). A discovery is a
 //! pure function of its seed, so a discovery run again on the same folder asks for the
 //! same runs and gets the recorded ones back without simulating them: an interrupted
 //! discovery resumes where it stopped and loses at most the runs under way.
@@ -17,6 +18,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 /// The journal's file name inside the output folder.
 pub const JOURNAL: &str = "runs.jsonl";
@@ -69,11 +71,16 @@ struct Curve {
 /// An open journal: what it holds, and the file new runs are appended to.
 pub struct Journal {
     path: PathBuf,
-    file: Mutex<File>,
+    /// The file, and when it was last fsynced.
+    file: Mutex<(File, Instant)>,
     runs: Mutex<HashMap<Key, Option<SimCurve>>>,
 }
 
 const TAG: &str = "smectite discover runs";
+
+/// The longest a recorded run waits for its fsync while a batch runs (one fsync per run
+/// would cost more than a cheap run itself).
+pub const SYNC_EVERY: Duration = Duration::from_secs(1);
 
 impl Journal {
     /// Opens (or creates) the journal in `dir` for the model `identity`.
@@ -132,7 +139,7 @@ impl Journal {
         }
         Ok(Self {
             path,
-            file: Mutex::new(file),
+            file: Mutex::new((file, Instant::now())),
             runs: Mutex::new(runs),
         })
     }
@@ -147,7 +154,21 @@ impl Journal {
         self.runs.lock().expect("journal lock").get(key).cloned()
     }
 
-    /// Records one run durably (appended and fsynced before it returns).
+    /// Writes everything recorded to the disk (fsync).
+    pub fn sync(&self) -> anyhow::Result<()> {
+        Self::sync_file(&mut self.file.lock().expect("journal lock"), &self.path)
+    }
+
+    fn sync_file(f: &mut (File, Instant), path: &Path) -> anyhow::Result<()> {
+        f.0.sync_data()
+            .with_context(|| format!("writing the run journal {} to disk", path.display()))?;
+        f.1 = Instant::now();
+        Ok(())
+    }
+
+    /// Records one run: its line is written before this returns (a killed process
+    /// loses nothing recorded), and fsynced within [`SYNC_EVERY`] or at the next
+    /// [`Journal::sync`].
     pub fn record(&self, key: Key, values: &[f64], curve: &Option<SimCurve>) -> anyhow::Result<()> {
         let entry = Entry {
             variant: key.variant.clone(),
@@ -162,9 +183,11 @@ impl Journal {
         let line = serde_json::to_string(&entry)? + "\n";
         {
             let mut f = self.file.lock().expect("journal lock");
-            f.write_all(line.as_bytes())
-                .and_then(|()| f.sync_data())
+            f.0.write_all(line.as_bytes())
                 .with_context(|| format!("recording a run in {}", self.path.display()))?;
+            if f.1.elapsed() >= SYNC_EVERY {
+                Self::sync_file(&mut f, &self.path)?;
+            }
         }
         self.runs
             .lock()

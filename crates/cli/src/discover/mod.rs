@@ -22,6 +22,7 @@ use smectite_discover::noise::simulator_scatter;
 use smectite_discover::seeds::derive;
 use smectite_discover::{
     DiscoveryReport, Point, Problem, Progress, Variant, discover_with_progress, expected_runs,
+    validate,
 };
 use std::path::{Path, PathBuf};
 
@@ -77,6 +78,12 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
         target: file.target.clone(),
         candidates: file.candidates.clone(),
     };
+    // The checks before any run; a scatter still to measure counts as positive noise.
+    let mut checked = file.settings.clone();
+    if let SimulatorNoise::Measure { .. } = file.simulator {
+        checked.noise.simulator = f64::MIN_POSITIVE;
+    }
+    validate(&problem, &checked)?;
     let calibrator = file.calibrator.get();
     let scatter_runs = match file.simulator {
         SimulatorNoise::Measure { runs } => runs,
@@ -118,7 +125,7 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
         );
     }
     let report = discover_with_progress(&runner, calibrator, &problem, &settings, &runner)?;
-    runner.stage("report", 0);
+    runner.finish();
     if let Some(e) = runner.take_failure() {
         return Err(e.context("a run could not be recorded: the discovery would not resume"));
     }

@@ -149,19 +149,31 @@ impl Simulator for Runner<'_> {
             for (i, curve) in made.into_inner().expect("results lock") {
                 results[i] = Some(curve);
             }
+            if let Err(e) = self.journal.sync() {
+                self.failure.lock().expect("failure lock").get_or_insert(e);
+            }
         }
         self.report();
         results.into_iter().map(|r| r.flatten()).collect()
     }
 }
 
+impl Runner<'_> {
+    /// Ends the last stage's progress.
+    pub fn finish(&self) {
+        let done = self.done();
+        let s = self.stage.lock().expect("stage lock");
+        if !s.name.is_empty() {
+            eprintln!("  {}: done, {} runs", s.name, done - s.start);
+        }
+    }
+}
+
 impl Progress for Runner<'_> {
     fn stage(&self, name: &str, runs: usize) {
+        self.finish();
         let start = self.done();
         let mut s = self.stage.lock().expect("stage lock");
-        if !s.name.is_empty() {
-            eprintln!("  {}: done, {} runs", s.name, start - s.start);
-        }
         eprintln!("{name}: up to {runs} runs");
         *s = Stage {
             name: name.into(),
