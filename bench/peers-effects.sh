@@ -9,17 +9,11 @@
 # usage: bench/peers-effects.sh [WORKDIR]   (default runs/peers-effects)
 # Needs ../shared/bench/dem-peers beside the repository (SHARED=... to move it).
 set -euo pipefail
-ROOT="$(cd "$(dirname "$0")/.." && pwd)"
-SHARED="${SHARED:-$ROOT/../shared/bench/dem-peers}"
+source "$(dirname "$0")/peers-lib.sh"
 WORK="${1:-$ROOT/runs/peers-effects}"
 mkdir -p "$WORK"
 
-# The peers, from Debian, when missing.
-if ! command -v lmp >/dev/null || ! command -v liggghts >/dev/null; then
-    apt-get update
-    apt-cache policy lammps liggghts
-    DEBIAN_FRONTEND=noninteractive apt-get install -y lammps liggghts
-fi
+peers_install lmp:lammps liggghts:liggghts
 
 cargo build --release -p smectite --manifest-path "$ROOT/Cargo.toml"
 python3 "$SHARED/gen_gas.py" 1000 12345 "$WORK/gas_N1000.data" 0.3 >/dev/null

@@ -87,6 +87,91 @@ enum Frame {
     Open,
 }
 
+/// A first pass over the particles: half-kick and drift, box remap and
+/// the displacement measure, each where it applies.
+struct FirstPass<'a> {
+    kick_drift: bool,
+    remap: Option<Remap>,
+    frame: Frame,
+    /// Measure displacements (only in the pass that leaves positions final).
+    measure: bool,
+    dt: f64,
+    /// Positions at the list build.
+    reference: &'a [Vec3],
+}
+
+impl<'a> FirstPass<'a> {
+    /// The pass in the current box of `domain`, time step `dt`, displacements
+    /// from the build positions of `neighbours`.
+    fn new(
+        domain: &Domain,
+        dt: f64,
+        neighbours: &'a NeighbourList,
+        kick_drift: bool,
+        remap: Option<Remap>,
+    ) -> Self {
+        let frame = match domain {
+            Domain::Periodic(b) => Frame::Box {
+                lower: b.lower,
+                lengths: b.lengths,
+                inv: b.lengths.map(|l| 1.0 / l),
+            },
+            Domain::Open => Frame::Open,
+        };
+        Self {
+            kick_drift,
+            remap,
+            frame,
+            measure: remap.is_some() || matches!(frame, Frame::Open),
+            dt,
+            reference: neighbours.reference(),
+        }
+    }
+
+    /// The pass over the particles from index `start` (positions, velocities
+    /// and angular velocities; their forces, torques, inverse masses and
+    /// inertias); returns the largest squared displacement, 0 if not measured.
+    fn chunk(
+        &self,
+        start: usize,
+        (x, v, w): (&mut [Vec3], &mut [Vec3], &mut [Vec3]),
+        (force, torque): (&[Vec3], &[Vec3]),
+        (inv_mass, inv_inertia): (&[f64], &[f64]),
+    ) -> f64 {
+        let (dt, half) = (self.dt, 0.5 * self.dt);
+        if self.kick_drift {
+            let per_particle = x.iter_mut().zip(v.iter_mut()).zip(w.iter_mut());
+            let inputs = force.iter().zip(torque);
+            let inverses = inv_mass.iter().zip(inv_inertia);
+            for (((x, v), w), ((f, t), (&im, &ii))) in per_particle.zip(inputs.zip(inverses)) {
+                if im != 0.0 {
+                    *v += f * (im * half);
+                    *x += *v * dt;
+                    *w += t * (ii * half);
+                }
+            }
+        }
+        if let Some(r) = self.remap {
+            x.iter_mut().for_each(|x| r.apply(x));
+        }
+        if !self.measure {
+            return 0.0;
+        }
+        let end = (start + x.len()).min(self.reference.len());
+        let refs = self.reference.get(start..end).unwrap_or(&[]);
+        match self.frame {
+            Frame::Box {
+                lower,
+                lengths,
+                inv,
+            } => max_displacement_sq(x, refs, |x, r| {
+                ((x - lower).component_mul(&inv) - r).component_mul(&lengths)
+            }),
+            Frame::Open => max_displacement_sq(x, refs, |x, r| x - r),
+        }
+    }
+}
+
 impl<L: ContactModel> Simulation<L> {
     /// A simulation of `particles` under `laws` in `domain`; evaluates the
     /// forces once so that the first step starts from them (MercuryDPM, §0.7).
@@ -110,7 +195,8 @@ impl<L: ContactModel> Simulation<L> {
         };
         let mut sim = Self::from_state(state, laws)?;
         sim.rebuild()?;
-        sim.evaluate_forces(false);
+        sim.pair_forces();
+        sim.particle_pass(false, None);
         Ok(sim)
     }
 
@@ -147,18 +233,45 @@ impl<L: ContactModel> Simulation<L> {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), DemError> {
+        self.step_fusing(None, false).map(|_| ())
+    }
+
+    /// Advances `steps` time steps. Without a servo the pass that ends one
+    /// step also makes the next step's first half-kick and drift: the same
+    /// operations per particle, one meeting of the threads less per step.
+    pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
+        let mut advanced = None;
+        for k in 0..steps {
+            advanced = self.step_fusing(advanced, k + 1 < steps)?;
+        }
+        Ok(())
+    }
+
+    /// One step. `advanced` is the displacement measure of this step's first
+    /// pass if the previous step already made it. With `fuse_next` and no
+    /// servo, the pass that ends this step also makes the next step's first
+    /// pass (box deformed first) and returns its measure.
+    fn step_fusing(
+        &mut self,
+        advanced: Option<f64>,
+        fuse_next: bool,
+    ) -> Result<Option<f64>, DemError> {
         if self.stale {
             self.state.particles.validate()?;
             self.refresh_derived();
         }
         let servo = self.state.controls.iter().any(AxisControl::needs_stress);
-        let max_disp_sq = if servo {
-            self.advance(true, None);
-            let remap = self.deform_box();
-            self.advance(false, remap)
-        } else {
-            let remap = self.deform_box();
-            self.advance(true, remap)
+        let max_disp_sq = match advanced {
+            Some(measured) => measured,
+            None if servo => {
+                self.advance(true, None);
+                let remap = self.deform_box();
+                self.advance(false, remap)
+            }
+            None => {
+                let remap = self.deform_box();
+                self.advance(true, remap)
+            }
         };
         if max_disp_sq.is_nan() {
             return Err(self.divergence());
@@ -167,18 +280,15 @@ impl<L: ContactModel> Simulation<L> {
         if self.stale || !self.state.neighbours.is_valid(max_disp_sq.sqrt(), lengths) {
             self.rebuild()?;
         }
-        self.evaluate_forces(true);
+        self.pair_forces();
+        let next = (fuse_next && !servo).then(|| self.deform_box());
+        let next_disp_sq = self.particle_pass(true, next);
+        if servo {
+            self.state.contact_stress = self.contact_stress_sum();
+        }
         self.state.time += self.state.settings.dt;
         self.state.step += 1;
-        Ok(())
-    }
-
-    /// Advances `steps` time steps.
-    pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
-        for _ in 0..steps {
-            self.step()?;
-        }
-        Ok(())
+        Ok(next_disp_sq)
     }
 
     /// The particles.
@@ -360,20 +470,14 @@ impl<L: ContactModel> Simulation<L> {
     /// and the largest squared non-affine displacement since the list build
     /// (measured only in the pass that leaves positions final).
     fn advance(&mut self, kick_drift: bool, remap: Option<Remap>) -> f64 {
-        let frame = match self.state.domain {
-            Domain::Periodic(b) => Frame::Box {
-                lower: b.lower,
-                lengths: b.lengths,
-                inv: b.lengths.map(|l| 1.0 / l),
-            },
-            Domain::Open => Frame::Open,
-        };
-        let measure = remap.is_some() || matches!(frame, Frame::Open);
-        let dt = self.state.settings.dt;
-        let half = 0.5 * dt;
+        let (domain, dt, neighbours) = (
+            &self.state.domain,
+            self.state.settings.dt,
+            &self.state.neighbours,
+        );
+        let first = FirstPass::new(domain, dt, neighbours, kick_drift, remap);
         let p = &mut self.state.particles;
         let (inv_mass, inv_inertia) = (&self.inv_mass, &self.inv_inertia);
-        let reference = self.state.neighbours.reference();
         let (force, torque) = (&p.force, &p.torque);
         let chunks: Vec<_> = p
             .position
@@ -383,47 +487,16 @@ impl<L: ContactModel> Simulation<L> {
             .enumerate()
             .collect();
         let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((x, v), w))| {
-            // Every particle is independent: one loop per task over the chunk's slices.
             let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + x.len();
-            if kick_drift {
-                let per_particle = x.iter_mut().zip(v.iter_mut()).zip(w.iter_mut());
-                let inputs = force[range.clone()].iter().zip(&torque[range.clone()]);
-                let inverses = inv_mass[range.clone()]
-                    .iter()
-                    .zip(&inv_inertia[range.clone()]);
-                for (((x, v), w), ((f, t), (&im, &ii))) in per_particle.zip(inputs.zip(inverses)) {
-                    if im != 0.0 {
-                        *v += f * (im * half);
-                        *x += *v * dt;
-                        *w += t * (ii * half);
-                    }
-                }
-            }
-            if let Some(r) = remap {
-                x.iter_mut().for_each(|x| r.apply(x));
-            }
-            if !measure {
-                return 0.0;
-            }
-            let refs = reference.get(range.start..range.end.min(reference.len()));
-            let refs = refs.unwrap_or(&[]);
-            match frame {
-                Frame::Box {
-                    lower,
-                    lengths,
-                    inv,
-                } => max_displacement_sq(x, refs, |x, r| {
-                    ((x - lower).component_mul(&inv) - r).component_mul(&lengths)
-                }),
-                Frame::Open => max_displacement_sq(x, refs, |x, r| x - r),
-            }
+            let (f, t) = (&force[range.clone()], &torque[range.clone()]);
+            let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+            first.chunk(range.start, (x, v, w), (f, t), inverses)
         });
         partial.into_iter().fold(0.0, max_or_nan)
     }
 
-    /// Pair forces, then per particle: contact + external + gravity force and
-    /// torque; with `kick`, the velocity damping and the second half-kick.
-    fn evaluate_forces(&mut self, kick: bool) {
+    /// Pair forces; on one thread also their sums per particle.
+    fn pair_forces(&mut self) {
         let settings = &self.state.settings;
         let p = &mut self.state.particles;
         // Contact sums: straight into force/torque on one thread, via per-pair slots on several.
@@ -493,7 +566,17 @@ impl<L: ContactModel> Simulation<L> {
         }
         p.force = contact_force;
         p.torque = contact_torque;
+    }
 
+    /// Per particle: contact + external + gravity force and torque; with
+    /// `kick`, the velocity damping and the second half-kick; with `next`
+    /// (the next step's remap), that step's first pass too, returning its
+    /// displacement measure.
+    fn particle_pass(&mut self, kick: bool, next: Option<Option<Remap>>) -> Option<f64> {
+        let settings = &self.state.settings;
+        let (domain, neighbours) = (&self.state.domain, &self.state.neighbours);
+        let first = next.map(|remap| FirstPass::new(domain, settings.dt, neighbours, true, remap));
+        let p = &mut self.state.particles;
         // With slots, each particle first gathers its contact sums.
         let gather =
             self.pool
@@ -512,9 +595,10 @@ impl<L: ContactModel> Simulation<L> {
             .zip(p.torque.chunks_mut(PARTICLE_CHUNK))
             .zip(p.velocity.chunks_mut(PARTICLE_CHUNK))
             .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
+            .zip(p.position.chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .collect();
-        map_chunks(self.pool.as_ref(), chunks, |(c, (((f, t), v), w))| {
+        let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((((f, t), v), w), x))| {
             let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
             if let Some((incidence, outputs, torques)) = gather {
                 for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
@@ -529,7 +613,7 @@ impl<L: ContactModel> Simulation<L> {
             let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
             let inputs = external[range.clone()]
                 .iter()
-                .zip(masses.zip(&inv_inertia[range]));
+                .zip(masses.zip(&inv_inertia[range.clone()]));
             for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
                 let free = im != 0.0;
                 *f = if free { *f + e + gravity * m } else { *f + e };
@@ -541,10 +625,12 @@ impl<L: ContactModel> Simulation<L> {
                     *w += t * (ii * half);
                 }
             }
+            first.as_ref().map(|first| {
+                let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+                first.chunk(range.start, (x, v, w), (f, t), inverses)
+            })
         });
-        if self.state.controls.iter().any(AxisControl::needs_stress) {
-            self.state.contact_stress = self.contact_stress_sum();
-        }
+        first.map(|_| partial.into_iter().flatten().fold(0.0, max_or_nan))
     }
 
     /// Rebuilds the neighbour list (keeping histories) and its incidence.
