@@ -15,10 +15,11 @@ pub struct PairClass {
     pub same_cluster: bool,
 }
 
-/// A table of contact laws the engine can evaluate. Laws act only while the
+/// A table of contact laws the engine can evaluate (`Send`, as a run executes
+/// on a worker of its thread pool). Laws act only while the
 /// overlap is positive: the engine calls them only then and forgets the
 /// history when the contact opens.
-pub trait ContactModel: Sync {
+pub trait ContactModel: Sync + Send {
     /// The force on P of one contact, updating its history; `dt` is the time
     /// step. The engine does not keep the result's `elastic_energy`: it asks
     /// [`ContactModel::elastic_energy`] when measures are taken.

@@ -16,6 +16,7 @@ use crate::particles::Particles;
 use crate::settings::Settings;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Everything a run needs to continue bit for bit, except the contact laws.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,7 +40,8 @@ pub struct State {
 pub struct Simulation<L = ContactLaws> {
     pub(crate) laws: L,
     pub(crate) state: State,
-    pool: Option<rayon::ThreadPool>,
+    /// Shared so that a run can execute on one of its workers (see [`Simulation::run`]).
+    pool: Option<Arc<rayon::ThreadPool>>,
     incidence: Incidence,
     /// Per-pair constants, aligned with the list.
     pub(crate) constants: Vec<PairConstants>,
@@ -233,18 +235,27 @@ impl<L: ContactModel> Simulation<L> {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), DemError> {
-        self.step_fusing(None, false).map(|_| ())
+        self.run(1)
     }
 
     /// Advances `steps` time steps. Without a servo the pass that ends one
     /// step also makes the next step's first half-kick and drift: the same
     /// operations per particle, one meeting of the threads less per step.
+    /// On several threads the loop runs on a worker of the pool, so each
+    /// parallel pass is split among workers that are awake, not handed from
+    /// a waiting caller to workers it must wake.
     pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
-        let mut advanced = None;
-        for k in 0..steps {
-            advanced = self.step_fusing(advanced, k + 1 < steps)?;
+        let steps_in_order = |sim: &mut Self| {
+            let mut advanced = None;
+            for k in 0..steps {
+                advanced = sim.step_fusing(advanced, k + 1 < steps)?;
+            }
+            Ok(())
+        };
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| steps_in_order(self)),
+            None => steps_in_order(self),
         }
-        Ok(())
     }
 
     /// One step. `advanced` is the displacement measure of this step's first
@@ -413,7 +424,7 @@ impl<L: ContactModel> Simulation<L> {
             .chunks(PAIR_CHUNK)
             .zip(self.state.outputs.chunks(PAIR_CHUNK))
             .collect();
-        let partial = map_chunks(self.pool.as_ref(), chunks, |(pairs, outputs)| {
+        let partial = map_chunks(self.pool.as_deref(), chunks, |(pairs, outputs)| {
             let mut s = Matrix3::zeros();
             for (pair, out) in pairs.iter().zip(outputs) {
                 if out.in_contact {
@@ -486,7 +497,7 @@ impl<L: ContactModel> Simulation<L> {
             .zip(p.angular_velocity.chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .collect();
-        let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((x, v), w))| {
+        let partial = map_chunks(self.pool.as_deref(), chunks, |(c, ((x, v), w))| {
             let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + x.len();
             let (f, t) = (&force[range.clone()], &torque[range.clone()]);
             let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
@@ -507,7 +518,7 @@ impl<L: ContactModel> Simulation<L> {
         let (pairs, history) = self.state.neighbours.pairs_and_history_mut();
         let outputs = &mut self.state.outputs;
         let laws = &self.laws;
-        match self.pool.as_ref() {
+        match self.pool.as_deref() {
             None => {
                 contact_force.iter_mut().for_each(|f| *f = Vec3::zeros());
                 contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
@@ -598,38 +609,42 @@ impl<L: ContactModel> Simulation<L> {
             .zip(p.position.chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .collect();
-        let partial = map_chunks(self.pool.as_ref(), chunks, |(c, ((((f, t), v), w), x))| {
-            let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
-            if let Some((incidence, outputs, torques)) = gather {
-                for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
-                    (*f, *t) = incidence.gather(g, outputs, torques);
-                }
-            }
-            let per_particle = f
-                .iter_mut()
-                .zip(t.iter())
-                .zip(v.iter_mut())
-                .zip(w.iter_mut());
-            let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
-            let inputs = external[range.clone()]
-                .iter()
-                .zip(masses.zip(&inv_inertia[range.clone()]));
-            for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
-                let free = im != 0.0;
-                *f = if free { *f + e + gravity * m } else { *f + e };
-                if kick && free {
-                    if damping != 1.0 {
-                        *v *= damping;
+        let partial = map_chunks(
+            self.pool.as_deref(),
+            chunks,
+            |(c, ((((f, t), v), w), x))| {
+                let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
+                if let Some((incidence, outputs, torques)) = gather {
+                    for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
+                        (*f, *t) = incidence.gather(g, outputs, torques);
                     }
-                    *v += *f * (im * half);
-                    *w += t * (ii * half);
                 }
-            }
-            first.as_ref().map(|first| {
-                let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
-                first.chunk(range.start, (x, v, w), (f, t), inverses)
-            })
-        });
+                let per_particle = f
+                    .iter_mut()
+                    .zip(t.iter())
+                    .zip(v.iter_mut())
+                    .zip(w.iter_mut());
+                let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
+                let inputs = external[range.clone()]
+                    .iter()
+                    .zip(masses.zip(&inv_inertia[range.clone()]));
+                for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
+                    let free = im != 0.0;
+                    *f = if free { *f + e + gravity * m } else { *f + e };
+                    if kick && free {
+                        if damping != 1.0 {
+                            *v *= damping;
+                        }
+                        *v += *f * (im * half);
+                        *w += t * (ii * half);
+                    }
+                }
+                first.as_ref().map(|first| {
+                    let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+                    first.chunk(range.start, (x, v, w), (f, t), inverses)
+                })
+            },
+        );
         first.map(|_| partial.into_iter().flatten().fold(0.0, max_or_nan))
     }
 
@@ -641,7 +656,7 @@ impl<L: ContactModel> Simulation<L> {
             &p.radius,
             &self.state.domain,
             self.state.settings.skin,
-            self.pool.as_ref(),
+            self.pool.as_deref(),
             &mut self.scratch,
         )?;
         carry_over(
@@ -743,14 +758,14 @@ fn max_or_nan(a: f64, b: f64) -> f64 {
 }
 
 /// A pool of `threads` workers, or none for one thread.
-fn build_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, DemError> {
+fn build_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>, DemError> {
     if threads <= 1 {
         return Ok(None);
     }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map(Some)
+        .map(|pool| Some(Arc::new(pool)))
         .map_err(|e| DemError::Invalid {
             field: "settings.threads".into(),
             expected: "a thread count the system can start",
