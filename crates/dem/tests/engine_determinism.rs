@@ -11,6 +11,20 @@ use std::path::Path;
 /// 500 spheres of the peers' dense packing with random velocities and spins,
 /// compressed fast along z (20 % in 1000 steps) and servo-controlled along x, on `threads` threads.
 fn agitated(threads: usize) -> Simulation {
+    let mut sim = compressed(threads);
+    sim.set_control(
+        0,
+        AxisControl::StressServo {
+            target_pa: 2e5,
+            gain: 1e-4,
+        },
+    )
+    .unwrap();
+    sim
+}
+
+/// The same spheres and motion, compressed along z only (no servo).
+fn compressed(threads: usize) -> Simulation {
     let mut packing = read_packing(Path::new("tests/data/dense_N1000.txt")).unwrap();
     packing.position.truncate(500);
     packing.radius.truncate(500);
@@ -23,14 +37,6 @@ fn agitated(threads: usize) -> Simulation {
         p.velocity[k] = random() * 2.0;
         p.angular_velocity[k] = random() * 1e5;
     }
-    sim.set_control(
-        0,
-        AxisControl::StressServo {
-            target_pa: 2e5,
-            gain: 1e-4,
-        },
-    )
-    .unwrap();
     sim
 }
 
@@ -58,6 +64,31 @@ fn one_and_two_threads_give_the_same_trajectory() {
     assert_eq!(one.neighbours(), two.neighbours());
     assert_eq!(one.domain(), two.domain());
     assert_eq!(one.measures(), two.measures());
+}
+
+/// Without a servo `run` ends each step together with the next step's first
+/// half-kick and drift; that must be the trajectory of single steps, on one
+/// and on two threads, across list rebuilds.
+#[test]
+fn a_run_gives_the_bits_of_single_steps() {
+    let mut runs = Vec::new();
+    for threads in [1, 2] {
+        let (mut whole, mut single) = (compressed(threads), compressed(threads));
+        whole.run(300).unwrap();
+        whole.run(300).unwrap();
+        for _ in 0..600 {
+            single.step().unwrap();
+        }
+        assert_eq!(whole.particles(), single.particles(), "{threads} thread(s)");
+        assert_eq!(whole.neighbours(), single.neighbours());
+        assert_eq!(whole.domain(), single.domain());
+        assert!(
+            whole.neighbours().builds() > 2,
+            "the run must cross list rebuilds"
+        );
+        runs.push(whole);
+    }
+    assert_eq!(runs[0].particles(), runs[1].particles());
 }
 
 #[test]
