@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::CalibError;
 use crate::curve::{SimCurve, Target, scored_residuals};
 use crate::mixture::log_sum_exp;
+use crate::noise::{mean_curve_misfits, simulator_variance};
 use crate::params::{Parameter, unit_to_physical, validate_all};
 use crate::posterior::{PosteriorSummary, SummaryInputs, summarise};
 use crate::proposal::{Densities, Proposal, ProposalInfo, ProposalKind, iteration_rng, propose};
@@ -90,7 +91,10 @@ pub fn start(
     settings.validate()?;
     target.validate()?;
     let n = settings.samples_per_iteration;
-    let unit = scrambled_halton(n, params.len(), &mut iteration_rng(settings.seed, 0));
+    // The last points repeat the first ones: their runs measure the simulator's noise.
+    let k = settings.replicates();
+    let mut unit = scrambled_halton(n - k, params.len(), &mut iteration_rng(settings.seed, 0));
+    unit.extend_from_within(..k);
     let state = FilterState {
         params: params.to_vec(),
         settings: settings.clone(),
@@ -164,8 +168,7 @@ pub fn next_iteration(
         });
     }
     st.iteration += 1;
-    let weighed = weighed_samples(&st);
-    let (proposals, info) = propose_into(&mut st, &weighed, posterior.sigma);
+    let (proposals, info) = propose_into(&mut st, posterior.sigma);
     Ok(IterationOutcome {
         state: st,
         posterior,
@@ -195,26 +198,23 @@ pub fn extend(
     st.settings.max_iterations = st.iteration + 1 + extra_iterations;
     let sigma = posterior_of(&st)?.sigma;
     st.iteration += 1;
-    let weighed = weighed_samples(&st);
-    let (proposals, _) = propose_into(&mut st, &weighed, sigma);
+    let (proposals, _) = propose_into(&mut st, sigma);
     Ok((st, proposals))
 }
 
 /// Draws the next batch into `st.pending` (its proposals appended to `st.proposals`) and
-/// returns it in physical units.
-fn propose_into(
-    st: &mut FilterState,
-    weighed: &[Weighed],
-    sigma: f64,
-) -> (Vec<Vec<f64>>, ProposalInfo) {
+/// returns it in physical units. A stochastic simulator's noise widens the proposal's
+/// likelihood (`σ + τ²`).
+fn propose_into(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
+    let (weighed, tau2) = noise_aware(st, weighed_samples(st), sigma);
     let (pending, info) = propose(
         &st.params,
         &st.settings,
         st.iteration,
         &st.samples,
         &mut st.proposals,
-        weighed,
-        sigma,
+        &weighed,
+        sigma + tau2,
     );
     st.pending = pending;
     let physical = st
@@ -238,6 +238,7 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
             CalibError::Results("every sample so far failed; there is nothing to weigh".into())
         })?;
     let sigma = posterior_sigma(st, &weighed, best_misfit);
+    let (weighed, _) = noise_aware(st, weighed, sigma);
     let m = st.target.x.len();
     let w = match st.settings.sigma_rule {
         SigmaRule::Marginal => marginal_weights(&weighed, m),
@@ -253,6 +254,22 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
         log_evidence: evidence(st, &weighed),
     };
     Ok(summarise(&st.params, &unit, &w, &inputs))
+}
+
+/// The weighed samples under the noise model, and the simulator's measured relative
+/// variance τ² (0 for a deterministic simulator or without repeated runs): when repeated
+/// runs disagree, each run is scored by the emulated mean curve with the simulator's noise
+/// added to the observation noise ([`crate::noise`]). σ integrated out (`marginal`) keeps
+/// the runs' own curves: its likelihood has no separate noise term.
+fn noise_aware(st: &FilterState, weighed: Vec<Weighed>, sigma: f64) -> (Vec<Weighed>, f64) {
+    let tau2 = simulator_variance(&st.samples, &st.target).unwrap_or(0.0);
+    if tau2 <= 0.0 || st.settings.sigma_rule == SigmaRule::Marginal {
+        return (weighed, 0.0);
+    }
+    match mean_curve_misfits(&st.samples, &weighed, &st.target, sigma, tau2) {
+        Some(w) => (w, tau2),
+        None => (weighed, 0.0),
+    }
 }
 
 /// The effective sample size a posterior needs to be trusted (and the stop rule to act):

@@ -6,10 +6,12 @@
 pub mod benchmark;
 mod curve;
 mod driver;
+mod emulator;
 mod error;
 mod filter;
 mod linearise;
 mod mixture;
+mod noise;
 mod params;
 mod posterior;
 mod proposal;

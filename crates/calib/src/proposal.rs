@@ -5,6 +5,7 @@
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
+use crate::emulator::{Emulator, n_terms};
 use crate::linearise::linearised_posterior;
 use crate::mixture::{GaussianMixture, Prepared, fit_selected};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
@@ -12,6 +13,9 @@ use crate::qmc::scrambled_halton;
 use crate::samples::{Pending, Sample};
 use crate::settings::{FilterSettings, MixtureSpace};
 use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
+
+/// Particles of the emulated posterior (its mixture is fitted to them).
+const EMULATOR_PARTICLES: usize = 2048;
 
 /// A distribution new samples were drawn from, with the number drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -123,7 +127,9 @@ pub(crate) fn propose(
         ess,
         &mut rng,
     )
-    .map(|m| with_linearised(m, params, s, samples, &w, sigma))
+    .map(|m| with_linearised(m, params, s, samples, &w, sigma));
+    let emulated = emulated_posterior(params, s, samples, weighed, sigma, &mut rng);
+    let fitted = blend(fitted, emulated, s.emulator_weight)
     .map(|m| m.inflated(s.proposal_inflation))
     .and_then(|m| {
         let p = m.prepare()?;
@@ -210,6 +216,57 @@ fn with_linearised(
         m.covariances.push(cov);
     }
     m
+}
+
+/// Draws from the posterior of a quadratic emulator of the residuals (fitted to the runs
+/// near the posterior, `2 × terms` effective), at relative variance `sigma`, as a mixture
+/// fitted in the fit space. `None` if the emulator cannot be fitted.
+fn emulated_posterior(
+    params: &[Parameter],
+    s: &FilterSettings,
+    samples: &[Sample],
+    weighed: &[Weighed],
+    sigma: f64,
+    rng: &mut Pcg64,
+) -> Option<GaussianMixture> {
+    if s.emulator_weight <= 0.0 {
+        return None;
+    }
+    let misfits: Vec<Option<f64>> = weighed.iter().map(|w| w.misfit).collect();
+    let ess = 2.0 * n_terms(params.len()) as f64;
+    let em = Emulator::fit_local(samples, &misfits, sigma, ess)?;
+    let draws: Vec<Vec<f64>> = em
+        .sample_posterior(sigma, EMULATOR_PARTICLES, rng)
+        .iter()
+        .map(|u| to_fit_space(params, s.mixture_space, u))
+        .collect();
+    let n = draws.len();
+    fit_selected(
+        &draws,
+        &vec![1.0 / n as f64; n],
+        s.max_components,
+        s.select_components_by_bic,
+        n as f64,
+        rng,
+    )
+}
+
+/// `(1 − λ)·a + λ·b` as one mixture (whichever exists when only one does).
+fn blend(
+    a: Option<GaussianMixture>,
+    b: Option<GaussianMixture>,
+    lambda: f64,
+) -> Option<GaussianMixture> {
+    match (a, b) {
+        (Some(mut a), Some(b)) => {
+            a.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
+            a.weights.extend(b.weights.iter().map(|v| v * lambda));
+            a.means.extend(b.means);
+            a.covariances.extend(b.covariances);
+            Some(a)
+        }
+        (a, b) => a.or(b),
+    }
 }
 
 /// The generator of one iteration: the campaign seed selects the state, the iteration the

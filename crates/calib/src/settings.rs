@@ -96,6 +96,14 @@ pub struct FilterSettings {
     /// Weight of the Gauss–Newton (Laplace) component added to the proposal mixture (0 = none):
     /// a Gaussian from the Jacobian of the residuals, regressed on the samples run so far.
     pub linearised_weight: f64,
+    /// Weight of the emulated-posterior components in the proposal mixture (0 = none): a
+    /// mixture fitted to draws from the posterior of a quadratic emulator of the residuals.
+    pub emulator_weight: f64,
+    /// Fraction of the first design that repeats earlier points of it (each run with its own
+    /// seed; `⌊fraction × samples_per_iteration⌋` repeats): their differences measure a
+    /// stochastic simulator's noise, which the likelihood then adds to the observation noise.
+    /// Identical repeats (a deterministic simulator) change nothing.
+    pub replicate_fraction: f64,
     /// Fraction of each new batch drawn uniformly on the box (a defensive component).
     pub defensive_fraction: f64,
     /// Stopping rule.
@@ -118,6 +126,8 @@ impl Default for FilterSettings {
             mixture_space: MixtureSpace::Scaled,
             proposal_inflation: 1.5,
             linearised_weight: 0.5,
+            emulator_weight: 0.5,
+            replicate_fraction: 0.1,
             defensive_fraction: 0.0,
             stop_rule: StopRule::NormalisedCovariance,
         }
@@ -137,8 +147,15 @@ impl FilterSettings {
             select_components_by_bic: false,
             proposal_inflation: 1.0,
             linearised_weight: 0.0,
+            emulator_weight: 0.0,
+            replicate_fraction: 0.0,
             ..Self::default()
         }
+    }
+
+    /// Repeated points in the first design.
+    pub fn replicates(&self) -> usize {
+        (self.replicate_fraction * self.samples_per_iteration as f64).floor() as usize
     }
 
     /// Checks every field's domain.
@@ -186,6 +203,18 @@ impl FilterSettings {
             return fail(
                 "linearised_weight",
                 format!("{}; expected [0, 1)", self.linearised_weight),
+            );
+        }
+        if !(0.0..=0.5).contains(&self.replicate_fraction) {
+            return fail(
+                "replicate_fraction",
+                format!("{}; expected [0, 0.5]", self.replicate_fraction),
+            );
+        }
+        if !(0.0..=1.0).contains(&self.emulator_weight) {
+            return fail(
+                "emulator_weight",
+                format!("{}; expected [0, 1]", self.emulator_weight),
             );
         }
         if !(0.0..1.0).contains(&self.defensive_fraction) {

@@ -1,0 +1,115 @@
+//! The simulator's own noise. A DEM sample depends on its seed, so one run's curve is the
+//! mean curve plus noise; the first design repeats a few of its points (each run with its own
+//! seed) to measure that noise. Repeated runs that agree exactly mean a deterministic
+//! simulator, and the runs' own curves are used as they are.
+//!
+//! When they disagree, the likelihood is that of the mean curve `f(θ)`: the observation
+//! noise and the simulator's add, so point j has relative variance `σ + τ²(f_j/y_j)²`, with
+//! τ² the simulator's relative variance (per point, relative to the simulated value). One
+//! noisy run would be an unbiased but very noisy estimate of that likelihood (its weight
+//! varies by orders of magnitude between seeds at the same θ); instead `f` at each run is the
+//! quadratic emulator of [`crate::emulator`] fitted to all runs, which averages the noise out.
+
+use crate::curve::Target;
+use crate::emulator::Emulator;
+use crate::samples::Sample;
+use crate::weights::Weighed;
+
+/// τ² from the pairs of runs at the same unit-cube point: half the mean square of their
+/// relative difference `(y − y′)/((y + y′)/2)` over pairs and points. `None` without a
+/// successful pair.
+pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<f64> {
+    let mut sum = 0.0;
+    let mut count = 0usize;
+    for (i, a) in samples.iter().enumerate() {
+        let Some(ra) = &a.residuals else { continue };
+        let twin = samples[i + 1..]
+            .iter()
+            .find(|b| b.unit == a.unit && b.residuals.is_some());
+        let Some(rb) = twin.and_then(|b| b.residuals.as_ref()) else {
+            continue;
+        };
+        for ((x, y), obs) in ra.iter().zip(rb).zip(&target.y) {
+            // y_sim / y_obs = 1 + sign(y_obs)·r.
+            let s = obs.signum();
+            let mean = 1.0 + s * 0.5 * (x + y);
+            sum += ((x - y) / mean).powi(2);
+            count += 1;
+        }
+    }
+    (count > 0).then(|| 0.5 * sum / count as f64)
+}
+
+/// Each run's misfit replaced by that of the emulated mean curve under the noise-aware
+/// likelihood, as the misfit `S` that the plain likelihood `−S/(2σ) − (m/2) ln(2πσ)` turns
+/// into it: `S = σ Σ_j (r_j²/v_j + ln(v_j/σ))`, `v_j = σ + τ²(1 + sign(y_j) r_j)²`. `None`
+/// (use the runs as they are) if the emulator cannot be fitted.
+pub(crate) fn mean_curve_misfits(
+    samples: &[Sample],
+    weighed: &[Weighed],
+    target: &Target,
+    sigma: f64,
+    tau2: f64,
+) -> Option<Vec<Weighed>> {
+    let misfits: Vec<Option<f64>> = weighed.iter().map(|w| w.misfit).collect();
+    // Every run counts (its noise averages out only over many); locality would trade that
+    // for a closer fit of a curve that is far from quadratic.
+    let em = Emulator::fit_local(samples, &misfits, sigma, f64::INFINITY)?;
+    let mut scratch = vec![];
+    Some(
+        samples
+            .iter()
+            .zip(weighed)
+            .map(|(s, w)| Weighed {
+                misfit: w.misfit.map(|_| {
+                    em.residuals(&s.unit, &mut scratch)
+                        .iter()
+                        .zip(&target.y)
+                        .map(|(r, y)| {
+                            let v = sigma + tau2 * (1.0 + y.signum() * r).powi(2);
+                            sigma * (r * r / v + (v / sigma).ln())
+                        })
+                        .sum()
+                }),
+                log_correction: w.log_correction,
+            })
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(unit: f64, r: Vec<f64>) -> Sample {
+        Sample {
+            iteration: 0,
+            proposal: 0,
+            unit: vec![unit],
+            physical: vec![unit],
+            misfit: Some(r.iter().map(|v| v * v).sum()),
+            residuals: Some(r),
+            covers_target: true,
+        }
+    }
+
+    #[test]
+    fn a_pair_of_runs_gives_half_their_mean_square_difference() {
+        // Relative differences 0.02/1.0 and 0.0 (twin at 0.5; 0.3 has none): τ² = ½·(0.02² + 0)/2.
+        let t = Target {
+            x: vec![1.0, 2.0],
+            y: vec![1.0, 1.0],
+        };
+        let s = [
+            sample(0.5, vec![0.01, 0.0]),
+            sample(0.3, vec![0.5, 0.5]),
+            sample(0.5, vec![-0.01, 0.0]),
+        ];
+        let tau2 = simulator_variance(&s, &t).unwrap();
+        assert!((tau2 - 0.5 * 0.02f64.powi(2) / 2.0).abs() < 1e-15, "{tau2}");
+        // Identical twins: a deterministic simulator; no twins: nothing measured.
+        let s = [sample(0.5, vec![0.01, 0.0]), sample(0.5, vec![0.01, 0.0])];
+        assert_eq!(simulator_variance(&s, &t), Some(0.0));
+        assert_eq!(simulator_variance(&s[..1], &t), None);
+    }
+}
