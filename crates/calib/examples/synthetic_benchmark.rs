@@ -6,7 +6,7 @@
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
-//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--gl`
+//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--emulator F`, `--replicates F`, `--gl`
 //! (GrainLearning-like preset), `--fail F` / `--short F` (fractions of runs that fail or
 //! stop at 70 % of the load steps), `--data DIR` (default the crate's `data/synthetic`).
 //! An unknown value of `--weighting`, `--space` or `--sigma` is refused.
@@ -109,6 +109,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(v) = opt("--ess") {
         settings.ess_target = v.parse()?;
+    }
+    if let Some(v) = opt("--emulator") {
+        settings.emulator_weight = v.parse()?;
+    }
+    if let Some(v) = opt("--replicates") {
+        settings.replicate_fraction = v.parse()?;
     }
     if let Some(v) = opt("--defensive") {
         settings.defensive_fraction = v.parse()?;

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::CalibError;
 use crate::curve::{SimCurve, Target, scored_residuals};
 use crate::mixture::log_sum_exp;
-use crate::noise::{mean_curve_misfits, simulator_variance};
+use crate::noise::{SimulatorNoise, mean_curve_misfits, simulator_variance};
 use crate::params::{Parameter, unit_to_physical, validate_all};
 use crate::posterior::{PosteriorSummary, SummaryInputs, summarise};
 use crate::proposal::{Densities, Proposal, ProposalInfo, ProposalKind, iteration_rng, propose};
@@ -206,7 +206,8 @@ pub fn extend(
 /// returns it in physical units. A stochastic simulator's noise widens the proposal's
 /// likelihood (`σ + τ²`).
 fn propose_into(st: &mut FilterState, sigma: f64) -> (Vec<Vec<f64>>, ProposalInfo) {
-    let (weighed, tau2) = noise_aware(st, weighed_samples(st), sigma);
+    let (weighed, noise) = noise_aware(st, weighed_samples(st), sigma, 1.0);
+    let tau2 = noise.map_or(0.0, |n| n.tau2);
     let (pending, info) = propose(
         &st.params,
         &st.settings,
@@ -238,7 +239,8 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
             CalibError::Results("every sample so far failed; there is nothing to weigh".into())
         })?;
     let sigma = posterior_sigma(st, &weighed, best_misfit);
-    let (weighed, _) = noise_aware(st, weighed, sigma);
+    let raw = weighed;
+    let (weighed, noise) = noise_aware(st, raw.clone(), sigma, 1.0);
     let m = st.target.x.len();
     let w = match st.settings.sigma_rule {
         SigmaRule::Marginal => marginal_weights(&weighed, m),
@@ -251,25 +253,52 @@ pub fn posterior_of(st: &FilterState) -> Result<PosteriorSummary, CalibError> {
         most_probable_misfit: best_misfit,
         n_observed: m,
         min_ess: min_ess(st),
-        log_evidence: evidence(st, &weighed),
+        log_evidence: evidence_with_noise(st, &raw, &weighed, sigma, noise),
     };
     Ok(summarise(&st.params, &unit, &w, &inputs))
 }
 
-/// The weighed samples under the noise model, and the simulator's measured relative
-/// variance τ² (0 for a deterministic simulator or without repeated runs): when repeated
-/// runs disagree, each run is scored by the emulated mean curve with the simulator's noise
-/// added to the observation noise ([`crate::noise`]). σ integrated out (`marginal`) keeps
-/// the runs' own curves: its likelihood has no separate noise term.
-fn noise_aware(st: &FilterState, weighed: Vec<Weighed>, sigma: f64) -> (Vec<Weighed>, f64) {
-    let tau2 = simulator_variance(&st.samples, &st.target).unwrap_or(0.0);
-    if tau2 <= 0.0 || st.settings.sigma_rule == SigmaRule::Marginal {
-        return (weighed, 0.0);
-    }
+/// The weighed samples under the noise model, and the simulator's measured noise (`None`
+/// for a deterministic simulator or without repeated runs): when repeated runs disagree,
+/// each run is scored by the emulated mean curve with the simulator's noise added to the
+/// observation noise ([`crate::noise`]), τ² scaled by `tau2_factor`. σ integrated out
+/// (`marginal`) keeps the runs' own curves: its likelihood has no separate noise term.
+fn noise_aware(
+    st: &FilterState,
+    weighed: Vec<Weighed>,
+    sigma: f64,
+    tau2_factor: f64,
+) -> (Vec<Weighed>, Option<SimulatorNoise>) {
+    let noise = simulator_variance(&st.samples, &st.target).filter(|n| n.tau2 > 0.0);
+    let Some(n) = noise.filter(|_| st.settings.sigma_rule != SigmaRule::Marginal) else {
+        return (weighed, None);
+    };
+    let tau2 = n.tau2 * tau2_factor;
     match mean_curve_misfits(&st.samples, &weighed, &st.target, sigma, tau2) {
-        Some(w) => (w, tau2),
-        None => (weighed, 0.0),
+        Some(w) => (w, Some(n)),
+        None => (weighed, None),
     }
+}
+
+/// `ln Z` and its standard error; with a measured simulator noise the error also holds the
+/// spread of `ln Z` over τ² ± its standard error (half the difference, in quadrature).
+fn evidence_with_noise(
+    st: &FilterState,
+    raw: &[Weighed],
+    weighed: &[Weighed],
+    sigma: f64,
+    noise: Option<SimulatorNoise>,
+) -> Option<(f64, f64)> {
+    let (lz, se) = evidence(st, weighed)?;
+    let Some(n) = noise else {
+        return Some((lz, se));
+    };
+    let at = |f: f64| evidence(st, &noise_aware(st, raw.to_vec(), sigma, f).0).map(|e| e.0);
+    let spread = match (at(1.0 + n.rel_se), at((1.0 - n.rel_se).max(0.0))) {
+        (Some(a), Some(b)) => 0.5 * (a - b).abs(),
+        _ => 0.0,
+    };
+    Some((lz, se.hypot(spread)))
 }
 
 /// The effective sample size a posterior needs to be trusted (and the stop rule to act):
@@ -344,7 +373,15 @@ fn posterior_sigma(st: &FilterState, weighed: &[Weighed], best_misfit: f64) -> f
         }
         SigmaRule::ResidualVariance | SigmaRule::Marginal => {
             let dof = st.target.x.len().saturating_sub(st.params.len()).max(1);
-            (best_misfit / dof as f64).max(f64::MIN_POSITIVE)
+            let s = (best_misfit / dof as f64).max(f64::MIN_POSITIVE);
+            // The best run's residuals hold the simulator's noise as well as the
+            // observations'; the likelihood adds the measured τ² back (kept ≥ 1 % of s).
+            match simulator_variance(&st.samples, &st.target) {
+                Some(n) if st.settings.sigma_rule == SigmaRule::ResidualVariance => {
+                    (s - n.tau2).max(0.01 * s)
+                }
+                _ => s,
+            }
         }
     }
 }

@@ -15,10 +15,19 @@ use crate::emulator::Emulator;
 use crate::samples::Sample;
 use crate::weights::Weighed;
 
+/// The simulator's measured relative variance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SimulatorNoise {
+    /// τ².
+    pub tau2: f64,
+    /// Its relative standard error, `sqrt(2/k)` for k squared differences (a χ²_k mean).
+    pub rel_se: f64,
+}
+
 /// τ² from the pairs of runs at the same unit-cube point: half the mean square of their
 /// relative difference `(y − y′)/((y + y′)/2)` over pairs and points. `None` without a
 /// successful pair.
-pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<f64> {
+pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<SimulatorNoise> {
     let mut sum = 0.0;
     let mut count = 0usize;
     for (i, a) in samples.iter().enumerate() {
@@ -37,7 +46,10 @@ pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<
             count += 1;
         }
     }
-    (count > 0).then(|| 0.5 * sum / count as f64)
+    (count > 0).then(|| SimulatorNoise {
+        tau2: 0.5 * sum / count as f64,
+        rel_se: (2.0 / count as f64).sqrt(),
+    })
 }
 
 /// Each run's misfit replaced by that of the emulated mean curve under the noise-aware
@@ -105,11 +117,12 @@ mod tests {
             sample(0.3, vec![0.5, 0.5]),
             sample(0.5, vec![-0.01, 0.0]),
         ];
-        let tau2 = simulator_variance(&s, &t).unwrap();
-        assert!((tau2 - 0.5 * 0.02f64.powi(2) / 2.0).abs() < 1e-15, "{tau2}");
+        let n = simulator_variance(&s, &t).unwrap();
+        assert!((n.tau2 - 0.5 * 0.02f64.powi(2) / 2.0).abs() < 1e-15, "{n:?}");
+        assert_eq!(n.rel_se, 1.0); // two squared differences: sqrt(2/2)
         // Identical twins: a deterministic simulator; no twins: nothing measured.
         let s = [sample(0.5, vec![0.01, 0.0]), sample(0.5, vec![0.01, 0.0])];
-        assert_eq!(simulator_variance(&s, &t), Some(0.0));
+        assert_eq!(simulator_variance(&s, &t).map(|n| n.tau2), Some(0.0));
         assert_eq!(simulator_variance(&s[..1], &t), None);
     }
 }

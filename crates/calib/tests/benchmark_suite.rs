@@ -2,9 +2,8 @@
 //! `calibration_benchmark` runs it over many seeds): one seed per problem, 5 × 56 calls, the
 //! known noise. Single-seed bounds are wider than the goal on medians over ten seeds
 //! (median |z| ≤ 0.3, std ratio in [0.7, 1.4], mode mass within 0.1, |ln Z error| ≤ 0.5):
-//! here |z| < 1, std ratio in [0.5, 1.6], mode masses within 0.15, |ln Z error| < 0.6.
-//! Problems the filter does not yet solve within the budget must say so: their posterior
-//! is flagged `low_ess`.
+//! here |z| < 1, std ratio in [0.5, 1.6], mode masses within 0.15, |ln Z error| < 0.6 and
+//! within 3 of its standard error, and an ESS the filter does not flag as low.
 
 use smectite_calib::benchmark::{self, Problem};
 use smectite_calib::{
@@ -48,29 +47,21 @@ fn assert_within_bounds(p: &Problem, post: &PosteriorSummary) {
         sc.mode_mass_err
     );
     let err = sc.log_evidence_err.expect("fixed σ defines the evidence");
-    assert!(err.abs() < 0.6, "{}: ln Z error {err}", p.name);
+    let z = sc.log_evidence_z.expect("with its standard error");
+    assert!(
+        err.abs() < 0.6 && z.abs() < 3.0,
+        "{}: ln Z error {err} ({z} se)",
+        p.name
+    );
     assert!(!post.low_ess, "{}: ESS {}", p.name, post.ess);
 }
 
 #[test]
-fn solved_problems_meet_single_seed_bounds_and_the_others_flag_low_ess() {
+fn every_problem_meets_single_seed_bounds() {
     for p in suite() {
         let run = run(p, 0);
         assert_eq!(run.calls, 280, "{}", p.name);
-        let post = run.posterior();
-        match p.name {
-            // Not solved in 280 calls (see crates/calib/README.md): the weights rest on a
-            // handful of runs, and the summary must say so.
-            "five_parameter" | "stochastic" => {
-                assert!(
-                    post.low_ess && post.ess < post.min_ess,
-                    "{}: ESS {}",
-                    p.name,
-                    post.ess
-                )
-            }
-            _ => assert_within_bounds(p, post),
-        }
+        assert_within_bounds(p, run.posterior());
     }
 }
 
