@@ -65,15 +65,18 @@ impl Emulator {
             .iter()
             .zip(misfits)
             .filter_map(|(s, m)| Some((s.unit.clone(), s.residuals.clone()?, (*m)?)))
-            .fold((vec![], vec![], vec![]), |(mut p, mut r, mut w), (u, res, m)| {
-                p.push(u);
-                r.push(res);
-                w.push(Weighed {
-                    misfit: Some(m),
-                    log_correction: 0.0,
-                });
-                (p, r, w)
-            });
+            .fold(
+                (vec![], vec![], vec![]),
+                |(mut p, mut r, mut w), (u, res, m)| {
+                    p.push(u);
+                    r.push(res);
+                    w.push(Weighed {
+                        misfit: Some(m),
+                        log_correction: 0.0,
+                    });
+                    (p, r, w)
+                },
+            );
         let target = ess.min(plain.len() as f64);
         let sigma_fit = sigma.max(sigma_for_ess(&plain, target)?);
         Self::fit(&pts, &res, &weights(&plain, sigma_fit))
@@ -106,7 +109,9 @@ impl Emulator {
         // separate some terms fits the others).
         let tol = 1e-10 * x.norm();
         let coef = x.svd(true, true).solve(&y, tol).ok()?;
-        coef.iter().all(|v| v.is_finite()).then_some(Self { d, coef })
+        coef.iter()
+            .all(|v| v.is_finite())
+            .then_some(Self { d, coef })
     }
 
     /// The emulated residuals at `u`.
@@ -274,10 +279,13 @@ mod tests {
         // Equal masses; SMC resampling noise on 4000 particles is a few percent.
         assert!((frac - 0.5).abs() < 0.1, "{frac}");
         let m: f64 = upper.iter().map(|u| u[0]).sum::<f64>() / upper.len() as f64;
-        let sd = (upper.iter().map(|u| (u[0] - m).powi(2)).sum::<f64>() / upper.len() as f64)
-            .sqrt();
+        let sd =
+            (upper.iter().map(|u| (u[0] - m).powi(2)).sum::<f64>() / upper.len() as f64).sqrt();
         // The mode is slightly skewed (the quadratic's curvature); 20 % covers it and the noise.
-        assert!((m - 0.7).abs() < 0.01 && (sd / 0.025 - 1.0).abs() < 0.2, "{m} {sd}");
+        assert!(
+            (m - 0.7).abs() < 0.01 && (sd / 0.025 - 1.0).abs() < 0.2,
+            "{m} {sd}"
+        );
         let m1: f64 = draws.iter().map(|u| u[1]).sum::<f64>() / draws.len() as f64;
         assert!((m1 - 0.5).abs() < 0.05, "{m1}");
     }

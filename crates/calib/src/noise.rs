@@ -118,7 +118,10 @@ mod tests {
             sample(0.5, vec![-0.01, 0.0]),
         ];
         let n = simulator_variance(&s, &t).unwrap();
-        assert!((n.tau2 - 0.5 * 0.02f64.powi(2) / 2.0).abs() < 1e-15, "{n:?}");
+        assert!(
+            (n.tau2 - 0.5 * 0.02f64.powi(2) / 2.0).abs() < 1e-15,
+            "{n:?}"
+        );
         assert_eq!(n.rel_se, 1.0); // two squared differences: sqrt(2/2)
         // Identical twins: a deterministic simulator; no twins: nothing measured.
         let s = [sample(0.5, vec![0.01, 0.0]), sample(0.5, vec![0.01, 0.0])];

@@ -130,18 +130,18 @@ pub(crate) fn propose(
     .map(|m| with_linearised(m, params, s, samples, &w, sigma));
     let emulated = emulated_posterior(params, s, samples, weighed, sigma, &mut rng);
     let fitted = blend(fitted, emulated, s.emulator_weight)
-    .map(|m| m.inflated(s.proposal_inflation))
-    .and_then(|m| {
-        let p = m.prepare()?;
-        let mass = p.mass_in_cube(&mut rng);
-        let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
-        let draws = draws
-            .iter()
-            .map(|v| from_fit_space(params, s.mixture_space, v))
-            .collect::<Vec<_>>();
-        Some((m, mass, draws))
-    })
-    .filter(|(_, _, draws)| !draws.is_empty());
+        .map(|m| m.inflated(s.proposal_inflation))
+        .and_then(|m| {
+            let p = m.prepare()?;
+            let mass = p.mass_in_cube(&mut rng);
+            let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
+            let draws = draws
+                .iter()
+                .map(|v| from_fit_space(params, s.mixture_space, v))
+                .collect::<Vec<_>>();
+            Some((m, mass, draws))
+        })
+        .filter(|(_, _, draws)| !draws.is_empty());
     let components = fitted.as_ref().map_or(0, |f| f.0.weights.len());
     let mut units = Vec::with_capacity(n);
     // A degenerate fit (e.g. one surviving sample) leaves the whole batch to uniform draws.
