@@ -44,6 +44,14 @@ pub const MAX_ITERATIONS: usize = 1_000;
 /// Most particles of a DEM sample, clusters × particles per cluster (the
 /// thesis sample is 300 × 50 = 15 000).
 pub const MAX_DEM_PARTICLES: usize = 200_000;
+/// Longest data file a `spheres` model carries, characters: a small start
+/// state (the peers' 1000-sphere files are about 100 000), since every
+/// leased job carries it.
+pub const MAX_SPHERE_DATA_LEN: usize = 524_288;
+/// Largest step limit of one stage of a `spheres` protocol.
+pub const MAX_STAGE_STEPS: u64 = 1_000_000_000;
+/// Largest record interval of a `spheres` protocol, steps.
+pub const MAX_SAMPLE_EVERY: u64 = 1_000_000;
 /// Longest wall-clock limit of one job, seconds (a week, as the lease bound).
 pub const MAX_TIMEOUT_S: u64 = 7 * 86_400;
 

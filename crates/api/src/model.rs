@@ -3,6 +3,7 @@
 use crate::limits::{
     MAX_CURVE_POINTS, MAX_CURVE_SERIES, MAX_LIST_ITEMS, bounded_series, bounded_vec,
 };
+use crate::spheres::{SphereLaw, SphereProtocol};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -77,6 +78,32 @@ pub enum ModelSpec {
         #[serde(default, skip_serializing_if = "Observable::is_default")]
         observable: Observable,
     },
+    /// Plain spheres as LAMMPS and LIGGGHTS decks run them
+    /// (`smectite_dem::spheres`): the start state of `data`, the contact
+    /// law `law`, the stages of `protocol`; the curve is `observable` (its
+    /// `stages` name the protocol's), with the series `coordination`.
+    /// Parameters are the law's calibration names (`kn`, `kt`, `gamma_n`,
+    /// `mu`, `dt`, and `mu_r`, `cohesion_energy_density` of the effects the
+    /// law lists) and replace its values.
+    Spheres {
+        /// The start state, carried with the campaign so that any worker can
+        /// run it: the text of a LAMMPS data file of atom style `sphere`
+        /// (`id type diameter density x y z` lines; the radii, densities and
+        /// periodic box come from it), at most 524 288 characters. A
+        /// campaign file may name it as `data_file` instead.
+        #[schema(min_length = 1, max_length = 524288)]
+        data: String,
+        /// The contact law and time step.
+        law: SphereLaw,
+        /// The loading path.
+        protocol: SphereProtocol,
+        /// Which path of the run is the curve.
+        observable: Observable,
+        /// Wall-clock limit of one run, seconds.
+        #[serde(default = "default_dem_timeout_s")]
+        #[schema(minimum = 1, maximum = 604800)]
+        timeout_s: u64,
+    },
 }
 
 /// The path of a DEM run that a campaign compares with its target: the
@@ -115,8 +142,14 @@ pub enum ObservableX {
     TimeS,
     /// Steps since the first record of the chosen stages.
     Step,
-    /// The intra-cluster penetration depth max δ0 (the pore fluid).
+    /// The intra-cluster penetration depth max δ0 (the pore fluid; not of
+    /// plain spheres).
     Delta0,
+    /// Compressive axial strain since the first record of the chosen
+    /// stages, (e_0 − e)/(1 + e_0): the z strain when x and y are fixed
+    /// through them, which the chosen stages must then do. It falls during
+    /// an unloading: a load–unload–reload curve takes `step` as x.
+    AxialStrain,
 }
 
 /// Ordinate of an [`Observable`].
@@ -130,6 +163,8 @@ pub enum ObservableY {
     /// (e_0 − e)/(1 + e_0), compression positive: the axial strain of a
     /// laterally confined (oedometric) lab sample.
     VolumetricStrain,
+    /// Vertical stress σ_zz [Pa] (scaled with k1 under stiffness scaling).
+    SigmaZzPa,
 }
 
 fn default_stages() -> Vec<String> {

@@ -3,6 +3,8 @@
 //! counts of collections are bounded while the body is parsed
 //! (`smectite_api::limits`); lengths and ranges are checked here.
 
+mod spheres;
+
 use crate::ApiError;
 use crate::settings::{filter_settings, parameters, target};
 use smectite_api::limits::{
@@ -10,9 +12,11 @@ use smectite_api::limits::{
     MAX_TIMEOUT_S, check_len, is_blank,
 };
 use smectite_api::{
-    CreateCampaign, Curve, Diagnostics, ModelSpec, RESERVED_PLACEHOLDERS, RegisterWorker, Scale,
-    StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template,
+    CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX,
+    RESERVED_PLACEHOLDERS, RegisterWorker, Scale, StiffnessScaling, TemplatePart,
+    UnbalancedBrace, parse_template,
 };
+use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};
 use std::collections::BTreeSet;
 
@@ -308,16 +312,55 @@ fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> 
             }
             timeout("model.timeout_s", *timeout_s)?;
             stiffness_mode(stiffness, spec)?;
-            let stages: Vec<&str> = p.protocol.stages.iter().map(|s| s.name.as_str()).collect();
-            for (i, stage) in observable.stages.iter().enumerate() {
-                length(
-                    &format!("model.observable.stages[{i}]"),
-                    stage,
-                    1,
-                    MAX_KEY_LEN,
-                )?;
+            observed(observable, &p.protocol)?;
+        }
+        ModelSpec::Spheres {
+            data,
+            law,
+            protocol,
+            observable,
+            timeout_s,
+        } => {
+            let protocol = spheres::check(data, law, protocol, known)?;
+            domains(spec)?;
+            timeout("model.timeout_s", *timeout_s)?;
+            if observable.x == ObservableX::Delta0 {
+                return Err(ApiError::invalid(
+                    "model.observable.x: delta0 is the pore fluid of clusters; plain spheres have none",
+                ));
             }
-            observable.validate(&stages).map_err(ApiError::invalid)?;
+            observed(observable, &protocol)?;
+        }
+    }
+    Ok(())
+}
+
+/// The observable against the stages of `protocol`: names it has, and for
+/// an axial-strain abscissa stages that hold x and y fixed (where the
+/// volumetric strain is the z strain).
+fn observed(observable: &Observable, protocol: &Protocol) -> Result<(), ApiError> {
+    let stages: Vec<&str> = protocol.stages.iter().map(|s| s.name.as_str()).collect();
+    for (i, stage) in observable.stages.iter().enumerate() {
+        length(
+            &format!("model.observable.stages[{i}]"),
+            stage,
+            1,
+            MAX_KEY_LEN,
+        )?;
+    }
+    observable.validate(&stages).map_err(ApiError::invalid)?;
+    if observable.x == ObservableX::AxialStrain {
+        let lateral = |axes: &[AxisDrive; 3]| axes[..2].iter().all(|a| *a == AxisDrive::Fixed);
+        if let Some(s) = protocol
+            .stages
+            .iter()
+            .find(|s| observable.stages.contains(&s.name) && !lateral(&s.axes))
+        {
+            return Err(ApiError::invalid(format!(
+                "model.observable.x: axial_strain is read from the void ratio, so it needs x and y fixed; \
+                 stage {:?} moves them",
+                s.name
+            )));
         }
     }
     Ok(())

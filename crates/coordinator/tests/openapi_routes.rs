@@ -114,6 +114,32 @@ async fn the_document_states_the_bounds_the_server_enforces_and_its_error_answer
         text.contains(&format!("\"maximum\":{MAX_DEM_PARTICLES}")),
         "the DEM sample bound is in the document"
     );
+    // The plain-sphere kind: its data bound, its parts, the observable's new ends.
+    assert!(
+        text.contains(&format!("\"maxLength\":{MAX_SPHERE_DATA_LEN}")),
+        "the sphere data bound is in the document"
+    );
+    for schema in ["SphereLaw", "SphereProtocol", "SphereStage", "SphereStop"] {
+        assert!(schemas[schema].is_object(), "schema {schema} missing");
+    }
+    let stage = &schemas["SphereStage"]["properties"];
+    assert_eq!(stage["max_steps"]["maximum"], MAX_STAGE_STEPS);
+    assert_eq!(stage["until"]["maxItems"], MAX_LIST_ITEMS);
+    let protocol = &schemas["SphereProtocol"]["properties"];
+    assert_eq!(protocol["sample_every"]["maximum"], MAX_SAMPLE_EVERY);
+    assert_eq!(protocol["stages"]["maxItems"], MAX_LIST_ITEMS);
+    let effects = schemas["SphereEffects"]["properties"].as_object().unwrap();
+    assert_eq!(
+        effects.keys().collect::<Vec<_>>(),
+        ["cohesion_sjkr", "rolling_cdt"],
+        "the effects the engine knows"
+    );
+    for end in ["axial_strain", "sigma_zz_pa"] {
+        assert!(
+            text.contains(&format!("\"{end}\"")),
+            "observable value {end} in the document"
+        );
+    }
 
     // Every operation documents what the layers around its handler answer.
     for (path, item) in doc["paths"].as_object().unwrap() {

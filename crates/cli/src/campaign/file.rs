@@ -88,15 +88,29 @@ impl CampaignFile {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("reading the campaign file {}", p.display()))?;
-                Self::parse(&text).with_context(|| format!("in the campaign file {}", p.display()))
+                let dir = p.parent().unwrap_or(Path::new("."));
+                Self::parse_in(&text, dir)
+                    .with_context(|| format!("in the campaign file {}", p.display()))
             }
             None => Self::parse(DEFAULT_CAMPAIGN).context(DEFAULT_CAMPAIGN_NAME),
         }
     }
 
-    /// Parses and checks a campaign file's text.
+    /// Parses and checks a campaign file's text; a `model.data_file` is
+    /// read from the working directory.
     pub fn parse(text: &str) -> anyhow::Result<Self> {
-        let raw: Raw = toml::from_str(text)?;
+        Self::parse_in(text, Path::new("."))
+    }
+
+    /// Parses and checks a campaign file's text, reading a `spheres`
+    /// model's `data_file` (relative to `dir`) into its `data`: the
+    /// submission carries the start state, so that any worker can run it.
+    pub fn parse_in(text: &str, dir: &Path) -> anyhow::Result<Self> {
+        let mut table: toml::Table = toml::from_str(text)?;
+        if let Some(toml::Value::Table(model)) = table.get_mut("model") {
+            inline_data_file(model, dir)?;
+        }
+        let raw: Raw = table.try_into()?;
         let t = &raw.target;
         // The coordinator checks x (positive, increasing) and names `target.x`.
         let general = !(t.x.is_empty() && t.y.is_empty());
@@ -187,6 +201,24 @@ impl CampaignFile {
     }
 }
 
+/// Replaces a model's `data_file = "PATH"` with `data = "<its text>"`.
+fn inline_data_file(model: &mut toml::Table, dir: &Path) -> anyhow::Result<()> {
+    let Some(file) = model.remove("data_file") else {
+        return Ok(());
+    };
+    let Some(file) = file.as_str() else {
+        bail!("model.data_file: expected the path of a LAMMPS data file, as a string");
+    };
+    if model.contains_key("data") {
+        bail!("model: expected either data_file or data, not both");
+    }
+    let path = dir.join(file);
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("model.data_file: reading {}", path.display()))?;
+    model.insert("data".into(), toml::Value::String(text));
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,6 +248,28 @@ mod tests {
         );
         let err = format!("{:#}", CampaignFile::parse(&both).unwrap_err());
         assert!(err.contains("target") && err.contains("not both"), "{err}");
+    }
+
+    #[test]
+    fn the_spheres_campaign_carries_its_data_file_read_from_beside_it() {
+        let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
+        let c = CampaignFile::load(Some(&config.join("spheres-campaign.toml"))).unwrap();
+        let ModelSpec::Spheres {
+            data, observable, ..
+        } = &c.spec.model
+        else {
+            panic!("not a spheres campaign")
+        };
+        let gas = std::fs::read_to_string(config.join("data/gas_N200.data")).unwrap();
+        assert_eq!(data, &gas);
+        assert_eq!(observable.stages, vec!["oedometric".to_string()]);
+        let text = std::fs::read_to_string(config.join("spheres-campaign.toml")).unwrap();
+        // Relative to the file's folder, not the working directory.
+        let err = format!("{:#}", CampaignFile::parse(&text).unwrap_err());
+        assert!(err.contains("model.data_file"), "{err}");
+        let both = text.replace("timeout_s = 600", "timeout_s = 600\ndata = \"x\"");
+        let err = format!("{:#}", CampaignFile::parse_in(&both, &config).unwrap_err());
+        assert!(err.contains("data_file or data"), "{err}");
     }
 
     #[test]

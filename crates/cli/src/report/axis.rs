@@ -1,6 +1,7 @@
 //! The axes of a campaign's curve figures, read from what its model observes:
 //! a log vertical-stress axis in kPa by default, a linear one for the time,
-//! step or δ0 of a `dem_oedometer` observable, and the ordinate's name.
+//! step, strain or δ0 of a `dem_oedometer` or `spheres` observable, and the
+//! ordinate's name.
 
 use plotters::coord::combinators::{IntoLogRange, LogCoord};
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
@@ -33,10 +34,12 @@ pub(crate) struct CurveAxes {
 
 impl CurveAxes {
     /// The axes of a campaign on `model`: its observable's for a
-    /// `dem_oedometer` model, σ_zz (Pa) → e for the others.
+    /// `dem_oedometer` or `spheres` model, σ_zz (Pa) → e for the others.
     pub fn of(model: &ModelSpec) -> Self {
         let (x, y) = match model {
-            ModelSpec::DemOedometer { observable, .. } => (observable.x, observable.y),
+            ModelSpec::DemOedometer { observable, .. } | ModelSpec::Spheres { observable, .. } => {
+                (observable.x, observable.y)
+            }
             _ => (ObservableX::SigmaZzPa, ObservableY::E),
         };
         let (x_desc, x_column, x_factor, x_log) = match x {
@@ -49,10 +52,17 @@ impl CurveAxes {
             ),
             ObservableX::Step => ("steps since the first record", "step", 1.0, false),
             ObservableX::Delta0 => ("penetration depth max δ0", "δ0", 1.0, false),
+            ObservableX::AxialStrain => (
+                "axial strain since the first record",
+                "ε_zz",
+                1.0,
+                false,
+            ),
         };
         let (y_desc, y_symbol, y_is_void_ratio) = match y {
             ObservableY::E => ("void ratio e", "e", true),
             ObservableY::VolumetricStrain => ("volumetric strain (e0 − e)/(1 + e0)", "ε_v", false),
+            ObservableY::SigmaZzPa => ("vertical stress σ_zz (Pa)", "σ_zz (Pa)", false),
         };
         Self {
             x_desc,

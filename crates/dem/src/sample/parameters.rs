@@ -171,10 +171,13 @@ pub struct OutOfDomain {
 /// sliding friction off); kt/k1 > 0 (a frictional contact needs a tangential
 /// spring); kc/k2 ≥ 0 (0 is no adhesion); D_s = r_max/r_min ≥ 1; δ0, a
 /// fraction of 2 R_eff, in [0, 1] (the hysteretic law's range); restitution in (0, 1].
+/// The plain-sphere law's names (`crate::spheres::SphereModel::set`): kn, kt
+/// and the time step dt are positive; the damping γ_n, μ_r and the cohesion
+/// energy density are ≥ 0 (0 switches each off).
 pub fn domain(name: &str) -> Option<Domain> {
     Some(match name {
-        "k1" | "rk_t" | "r" | "density" => Domain::positive(),
-        "mu" | "rk_c" => Domain::from(0.0, true),
+        "k1" | "rk_t" | "r" | "density" | "kn" | "kt" | "dt" => Domain::positive(),
+        "mu" | "rk_c" | "gamma_n" | "mu_r" | "cohesion_energy_density" => Domain::from(0.0, true),
         "D_s" => Domain::from(1.0, true),
         "delta0" => Domain::unit(true),
         "restitution" => Domain::unit(false),
@@ -490,6 +493,12 @@ mod tests {
             ("D_s", 1.0, 0.999),
             ("delta0", 1.0, 1.0 + 1e-12),
             ("restitution", 1.0, 0.0),
+            ("kn", 1e-9, 0.0),
+            ("kt", 1e-9, 0.0),
+            ("dt", 1e-12, 0.0),
+            ("gamma_n", 0.0, -1e-12),
+            ("mu_r", 0.0, -1e-12),
+            ("cohesion_energy_density", 0.0, -1e-12),
         ] {
             assert_eq!(check_domain(name, inside), Ok(()), "{name} = {inside}");
             let err = check_domain(name, outside).unwrap_err();

@@ -3,7 +3,7 @@
 
 use super::model::SphereModel;
 use crate::contact::ContactLaws;
-use crate::io::lammps_data::read_data_file;
+use crate::io::lammps_data::{DataFile, read_data_file};
 use crate::protocol::run::run_stages;
 use crate::protocol::spec::Protocol;
 use crate::protocol::{Flow, Progress, ProtocolError, RunOptions, RunOutput};
@@ -29,21 +29,35 @@ pub struct SphereJob {
 }
 
 /// Runs `job`; `progress` is called at every sampling point and may cancel.
-/// Each sphere is its own aggregate, so e_m = 0 and e_M = e.
 pub fn run(
     job: &SphereJob,
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress) -> Flow,
 ) -> Result<RunOutput, ProtocolError> {
     let started = Instant::now();
-    job.protocol.validate()?;
-    let law = job.model.contact_law()?;
     let data = read_data_file(&job.data_file)?;
+    run_data(&data, &job.model, &job.protocol, options, progress, started)
+}
+
+/// Runs `protocol` with `model` from the start state `data` (a data file
+/// already read, such as one a campaign carries); `started` is when the
+/// job began, for the wall times. Each sphere is its own aggregate, so
+/// e_m = 0 and e_M = e.
+pub fn run_data(
+    data: &DataFile,
+    model: &SphereModel,
+    protocol: &Protocol,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress) -> Flow,
+    started: Instant,
+) -> Result<RunOutput, ProtocolError> {
+    protocol.validate()?;
+    let law = model.contact_law()?;
     let mut particles = data.particles();
     let n = particles.len();
     let max_radius = particles.radius.iter().copied().fold(0.0, f64::max);
     let mean_radius = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
-    let skin = job.model.skin.unwrap_or(SKIN_OVER_RADIUS * mean_radius);
+    let skin = model.skin.unwrap_or(SKIN_OVER_RADIUS * mean_radius);
     // Memory order follows space, as the peers sort atoms: fewer cache misses.
     particles.sort_spatially(2.0 * (skin + max_radius));
     let sample = Sample {
@@ -54,7 +68,7 @@ pub fn run(
         bonds: Vec::new(),
         box_length: data.periodic_box.lengths.max(),
     };
-    let mut settings = Settings::new(job.model.dt, skin);
+    let mut settings = Settings::new(model.dt, skin);
     settings.threads = options.threads;
     let domain = Domain::Periodic(data.periodic_box);
     let mut sim = Simulation::new(particles, ContactLaws::uniform(law), domain, settings)?;
@@ -62,7 +76,7 @@ pub fn run(
     run_stages(
         &mut sim,
         &sample,
-        &job.protocol,
+        protocol,
         options,
         progress,
         (started, assembly_wall_time_s),

@@ -6,5 +6,5 @@
 mod job;
 mod model;
 
-pub use job::{SphereJob, run};
+pub use job::{SphereJob, run, run_data};
 pub use model::{CohesionSjkr, Effects, NormalKind, RollingCdt, SphereModel, SphereParameterError};

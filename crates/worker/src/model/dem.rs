@@ -10,15 +10,17 @@
 //! (`crates/dem/tests/stiffness_scaling.rs` checks it), so a run at a
 //! reference k1 serves every k1.
 
-use std::collections::BTreeMap;
-
-use smectite_api::{Curve, Observable, ObservableX, ObservableY, StiffnessScaling};
+use smectite_api::{Curve, Observable, StiffnessScaling};
 use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
 use smectite_dem::protocol::presets::lookup;
-use smectite_dem::protocol::{Flow, ProtocolError, ProtocolJob, RunOptions, run};
+use smectite_dem::protocol::{ProtocolJob, RunOptions, run};
 use smectite_dem::sample::SampleSpec;
 
+use super::observed::{self, Series};
 use super::{Model, ModelError, RunContext, RunInput, RunOutput};
+
+/// The kind's name in error messages.
+const KIND: &str = "dem_oedometer";
 
 /// The stiffness parameter the scaling acts on.
 const K1: &str = "k1";
@@ -92,33 +94,12 @@ impl DemOedometerModel {
 /// averaged: small samples give stresses that scatter from record to record.
 const ANCHOR_WINDOW: f64 = 0.02;
 
-/// The observed path of `records` (the observable's stages, in run order),
-/// stresses multiplied by the stiffness factor `factor` (times divided by its
-/// square root); times, steps and strains count from the first record.
+/// The macro and micro void ratios, posted beside the curve.
+const SERIES: [Series; 2] = [("e_macro", |r| r.e_macro), ("e_micro", |r| r.e_micro)];
+
+/// The observed path with the void-ratio series.
 fn observed_curve(records: &[&CurveRecord], observable: &Observable, factor: f64) -> Curve {
-    let column =
-        |f: &dyn Fn(&CurveRecord) -> f64| records.iter().map(|r| f(r)).collect::<Vec<f64>>();
-    let first = records[0];
-    let x = match observable.x {
-        ObservableX::SigmaZzPa => column(&|r| r.sigma_zz_pa * factor),
-        // The time step scales as sqrt(m/k) while the trajectory per step
-        // stays the same, so time at c·k is time at k over sqrt(c).
-        ObservableX::TimeS => column(&|r| (r.time_s - first.time_s) / factor.sqrt()),
-        ObservableX::Step => column(&|r| (r.step - first.step) as f64),
-        ObservableX::Delta0 => column(&|r| r.delta0),
-    };
-    let y = match observable.y {
-        ObservableY::E => column(&|r| r.e),
-        ObservableY::VolumetricStrain => column(&|r| (first.e - r.e) / (1.0 + first.e)),
-    };
-    Curve {
-        x,
-        y,
-        series: BTreeMap::from([
-            ("e_macro".to_string(), column(&|r| r.e_macro)),
-            ("e_micro".to_string(), column(&|r| r.e_micro)),
-        ]),
-    }
+    observed::observed_curve(records, observable, factor, &SERIES)
 }
 
 impl Model for DemOedometerModel {
@@ -128,38 +109,10 @@ impl Model for DemOedometerModel {
             threads: ctx.threads.max(1),
             output_dir: None,
         };
-        let cancel = ctx.cancel.clone();
-        let started = std::time::Instant::now();
-        let mut timed_out = false;
-        let ran = run(&job, &options, &mut |_| {
-            timed_out = started.elapsed() > self.timeout;
-            if cancel.is_cancelled() || timed_out {
-                Flow::Cancel
-            } else {
-                Flow::Continue
-            }
-        });
-        let out = ran.map_err(|e| match e {
-            ProtocolError::Cancelled(_) if timed_out => ModelError::Failed(format!(
-                "dem_oedometer: still running after model.timeout_s = {} s",
-                self.timeout.as_secs()
-            )),
-            ProtocolError::Cancelled(_) => ModelError::Cancelled,
-            e => ModelError::Failed(format!("dem_oedometer: {e}")),
+        let out = observed::run_watched(KIND, self.timeout, ctx, |progress| {
+            run(&job, &options, progress)
         })?;
-        let stages = &self.observable.stages;
-        let observed: Vec<&CurveRecord> = out
-            .curve
-            .records
-            .iter()
-            .filter(|r| stages.contains(&r.stage))
-            .collect();
-        if observed.len() < 2 {
-            return Err(ModelError::Failed(format!(
-                "dem_oedometer: the stages {stages:?} (model.observable.stages) recorded {} points; expected at least 2",
-                observed.len()
-            )));
-        }
+        let observed = observed::observed_records(KIND, &out.curve, &self.observable)?;
         let curve = match (factor, self.stiffness) {
             (Some(c), _) => observed_curve(&observed, &self.observable, c),
             (
@@ -205,6 +158,8 @@ impl Model for DemOedometerModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use smectite_api::{ObservableX, ObservableY};
+    use std::collections::BTreeMap;
 
     fn record(e: f64, sigma_zz_pa: f64) -> CurveRecord {
         CurveRecord {

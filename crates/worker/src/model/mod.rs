@@ -1,10 +1,12 @@
 //! Model kinds: what a job runs. Each kind implements [`Model`]; [`build`]
 //! picks the implementation for a job's [`ModelSpec`], refusing a `command`
 //! whose program the worker was not started with. A new kind (the DEM
-//! oedometer protocol) is one more module and one more arm in [`build`].
+//! oedometer protocol, plain spheres) is one more module and one more arm in [`build`].
 
 mod command;
 mod dem;
+mod observed;
+mod spheres;
 mod synthetic;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -17,6 +19,7 @@ use crate::secrets::Secrets;
 
 pub use command::{CommandModel, INHERITED_ENV};
 pub use dem::DemOedometerModel;
+pub use spheres::SpheresModel;
 pub use synthetic::SyntheticModel;
 
 /// What one run gets: the parameter set and seed of the job.
@@ -127,6 +130,19 @@ pub fn build(spec: &ModelSpec, policy: &Policy) -> Result<Box<dyn Model>, NotAll
             },
             strain_rate_scale: *strain_rate_scale,
             stiffness: *stiffness,
+            observable: observable.clone(),
+            timeout: std::time::Duration::from_secs(*timeout_s),
+        }),
+        ModelSpec::Spheres {
+            data,
+            law,
+            protocol,
+            observable,
+            timeout_s,
+        } => Box::new(SpheresModel {
+            data: data.clone(),
+            law: *law,
+            protocol: protocol.clone(),
             observable: observable.clone(),
             timeout: std::time::Duration::from_secs(*timeout_s),
         }),
