@@ -159,7 +159,7 @@ mod tests {
     #[test]
     fn a_gas_compressed_on_all_axes_follows_the_imposed_volume_and_posts_its_coordination() {
         // 2000 steps of 200 spheres: a fraction of a second in release.
-        let rate = -1e-5;
+        let rate: f64 = -1e-5;
         let m = model(
             serde_json::json!({"sample_every": 100, "stages": [
                 {"name": "isotropic", "axes": [{"strain_per_step": rate}, {"strain_per_step": rate},
