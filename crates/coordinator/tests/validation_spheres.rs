@@ -84,7 +84,14 @@ async fn a_data_file_of_another_atom_style_is_refused_with_its_line() {
 
 #[tokio::test]
 async fn a_data_file_over_its_bound_is_refused_naming_the_field() {
-    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
+    // The default body limit (4 MiB), above the data bound, so the bound answers.
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = config(&dir.path().join("c.sqlite"));
+    cfg.body_limit_bytes = 4 << 20;
+    let clock = ManualClock::new(0.0);
+    let c = smectite_coordinator::Coordinator::open_with_clock(&cfg, clock.clock())
+        .await
+        .unwrap();
     let mut spec = spheres_campaign();
     let padding = "#".repeat(MAX_SPHERE_DATA_LEN);
     spec["model"]["data"] = json!(format!("{GAS}{padding}"));
