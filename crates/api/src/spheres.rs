@@ -210,7 +210,10 @@ mod tests {
                 SphereStop::Steps(500)
             ]
         );
-        assert!(stage.quasi_static, "on unless turned off, as in a protocol file");
+        assert!(
+            stage.quasi_static,
+            "on unless turned off, as in a protocol file"
+        );
         let again: SphereStage = same_shape(&stage).unwrap();
         assert_eq!(again, stage);
     }

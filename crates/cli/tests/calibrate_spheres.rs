@@ -10,7 +10,10 @@ use smectite_store::Store;
 use std::process::Command;
 
 /// The gas, from the repository (tests run without `../shared`).
-const GAS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/data/gas_N200.data");
+const GAS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../config/data/gas_N200.data"
+);
 
 /// The target: σ_zz (Pa) of this protocol at kn = 1000 N/m, μ = 0.3, read
 /// at four steps of the load–unload–reload cycle.
@@ -125,18 +128,33 @@ fn calibrate_runs_a_spheres_campaign_on_its_carried_data_file_to_a_posterior() {
         let store = Store::open(&dir.join("campaign.db")).await.unwrap();
         let campaigns = store.campaigns().await.unwrap();
         let c = &campaigns[0];
-        assert_eq!(c.spec.target.x, TARGET_STEPS.to_vec(), "the target as written");
+        assert_eq!(
+            c.spec.target.x,
+            TARGET_STEPS.to_vec(),
+            "the target as written"
+        );
         assert_eq!(c.spec.target.y, TARGET_PA.to_vec());
         let smectite_api::ModelSpec::Spheres { data, .. } = &c.spec.model else {
             panic!("not a spheres campaign: {:?}", c.spec.model)
         };
-        assert_eq!(data, &std::fs::read_to_string(GAS).unwrap(), "data_file read into data");
+        assert_eq!(
+            data,
+            &std::fs::read_to_string(GAS).unwrap(),
+            "data_file read into data"
+        );
         let its = store.iterations(c.id).await.unwrap();
-        assert!(its.iter().any(|it| it.posterior_json.is_some()), "a posterior");
+        assert!(
+            its.iter().any(|it| it.posterior_json.is_some()),
+            "a posterior"
+        );
         let samples = store.samples(c.id, 0).await.unwrap();
         assert_eq!(samples.len(), 4);
         for s in &samples {
-            let curve = store.curve(s.job_id).await.unwrap().expect("each run posted a curve");
+            let curve = store
+                .curve(s.job_id)
+                .await
+                .unwrap()
+                .expect("each run posted a curve");
             // Steps since the first load record, increasing through the cycle.
             assert_eq!(curve.x[0], 0.0);
             assert!(curve.x.windows(2).all(|w| w[1] >= w[0]), "x is the step");

@@ -12,9 +12,8 @@ use smectite_api::limits::{
     MAX_TIMEOUT_S, check_len, is_blank,
 };
 use smectite_api::{
-    CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX,
-    RESERVED_PLACEHOLDERS, RegisterWorker, Scale, StiffnessScaling, TemplatePart,
-    UnbalancedBrace, parse_template,
+    CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX, RESERVED_PLACEHOLDERS,
+    RegisterWorker, Scale, StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template,
 };
 use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};

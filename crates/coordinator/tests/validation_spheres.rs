@@ -47,7 +47,10 @@ async fn a_valid_spheres_campaign_is_stored_with_its_data_file() {
     let (status, view) = get(&c, &format!("/api/v1/campaigns/{id}")).await;
     assert_eq!(status, StatusCode::OK);
     assert_eq!(view["spec"]["model"]["kind"], "spheres");
-    assert_eq!(view["spec"]["model"]["data"], GAS, "the start state travels whole");
+    assert_eq!(
+        view["spec"]["model"]["data"], GAS,
+        "the start state travels whole"
+    );
 }
 
 #[tokio::test]

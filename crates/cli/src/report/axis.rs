@@ -52,12 +52,7 @@ impl CurveAxes {
             ),
             ObservableX::Step => ("steps since the first record", "step", 1.0, false),
             ObservableX::Delta0 => ("penetration depth max δ0", "δ0", 1.0, false),
-            ObservableX::AxialStrain => (
-                "axial strain since the first record",
-                "ε_zz",
-                1.0,
-                false,
-            ),
+            ObservableX::AxialStrain => ("axial strain since the first record", "ε_zz", 1.0, false),
         };
         let (y_desc, y_symbol, y_is_void_ratio) = match y {
             ObservableY::E => ("void ratio e", "e", true),

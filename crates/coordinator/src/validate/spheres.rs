@@ -36,8 +36,8 @@ pub(super) fn check(
             .map_err(|e| ApiError::invalid(format!("parameters: {e}")))?;
     }
     stages(protocol)?;
-    let p: Protocol = same_shape(protocol)
-        .map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
+    let p: Protocol =
+        same_shape(protocol).map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
     p.validate()
         .map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
     Ok(p)

@@ -152,7 +152,9 @@ mod tests {
                 pa: 1e5
             }]
         );
-        let err = m.job(&input(&[("cohesion_energy_density", 1.0)])).unwrap_err();
+        let err = m
+            .job(&input(&[("cohesion_energy_density", 1.0)]))
+            .unwrap_err();
         assert!(err.to_string().contains("effects.cohesion_sjkr"), "{err}");
     }
 
@@ -184,7 +186,10 @@ mod tests {
         // 1 + e_n = (1 + e_0)(1 + r)^{3n}, to rounding of the box update.
         for (x, e) in c.x.iter().zip(&c.y) {
             let want = (1.0 + c.y[0]) * (1.0 + rate).powf(3.0 * x) - 1.0;
-            assert!((e - want).abs() < 1e-9 * (1.0 + want), "step {x}: e {e} vs {want}");
+            assert!(
+                (e - want).abs() < 1e-9 * (1.0 + want),
+                "step {x}: e {e} vs {want}"
+            );
         }
         // The gas at solid fraction 0.3 is still a gas at 0.32: few contacts.
         let z = &c.series["coordination"];
