@@ -148,6 +148,7 @@ pub struct SphereStage {
     #[schema(min_length = 1, max_length = 64, pattern = "[^ \t\r\n]")]
     pub name: String,
     /// Drives of the x, y and z axes.
+    #[schema(min_items = 3, max_items = 3)]
     pub axes: [SphereAxis; 3],
     /// The stage ends as soon as any of these holds.
     #[serde(deserialize_with = "bounded_vec::<_, _, MAX_LIST_ITEMS>")]
