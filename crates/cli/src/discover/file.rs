@@ -121,19 +121,22 @@ impl DiscoverFile {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading the discovery file {}", path.display()))?;
-        Self::parse(&text).with_context(|| format!("in the discovery file {}", path.display()))
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::parse(&text, dir)
+            .with_context(|| format!("in the discovery file {}", path.display()))
     }
 
-    /// Parses and checks a discovery file's text.
-    pub fn parse(text: &str) -> anyhow::Result<Self> {
+    /// Parses and checks a discovery file's text; relative paths in it are
+    /// read from `dir`.
+    pub fn parse(text: &str, dir: &Path) -> anyhow::Result<Self> {
         let analytic = toml::from_str::<Probe>(text)
             .is_ok_and(|p| p.model.kind == smectite_discover::candidate::ANALYTIC);
         let parts: Parts<DiscoverModel, Table> = if analytic {
-            parse_parts::<AnalyticTable, Table>(text)?.map_model(
+            parse_parts::<AnalyticTable, Table>(text, dir)?.map_model(
                 |AnalyticTable::Analytic { delay_ms }| DiscoverModel::Analytic { delay_ms },
             )
         } else {
-            let p: Parts<ModelSpec, Table> = parse_parts(text)?;
+            let p: Parts<ModelSpec, Table> = parse_parts(text, dir)?;
             check_model(&p.model)?;
             p.map_model(DiscoverModel::Campaign)
         };
