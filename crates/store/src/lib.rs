@@ -18,6 +18,9 @@ mod metrics;
 mod monitor;
 mod workers;
 
+#[cfg(test)]
+mod full_disk_tests;
+
 pub use campaigns::{CampaignRow, NewJob};
 pub use error::StoreError;
 pub use iterations::{Decision, IterationInputs, IterationRow};
@@ -62,6 +65,7 @@ impl Store {
             .min_connections(1)
             .idle_timeout(None)
             .max_lifetime(None)
+            .after_release(|conn, _| Box::pin(clean_after_release(conn)))
             .connect_with(base.clone().create_if_missing(true))
             .await?;
         backup_before_migrating(&writer, path).await?;
@@ -91,6 +95,28 @@ impl Store {
         self.reader.close().await;
         self.writer.close().await;
     }
+}
+
+/// Whether the writer's connection may be reused: not if it comes back still
+/// inside a transaction. After SQLITE_FULL or an I/O error SQLite may roll the
+/// whole transaction back by itself; sqlx's `ROLLBACK` then fails and sqlx
+/// keeps counting the transaction as open, so its next `begin` would issue a
+/// `SAVEPOINT` and its "commit" a `RELEASE`. A rollback to such a savepoint
+/// leaves SQLite's transaction open, and every later write, acknowledged as
+/// committed, would sit in it uncommitted. A closed connection rolls back
+/// whatever it holds; the pool opens a clean one.
+async fn clean_after_release(conn: &mut sqlx::SqliteConnection) -> Result<bool, sqlx::Error> {
+    use sqlx::Connection;
+    // Let the rollback of a dropped transaction, queued on the connection, run first.
+    conn.ping().await?;
+    if conn.is_in_transaction() {
+        tracing::warn!(
+            "the database writer came back inside a transaction after an error: \
+             reopening it so nothing later runs in that transaction"
+        );
+        return Ok(false);
+    }
+    Ok(true)
 }
 
 /// Copies the database at `db` into the new file `out` (`VACUUM INTO`: a
