@@ -43,6 +43,14 @@ impl Backoff {
         nominal.mul_f64(self.rng.random_range(0.5..=1.0))
     }
 
+    /// The delay before the next retry when the coordinator asked for
+    /// `retry_after`: at least that long (but never above the cap, so a
+    /// wrong header cannot park the worker), else the plain backoff.
+    pub fn next_delay_honouring(&mut self, retry_after: Option<Duration>) -> Duration {
+        let drawn = self.next_delay();
+        retry_after.map_or(drawn, |asked| drawn.max(asked.min(self.cap)))
+    }
+
     /// Forget the failures after a success, so the next outage starts small.
     pub fn reset(&mut self) {
         self.attempt = 0;
@@ -88,6 +96,19 @@ mod tests {
         };
         assert_eq!(draw(3), draw(3));
         assert_ne!(draw(3), draw(4));
+    }
+
+    #[test]
+    fn a_retry_after_above_the_backoff_is_waited_and_the_cap_still_bounds_it() {
+        // First nominal delay 100 ms: a 5 s Retry-After wins over its draw...
+        let mut b = Backoff::new(ms(100), ms(60_000), 2);
+        assert_eq!(b.next_delay_honouring(Some(ms(5000))), ms(5000));
+        // ...a shorter one leaves the draw (nominal 200 ms, so in [100, 200])...
+        let d = b.next_delay_honouring(Some(ms(1)));
+        assert!(d >= ms(100) && d <= ms(200), "{d:?}");
+        // ...and none beyond the cap is honoured.
+        let mut capped = Backoff::new(ms(100), ms(2000), 2);
+        assert_eq!(capped.next_delay_honouring(Some(ms(3_600_000))), ms(2000));
     }
 
     #[test]

@@ -36,6 +36,9 @@ pub enum ClientError {
         status: u16,
         /// The `error` field of the reply, or its text.
         message: String,
+        /// How long the coordinator asked to wait (`Retry-After`, seconds),
+        /// as it does with a 503 while its storage is unavailable.
+        retry_after: Option<Duration>,
     },
     /// A success status whose body is not the expected JSON.
     #[error("{path}: unexpected reply body: {source}")]
@@ -54,6 +57,14 @@ impl ClientError {
             Self::Transport { .. } => true,
             Self::Status { status, .. } => *status >= 500 || *status == 429 || *status == 408,
             Self::Decode { .. } => false,
+        }
+    }
+
+    /// The wait the coordinator asked for before the next try, if any.
+    pub fn retry_after(&self) -> Option<Duration> {
+        match self {
+            Self::Status { retry_after, .. } => *retry_after,
+            _ => None,
         }
     }
 
@@ -101,6 +112,13 @@ pub fn trust_ca_file(
     Ok(certs
         .into_iter()
         .fold(builder, |b, cert| b.add_root_certificate(cert)))
+}
+
+/// A `Retry-After` header in its delta-seconds form (the coordinator sends no
+/// other); an HTTP date or anything else is ignored, leaving the backoff alone.
+fn retry_after(headers: &reqwest::header::HeaderMap) -> Option<Duration> {
+    let value = headers.get(reqwest::header::RETRY_AFTER)?.to_str().ok()?;
+    value.trim().parse::<u64>().ok().map(Duration::from_secs)
 }
 
 /// Longest error text kept from a non-JSON error reply.
@@ -174,6 +192,7 @@ impl Client {
         let reply = request.send().await.map_err(transport)?;
         let status = reply.status();
         if !status.is_success() {
+            let retry_after = retry_after(reply.headers());
             let text = reply.text().await.map_err(transport)?;
             let message = serde_json::from_str::<ErrorBody>(&text)
                 .map(|b| b.error)
@@ -182,6 +201,7 @@ impl Client {
                 path: path.to_string(),
                 status: status.as_u16(),
                 message,
+                retry_after,
             });
         }
         reply.json::<R>().await.map_err(|source| {
@@ -240,5 +260,35 @@ impl Client {
         body: &LeaseRef,
     ) -> Result<ReleaseResponse, ClientError> {
         self.post(&format!("/jobs/{job_id}/release"), body).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reqwest::header::{HeaderMap, HeaderValue, RETRY_AFTER};
+
+    fn with_retry_after(value: &str) -> HeaderMap {
+        let mut h = HeaderMap::new();
+        h.insert(RETRY_AFTER, HeaderValue::from_str(value).unwrap());
+        h
+    }
+
+    #[test]
+    fn retry_after_reads_delta_seconds_and_ignores_other_forms() {
+        assert_eq!(
+            retry_after(&with_retry_after("5")),
+            Some(Duration::from_secs(5))
+        );
+        assert_eq!(
+            retry_after(&with_retry_after(" 120 ")),
+            Some(Duration::from_secs(120))
+        );
+        assert_eq!(
+            retry_after(&with_retry_after("Wed, 21 Oct 2015 07:28:00 GMT")),
+            None
+        );
+        assert_eq!(retry_after(&with_retry_after("-3")), None);
+        assert_eq!(retry_after(&HeaderMap::new()), None);
     }
 }

@@ -232,7 +232,7 @@ pub async fn run(
                     env = register(&config, &anonymous, &mut backoff).await?;
                 }
                 Err(e) if e.is_retryable() => {
-                    let delay = backoff.next_delay();
+                    let delay = backoff.next_delay_honouring(e.retry_after());
                     tracing::warn!("leasing: {e}; retrying in {delay:.1?}");
                     next_lease = Instant::now() + delay;
                 }

@@ -8,7 +8,8 @@ use crate::backoff::Backoff;
 use crate::client::ClientError;
 
 /// Call `op` until it succeeds, fails for a reason retrying cannot fix, or
-/// `patience` has passed; waits between attempts follow `backoff`.
+/// `patience` has passed; waits between attempts follow `backoff`, and are
+/// at least what the coordinator asked for in `Retry-After`.
 pub async fn with_patience<T, F, Fut>(
     mut backoff: Backoff,
     patience: Duration,
@@ -24,7 +25,7 @@ where
         match op().await {
             Ok(v) => return Ok(v),
             Err(e) if e.is_retryable() && started.elapsed() < patience => {
-                let delay = backoff.next_delay();
+                let delay = backoff.next_delay_honouring(e.retry_after());
                 tracing::warn!("{what}: {e}; retrying in {delay:.1?}");
                 tokio::time::sleep(delay).await;
             }
