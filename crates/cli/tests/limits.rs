@@ -52,27 +52,6 @@ fn campaign_with(base: &Value, field: &str, raw: &str) -> String {
     v.to_string().replace("\"__RAW__\"", raw)
 }
 
-/// A worker-token client that registered itself: its requests carry the
-/// worker secret, so the oversized bodies reach the checks behind it.
-fn registered_worker(server: &Server) -> Api {
-    let reg = Api::new(&server.url(), WORKER_TOKEN).post(
-        "/api/v1/workers",
-        &json!({"name": "limits", "host": "h", "slots": 1}),
-    );
-    assert_eq!(reg["worker_id"], 1, "{reg}");
-    let secret = reg["worker_secret"].as_str().expect("a worker secret");
-    let mut headers = reqwest::header::HeaderMap::new();
-    headers.insert(
-        smectite_api::WORKER_SECRET_HEADER,
-        secret.parse().expect("a header value"),
-    );
-    let http = reqwest::blocking::Client::builder()
-        .default_headers(headers)
-        .build()
-        .unwrap();
-    Api::with_client(http, &server.url(), WORKER_TOKEN)
-}
-
 #[test]
 fn oversized_inputs_of_each_kind_are_refused_naming_the_field_with_bounded_memory() {
     let dir = tempfile::tempdir().unwrap();
@@ -80,7 +59,8 @@ fn oversized_inputs_of_each_kind_are_refused_naming_the_field_with_bounded_memor
     let server = Server::start(dir.path(), free_port());
     let pid = server.proc.child.id();
     let user = server.api();
-    let worker = registered_worker(&server);
+    let (worker, worker_id) = registered_worker(&server, "limits");
+    assert_eq!(worker_id, 1, "the bodies below name worker 1");
     let good = synthetic_campaign(8, 1, 1, 30.0);
     let id = user.submit(&good);
     let before = peak_rss(pid);

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
+use serde_json::json;
 use support::*;
 
 /// A tmpfs of `size` mounted on a new directory; unmounted on drop.
@@ -66,15 +67,12 @@ fn health(url: &str) -> Option<(u16, Option<String>)> {
     Some((r.status().as_u16(), retry_after))
 }
 
-// Ignored: with the per-worker credentials merged, this run stalls. After the
-// disk fills, results the coordinator answered `accepted` (the workers count
-// them completed) are missing from the database once space returns, so the
-// iteration never completes: an acknowledged write is lost after SQLITE_FULL.
-// The writer's transaction state after a failed commit is the suspect. Run it
-// with `--ignored` while fixing that; it must pass before storage faults count
-// as handled.
+/// The disk fills while results are being posted, then space returns. A
+/// result transaction that failed with SQLITE_FULL once left the writer's
+/// connection in a state where a later rolled-back transaction (a 409 here)
+/// kept SQLite's transaction open, and every result acknowledged after it was
+/// lost: the campaign then never finished.
 #[test]
-#[ignore = "acknowledged results are lost after a full disk: see the comment above"]
 fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_after_space_returns() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
@@ -122,9 +120,17 @@ fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_afte
         "a 503 says when to retry"
     );
     let worker_logs = || -> String { workers.iter().map(|w| w.proc.log_text()).collect() };
-    wait_for("a worker to meet a 503", Duration::from_secs(30), || {
-        worker_logs().contains("HTTP 503").then_some(())
-    });
+    // A result post refused with 503: its transaction met the full disk.
+    wait_for(
+        "a worker to back off a result post after a 503",
+        Duration::from_secs(30),
+        || {
+            worker_logs()
+                .lines()
+                .any(|l| l.contains("posting the result") && l.contains("HTTP 503"))
+                .then_some(())
+        },
+    );
 
     std::fs::remove_file(disk.dir.join("ballast")).unwrap();
     wait_for(
@@ -132,6 +138,13 @@ fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_afte
         Duration::from_secs(30),
         || health(&url).filter(|(s, _)| *s == 200),
     );
+    // A result for a job this worker does not hold: refused, nothing stored;
+    // the writer must come out of it clean for the results after it to count.
+    let (intruder, intruder_id) = registered_worker(&server, "intruder");
+    let body = json!({"worker_id": intruder_id, "attempt": 1,
+        "curve": {"x": [1.0], "y": [1.0]}, "diagnostics": {"wall_time_s": 1.0}});
+    let (status, text) = intruder.post_raw("/api/v1/jobs/1/result", body.to_string());
+    assert_eq!(status, 409, "{text}");
     let finished = wait_finished(&api, id, Duration::from_secs(180));
     let jobs = (samples * iterations) as u64;
     let total = &finished["jobs_total"];
@@ -155,9 +168,18 @@ fn a_full_disk_answers_503_and_the_campaign_finishes_with_every_result_once_afte
             assert_eq!(s["state"], "done", "{s}");
         }
     }
-    // The workers backed off and retried: none gave up on a result.
+    // The workers backed off and retried: none gave up on a result. After a
+    // 503 each waited what it asked (Retry-After: 5 s), bounded by the test
+    // workers' backoff cap of 0.5 s; their plain first retry would be shorter.
     let logs = worker_logs();
-    assert!(logs.contains("retrying in"), "worker logs:\n{logs}");
+    let after_503: Vec<&str> = logs
+        .lines()
+        .filter(|l| l.contains("HTTP 503") && l.contains("retrying in"))
+        .collect();
+    assert!(!after_503.is_empty(), "worker logs:\n{logs}");
+    for line in &after_503 {
+        assert!(line.ends_with("retrying in 500.0ms"), "{line}");
+    }
     assert!(
         !logs.contains("giving up"),
         "no result was abandoned:\n{logs}"

@@ -479,6 +479,28 @@ pub fn wait_leased(api: &Api, id: i64, n: u64, timeout: Duration) {
     )
 }
 
+/// A worker-token client that registered itself as `name`, and its worker
+/// id: its requests carry the worker secret, so they reach the checks behind it.
+pub fn registered_worker(server: &Server, name: &str) -> (Api, i64) {
+    let reg = Api::new(&server.url(), WORKER_TOKEN).post(
+        "/api/v1/workers",
+        &json!({"name": name, "host": "h", "slots": 1}),
+    );
+    let id = reg["worker_id"].as_i64().expect("a worker id");
+    let secret = reg["worker_secret"].as_str().expect("a worker secret");
+    let mut headers = reqwest::header::HeaderMap::new();
+    headers.insert(
+        smectite_api::WORKER_SECRET_HEADER,
+        secret.parse().expect("a header value"),
+    );
+    let http = reqwest::blocking::Client::builder()
+        .default_headers(headers)
+        .timeout(Duration::from_secs(30))
+        .build()
+        .unwrap();
+    (Api::with_client(http, &server.url(), WORKER_TOKEN), id)
+}
+
 /// `n` workers of `server` with the settings `opts`, named w0, w1, ...
 pub fn start_workers(server: &Server, dir: &Path, n: usize, opts: &WorkerOpts) -> Vec<Worker> {
     (0..n)
