@@ -52,7 +52,8 @@ pub struct ServeArgs {
     /// Largest request body accepted, bytes.
     #[arg(long, default_value_t = 4 << 20)]
     body_limit_bytes: usize,
-    /// Refuse campaigns whose model.kind is `command` (422).
+    /// Refuse the submission of campaigns whose model.kind is `command` (422);
+    /// campaigns already stored are not affected.
     #[arg(long, env = "SMECTITE_REFUSE_COMMAND_MODELS", hide_env_values = true)]
     refuse_command_models: bool,
 }

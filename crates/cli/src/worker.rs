@@ -66,7 +66,8 @@ pub struct WorkerArgs {
     /// Longest wait, seconds, between lease requests when there is no work.
     #[arg(long, default_value = "5", value_parser = seconds)]
     poll_interval: Duration,
-    /// Largest retry delay, seconds, while the coordinator is unreachable.
+    /// Largest retry delay, seconds, while the coordinator is unreachable or
+    /// answers 503 (its `Retry-After` is waited up to this cap).
     #[arg(long, default_value = "30", value_parser = seconds)]
     backoff_cap: Duration,
     /// Seconds a finished run keeps retrying to post its result.

@@ -65,7 +65,7 @@ pub struct WorkerConfig {
     pub poll_interval: Duration,
     /// First retry delay when the coordinator cannot be reached.
     pub backoff_base: Duration,
-    /// Longest retry delay.
+    /// Longest retry delay; also bounds a `Retry-After` the coordinator sends.
     pub backoff_cap: Duration,
     /// Timeout of one HTTP request.
     pub request_timeout: Duration,
