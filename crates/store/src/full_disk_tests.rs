@@ -74,12 +74,12 @@ async fn cap_pages(store: &Store, headroom: Option<i64>) {
 }
 
 /// What a fresh connection sees of a campaign: jobs done, and how many of
-/// `jobs` have a curve. Closes `store`.
+/// `jobs` have the curve posted for them. Closes `store`.
 async fn seen(store: Store, campaign: i64, jobs: &[i64]) -> Result<(i64, usize), StoreError> {
     let counts = store.job_counts(campaign, None).await?;
     let mut curves = 0;
     for &job in jobs {
-        curves += usize::from(store.curve(job).await?.is_some());
+        curves += usize::from(store.curve(job).await? == Some(big_curve(job)));
     }
     store.close().await;
     Ok((counts.done, curves))
