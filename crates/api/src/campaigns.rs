@@ -3,6 +3,7 @@
 use crate::ModelSpec;
 use crate::limits::{
     MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_TARGET_POINTS, bounded_map, bounded_vec,
+    optional_bounded_vec,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -47,6 +48,38 @@ pub struct TargetSpec {
     #[serde(deserialize_with = "bounded_vec::<_, _, MAX_TARGET_POINTS>")]
     #[schema(min_items = 1, max_items = 10000)]
     pub y: Vec<f64>,
+    /// The standard deviation of each observed ordinate (y's units,
+    /// positive), as many as `x`. Given, each residual is
+    /// `(y_sim − y)/y_err` instead of `(y_sim − y)/|y|`; see
+    /// [`TargetSpec::residual_scales`] for how it combines with
+    /// `filter.relative_noise`.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_bounded_vec::<_, MAX_TARGET_POINTS>"
+    )]
+    #[schema(min_items = 1, max_items = 10000)]
+    pub y_err: Option<Vec<f64>>,
+}
+
+impl TargetSpec {
+    /// The standard deviation of each point's residual when the target has
+    /// `y_err`: `y_err` alone (the likelihood's σ, a common factor on its
+    /// square, is then inferred), or with a `relative_noise` ρ (the
+    /// simulator's relative noise) added in quadrature,
+    /// `sqrt(y_err² + (ρ·y)²)` (σ is then 1). `None` without `y_err`: the
+    /// residuals are relative and ρ² is σ.
+    pub fn residual_scales(&self, relative_noise: Option<f64>) -> Option<Vec<f64>> {
+        let err = self.y_err.as_ref()?;
+        Some(match relative_noise {
+            None => err.clone(),
+            Some(rho) => err
+                .iter()
+                .zip(&self.y)
+                .map(|(e, y)| e.hypot(rho * y))
+                .collect(),
+        })
+    }
 }
 
 /// Filter settings; each one left out takes the filter's default.
@@ -73,7 +106,9 @@ pub struct FilterSpec {
     /// and simulator noise together, e.g. 0.02 for 2 %). Left out, the filter
     /// infers the noise from its best fit so far, which suits a noise-free
     /// model; a noisy one (a small DEM sample) then collapses onto the run
-    /// that happened to fit best. Between 1e-6 and 10.
+    /// that happened to fit best. With `target.y_err`, added to each point's
+    /// uncertainty in quadrature ([`TargetSpec::residual_scales`]). Between
+    /// 1e-6 and 10.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0.000001, maximum = 10)]
     pub relative_noise: Option<f64>,
@@ -223,4 +258,25 @@ pub struct CampaignView {
     pub created_at: f64,
     /// What was submitted.
     pub spec: CreateCampaign,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn residual_scales_add_the_relative_noise_in_quadrature() {
+        let t = TargetSpec {
+            x: vec![1.0, 2.0],
+            y: vec![0.75, -2.0],
+            y_err: Some(vec![0.04, 0.1]),
+        };
+        assert_eq!(t.residual_scales(None), Some(vec![0.04, 0.1]));
+        // sqrt(0.04² + 0.03²) = 0.05; sqrt(0.1² + 0.08²) ≈ 0.128062.
+        let s = t.residual_scales(Some(0.04)).unwrap();
+        assert!((s[0] - 0.05).abs() < 1e-15, "{s:?}");
+        assert!((s[1] - 0.0164f64.sqrt()).abs() < 1e-15, "{s:?}");
+        let bare = TargetSpec { y_err: None, ..t };
+        assert_eq!(bare.residual_scales(Some(0.04)), None);
+    }
 }

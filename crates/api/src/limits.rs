@@ -75,6 +75,21 @@ where
     d.deserialize_seq(V::<T, N>(PhantomData))
 }
 
+/// An optional sequence of at most `N` numbers (`null` or absent: `None`).
+pub fn optional_bounded_vec<'de, D, const N: usize>(d: D) -> Result<Option<Vec<f64>>, D::Error>
+where
+    D: Deserializer<'de>,
+{
+    /// The sequence, bounded as it is read.
+    struct Bounded<const N: usize>(Vec<f64>);
+    impl<'de, const N: usize> Deserialize<'de> for Bounded<N> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            bounded_vec::<D, f64, N>(d).map(Self)
+        }
+    }
+    Ok(Option::<Bounded<N>>::deserialize(d)?.map(|b| b.0))
+}
+
 /// A map of at most `N` entries.
 pub fn bounded_map<'de, D, V, const N: usize>(d: D) -> Result<BTreeMap<String, V>, D::Error>
 where
@@ -195,6 +210,8 @@ mod tests {
         m: BTreeMap<String, f64>,
         #[serde(default, deserialize_with = "bounded_series::<_, 1, 2>")]
         s: BTreeMap<String, Vec<f64>>,
+        #[serde(default, deserialize_with = "optional_bounded_vec::<_, 2>")]
+        o: Option<Vec<f64>>,
     }
 
     #[test]
@@ -202,11 +219,15 @@ mod tests {
         let ok: Holder =
             serde_json::from_str(r#"{"v":[1,2,3],"m":{"a":1,"b":2},"s":{"e":[1,2]}}"#).unwrap();
         assert_eq!((ok.v.len(), ok.m.len(), ok.s["e"].len()), (3, 2, 2));
+        assert_eq!(ok.o, None);
+        let some: Holder = serde_json::from_str(r#"{"v":[],"o":[1,2]}"#).unwrap();
+        assert_eq!(some.o, Some(vec![1.0, 2.0]));
         for (body, says) in [
             (r#"{"v":[1,2,3,4]}"#, "at most 3"),
             (r#"{"v":[],"m":{"a":1,"b":2,"c":3}}"#, "at most 2"),
             (r#"{"v":[],"s":{"e":[1],"f":[2]}}"#, "at most 1"),
             (r#"{"v":[],"s":{"e":[1,2,3]}}"#, "at most 2"),
+            (r#"{"v":[],"o":[1,2,3]}"#, "at most 2"),
         ] {
             let err = serde_json::from_str::<Holder>(body)
                 .unwrap_err()

@@ -308,7 +308,7 @@ fn read_target(path: &std::path::Path) -> Result<Target, Box<dyn std::error::Err
         );
         y.push(it.next().ok_or("missing e")?.trim().parse::<f64>()?);
     }
-    Ok(Target { x, y })
+    Ok(Target { x, y, y_err: None })
 }
 
 fn read_reference(path: &std::path::Path) -> Result<Reference, Box<dyn std::error::Error>> {

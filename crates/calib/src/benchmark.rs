@@ -277,6 +277,7 @@ fn five_parameter(banana_p: &Problem, mirror_p: &Problem) -> Problem {
         target: Target {
             x: (1..=3 * BLOCK).map(|i| i as f64).collect(),
             y: cat(&|b| b.target.y.clone()),
+            y_err: None,
         },
         sigma: SIGMA,
         exact: Exact {
@@ -317,6 +318,7 @@ fn analytic(
                 f(truth, 10f64.powf(2.0 * t)) * (1.0 + 0.01 * e)
             })
             .collect(),
+        y_err: None,
     };
     let mut p = Problem {
         name,
@@ -418,7 +420,7 @@ fn synthetic_problem() -> Problem {
     let mut p = Problem {
         name: "synthetic",
         params: synthetic::search_parameters(),
-        target: Target { x, y },
+        target: Target { x, y, y_err: None },
         sigma: SIGMA,
         exact: Exact {
             mean: vec![],

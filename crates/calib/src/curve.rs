@@ -7,6 +7,11 @@
 //! among the covered points. A run that stops short therefore never scores better than its
 //! worst covered point; a run that covers no point at all is scored by the filter against
 //! the other runs (never better than the worst run that covers some).
+//!
+//! A residual is scaled by its point's own scale: `|y_obs|` (a relative residual) by
+//! default, or the point's standard deviation `y_err` when the target gives one. The
+//! likelihood is then `N(y_obs, σ·diag(scale²))`: σ is a relative variance without `y_err`,
+//! a common factor on the `y_err²` with it (σ = 1 takes them as given).
 
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +24,10 @@ pub struct Target {
     pub x: Vec<f64>,
     /// Observations: finite, non-zero (residuals are relative to them).
     pub y: Vec<f64>,
+    /// Standard deviation of each observation (y's units, positive), when known: residuals
+    /// are then divided by it instead of `|y|`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_err: Option<Vec<f64>>,
 }
 
 /// A simulated curve at any abscissae (unsorted and non-positive x are tolerated).
@@ -79,11 +88,38 @@ impl Target {
                 ),
             );
         }
+        if let Some(err) = &self.y_err {
+            if err.len() != self.x.len() {
+                return fail(
+                    "target.y_err",
+                    format!("{} values for {} abscissae", err.len(), self.x.len()),
+                );
+            }
+            if let Some(i) = err.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return fail(
+                    "target.y_err",
+                    format!(
+                        "y_err[{i}] = {}; expected a positive finite standard deviation",
+                        err[i]
+                    ),
+                );
+            }
+        }
         Ok(())
+    }
+
+    /// The scale of point `j`'s residual: its `y_err`, else `|y|`.
+    pub fn scale(&self, j: usize) -> f64 {
+        self.y_err.as_ref().map_or(self.y[j].abs(), |e| e[j])
+    }
+
+    /// `Σ ln scale_j`, the log-determinant term of the likelihood's normalising constant.
+    pub fn log_scale_sum(&self) -> f64 {
+        (0..self.y.len()).map(|j| self.scale(j).ln()).sum()
     }
 }
 
-/// The relative residuals `(y_sim − y_obs) / |y_obs|` at every observed point, with missing
+/// The residuals `(y_sim − y_obs) / |y_obs|` at every observed point, with missing
 /// points scored as the module documentation states. `None` when the curve has no usable
 /// point (every x ≤ 0) or a non-finite value: such a curve is treated as a failed run.
 pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
@@ -108,17 +144,17 @@ pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f
     }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (first, last) = (pts[0], pts[pts.len() - 1]);
-    let rel = |y: f64, obs: f64| (y - obs) / obs.abs();
     let mut covered = Vec::with_capacity(target.x.len());
     let mut missing = Vec::new();
     for (j, (&x, &obs)) in target.x.iter().zip(&target.y).enumerate() {
+        let rel = |y: f64| (y - obs) / target.scale(j);
         let lx = x.ln();
         if lx < first.0 {
-            missing.push((j, rel(first.1, obs)));
+            missing.push((j, rel(first.1)));
         } else if lx > last.0 {
-            missing.push((j, rel(last.1, obs)));
+            missing.push((j, rel(last.1)));
         } else {
-            covered.push((j, rel(interpolate(&pts, lx), obs)));
+            covered.push((j, rel(interpolate(&pts, lx))));
         }
     }
     let worst = covered.iter().map(|(_, r)| r.abs()).fold(0.0, f64::max);
@@ -137,7 +173,7 @@ pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f
     Some((out, n_covered))
 }
 
-/// Sum of squared relative residuals (the misfit S of the likelihood), or `None` as in
+/// Sum of squared residuals (the misfit S of the likelihood), or `None` as in
 /// [`relative_residuals`].
 pub fn misfit(target: &Target, sim: &SimCurve) -> Option<f64> {
     relative_residuals(target, sim).map(|r| r.iter().map(|v| v * v).sum())
@@ -165,6 +201,7 @@ mod tests {
         Target {
             x: vec![1.0, 10.0, 100.0],
             y: vec![1.0, 2.0, 4.0],
+            y_err: None,
         }
     }
 
@@ -174,6 +211,7 @@ mod tests {
         let t = Target {
             x: vec![10.0, 100.0],
             y: vec![10f64.ln(), 100f64.ln()],
+            y_err: None,
         };
         let sim = SimCurve {
             x: vec![1000.0, 1.0],
@@ -248,13 +286,66 @@ mod tests {
         let bad = Target {
             x: vec![1.0, 1.0],
             y: vec![1.0, 1.0],
+            y_err: None,
         };
         assert!(bad.validate().unwrap_err().to_string().contains("target.x"));
         let bad = Target {
             x: vec![1.0],
             y: vec![0.0],
+            y_err: None,
         };
         assert!(bad.validate().unwrap_err().to_string().contains("target.y"));
         target().validate().unwrap();
+    }
+
+    #[test]
+    fn each_residual_is_divided_by_its_own_uncertainty() {
+        let sim = SimCurve {
+            x: vec![1.0, 10.0, 100.0],
+            y: vec![1.1, 2.2, 3.0],
+        };
+        // y_err = |y| is the relative residual exactly.
+        let same = Target {
+            y_err: Some(vec![1.0, 2.0, 4.0]),
+            ..target()
+        };
+        assert_eq!(
+            relative_residuals(&same, &sim),
+            relative_residuals(&target(), &sim)
+        );
+        // By hand: (1.1 − 1)/0.05 = 2, (2.2 − 2)/0.4 = 0.5, (3 − 4)/0.5 = −2.
+        let t = Target {
+            y_err: Some(vec![0.05, 0.4, 0.5]),
+            ..target()
+        };
+        let r = relative_residuals(&t, &sim).unwrap();
+        for (got, want) in r.iter().zip([2.0, 0.5, -2.0]) {
+            assert!((got - want).abs() < 1e-12, "{r:?}");
+        }
+        assert!((misfit(&t, &sim).unwrap() - 8.25).abs() < 1e-12);
+        assert!((t.log_scale_sum() - (0.05f64 * 0.4 * 0.5).ln()).abs() < 1e-12);
+        // A missing point takes the worst covered residual in the same (scaled) units.
+        let short = SimCurve {
+            x: vec![1.0, 10.0],
+            y: vec![1.1, 2.2],
+        };
+        let r = relative_residuals(&t, &short).unwrap();
+        assert!((r[2] - 2.0).abs() < 1e-12, "{r:?}");
+    }
+
+    #[test]
+    fn a_bad_uncertainty_is_refused_naming_the_point() {
+        for (err, says) in [
+            (vec![0.1, 0.1], "2 values for 3"),
+            (vec![0.1, 0.0, 0.1], "y_err[1] = 0"),
+            (vec![0.1, 0.1, f64::NAN], "y_err[2] = NaN"),
+        ] {
+            let t = Target {
+                y_err: Some(err),
+                ..target()
+            };
+            let e = t.validate().unwrap_err().to_string();
+            assert!(e.contains("target.y_err") && e.contains(says), "{e}");
+        }
     }
 }

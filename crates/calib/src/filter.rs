@@ -263,7 +263,7 @@ fn min_ess(st: &FilterState) -> f64 {
 }
 
 /// `ln Z` and its standard error under the settings' noise model: the Gaussian likelihood
-/// `N(y_obs, σ·diag(y_obs²))` with σ fixed, or with σ integrated out under Jeffreys' prior
+/// `N(y_obs, σ·diag(scale²))` (scale `|y_obs|`, or `y_err`: [`Target::scale`]) with σ fixed, or with σ integrated out under Jeffreys' prior
 /// `dσ/σ` (improper: `ln Z` is then defined up to a constant shared by every model fitted to
 /// the same target, which is what a comparison needs). `None` for a σ chosen from the data
 /// or the ESS (it would differ between models) and for weights without an importance
@@ -273,17 +273,17 @@ fn evidence(st: &FilterState, weighed: &[Weighed]) -> Option<(f64, f64)> {
         return None;
     }
     let m = st.target.x.len() as f64;
-    let log_abs_y: f64 = st.target.y.iter().map(|y| y.abs().ln()).sum();
+    let log_scale = st.target.log_scale_sum();
     let tau = 2.0 * std::f64::consts::PI;
     match st.settings.sigma_rule {
         SigmaRule::Fixed { sigma } => log_evidence(weighed, |s| {
-            -0.5 * m * (tau * sigma).ln() - log_abs_y - 0.5 * s / sigma
+            -0.5 * m * (tau * sigma).ln() - log_scale - 0.5 * s / sigma
         }),
         // ∫ (2πσ)^(−m/2) e^(−S/2σ) dσ/σ = Γ(m/2) (πS)^(−m/2).
         SigmaRule::Marginal => log_evidence(weighed, |s| {
             ln_gamma(0.5 * m)
                 - 0.5 * m * (std::f64::consts::PI * s.max(f64::MIN_POSITIVE)).ln()
-                - log_abs_y
+                - log_scale
         }),
         SigmaRule::ResidualVariance | SigmaRule::EssTarget => None,
     }

@@ -130,6 +130,7 @@ fn a_run_that_covers_no_target_point_weighs_no_more_than_the_worst_covering_run(
     let t = Target {
         x: vec![10.0, 20.0, 40.0],
         y: vec![1.0, 1.0, 1.0],
+        y_err: None,
     };
     let settings = FilterSettings {
         samples_per_iteration: 3,

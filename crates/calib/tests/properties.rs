@@ -48,6 +48,7 @@ proptest! {
         let t = Target {
             x: (1..=12).map(|k| 100.0 * k as f64).collect(),
             y: (1..=12).map(|k| 1.0 + 0.05 * k as f64).collect(),
+            y_err: None,
         };
         let settings = FilterSettings {
             samples_per_iteration: 12,

@@ -30,6 +30,7 @@ fn target() -> Target {
     Target {
         x: floats(&truth["sigma_kPa"]),
         y: floats(&truth["e_obs"]),
+        y_err: None,
     }
 }
 
@@ -329,6 +330,7 @@ fn one_parameter_constant_model_matches_the_analytic_gaussian_posterior() {
     let t = Target {
         x: vec![1.0, 2.0, 4.0, 8.0, 16.0],
         y: vec![1.00, 1.02, 0.99, 1.01, 0.98],
+        y_err: None,
     };
     let sigma = 1e-4;
     let inv2: f64 = t.y.iter().map(|y| 1.0 / (y * y)).sum();
@@ -403,6 +405,7 @@ fn a_noiseless_target_closes_in_on_the_truth_without_degenerating() {
     let t = Target {
         y: synthetic::void_ratio_ordered(&stress, &synthetic::TRUTH),
         x: stress,
+        y_err: None,
     };
     let settings = FilterSettings::default();
     let (mut state, mut batch) = start(&synthetic::search_parameters(), &settings, &t).unwrap();

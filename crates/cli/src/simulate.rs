@@ -1,8 +1,9 @@
 //! `smectite simulate`: one oedometric DEM run from a preset or a protocol
 //! file, with parameters from the command line or a TOML file, or a
 //! plain-sphere file (`spheres`); writes the curve (CSV and JSON),
-//! diagnostics, VTK snapshots and restart files.
+//! diagnostics, figures, VTK snapshots and restart files.
 
+mod figures;
 mod spheres;
 
 use anyhow::{Context, bail};
@@ -44,7 +45,7 @@ pub struct SimulateArgs {
     /// Particles per cluster.
     #[arg(long)]
     particles_per_cluster: Option<usize>,
-    /// Multiply every loading rate (strain per step, servo rate, chemical α) by this factor and divide the step limits by it.
+    /// Multiply every loading rate (strain per step, servo rate, chemical α) by this factor and divide the step limits and the record spacing (sample_every) by it.
     #[arg(long, default_value_t = 1.0)]
     rate_scale: f64,
     /// Seed of the sample.
@@ -215,7 +216,8 @@ fn execute<J: serde::Serialize>(
     )?;
     bar.finish_and_clear();
     output.curve.write_files(&args.out)?;
-    crate::chemistry::write_if_chemical(&output.curve, &args.out)?;
+    let analysis = crate::chemistry::write_if_chemical(&output.curve, &args.out)?;
+    figures::write(&output.curve, analysis.as_ref(), &args.out)?;
     std::fs::write(
         args.out.join("diagnostics.json"),
         serde_json::to_string_pretty(&output.diagnostics)?,

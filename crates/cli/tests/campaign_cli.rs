@@ -202,6 +202,7 @@ fn submit_twice_list_watch_and_export_every_sample_with_its_curve() {
     let target = smectite_calib::Target {
         x: floats(&spec["target"]["x"]),
         y: floats(&spec["target"]["y"]),
+        y_err: None,
     };
     let mut first_weights = 0.0;
     for r in &rows {

@@ -1,6 +1,6 @@
 //! What the command line says about bad input, before any work starts:
-//! flags named as typed, an earlier run's folder refused, and no empty
-//! `[env: VAR=]` in the help.
+//! flags and parameters named as typed, an earlier run's folder refused,
+//! and no empty `[env: VAR=]` in the help.
 
 mod support;
 
@@ -35,6 +35,28 @@ fn threads_zero_is_refused_naming_the_flag() {
         err.contains("--threads") && err.contains("expected at least 1"),
         "{err}"
     );
+}
+
+#[test]
+fn a_negative_stiffness_override_names_the_parameter_typed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("run");
+    let out = run(&[
+        "simulate",
+        "--set",
+        "k1=-5",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    // The override as typed, not a derived stiffness (k1 = −5 makes kt = rk_t·k1 < 0 too).
+    assert!(
+        err.contains("--set") && err.contains("k1") && err.contains("-5"),
+        "{err}"
+    );
+    assert!(!err.contains("-125") && !err.contains("stiffness"), "{err}");
+    assert!(!out_dir.exists(), "refused before any output: {err}");
 }
 
 #[test]

@@ -24,10 +24,13 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
         s.tolerance = v;
     }
     if let Some(noise) = f.relative_noise {
-        // The filter's σ is a relative variance.
-        s.sigma_rule = SigmaRule::Fixed {
-            sigma: noise * noise,
+        // The filter's σ is a relative variance; with y_err the noise is in
+        // the residuals' scales already (`TargetSpec::residual_scales`).
+        let sigma = match spec.target.y_err {
+            Some(_) => 1.0,
+            None => noise * noise,
         };
+        s.sigma_rule = SigmaRule::Fixed { sigma };
     }
     s
 }
@@ -48,11 +51,22 @@ pub(crate) fn parameters(spec: &CreateCampaign) -> Vec<Parameter> {
         .collect()
 }
 
-/// The observed curve in the filter's terms.
-pub(crate) fn target(spec: &CreateCampaign) -> Target {
+/// The observed curve in the filter's terms, the uncertainties as
+/// submitted (for checking them).
+pub(crate) fn observed(spec: &CreateCampaign) -> Target {
     Target {
         x: spec.target.x.clone(),
         y: spec.target.y.clone(),
+        y_err: spec.target.y_err.clone(),
+    }
+}
+
+/// The observed curve the filter weighs against: the submitted
+/// uncertainties combined with `filter.relative_noise`.
+pub(crate) fn target(spec: &CreateCampaign) -> Target {
+    Target {
+        y_err: spec.target.residual_scales(spec.filter.relative_noise),
+        ..observed(spec)
     }
 }
 
@@ -82,5 +96,26 @@ mod tests {
         assert!((sigma - 4e-4).abs() < 1e-18, "{sigma}");
         let inferred = filter_settings(&spec(serde_json::json!({})));
         assert_eq!(inferred.sigma_rule, FilterSettings::default().sigma_rule);
+    }
+
+    #[test]
+    fn uncertainties_add_the_known_noise_in_quadrature_at_unit_scale() {
+        let mut c = spec(serde_json::json!({"relative_noise": 0.04}));
+        c.target.y = vec![0.75];
+        c.target.y_err = Some(vec![0.04]);
+        // sqrt(0.04² + (0.04 × 0.75)²) = 0.04 × 1.25 = 0.05.
+        let scale = target(&c).y_err.unwrap()[0];
+        assert!((scale - 0.05).abs() < 1e-15, "{scale}");
+        assert_eq!(
+            filter_settings(&c).sigma_rule,
+            SigmaRule::Fixed { sigma: 1.0 }
+        );
+        // Without the noise, the uncertainties as given and σ inferred.
+        c.filter.relative_noise = None;
+        assert_eq!(target(&c).y_err, Some(vec![0.04]));
+        assert_eq!(
+            filter_settings(&c).sigma_rule,
+            FilterSettings::default().sigma_rule
+        );
     }
 }

@@ -83,7 +83,7 @@ async fn a_campaign_runs_to_its_end_and_its_posterior_replays_from_the_filter() 
         ..FilterSettings::default()
     };
     let (mut state, mut next) =
-        smectite_calib::start(&params, &settings, &Target { x, y }).unwrap();
+        smectite_calib::start(&params, &settings, &Target { x, y, y_err: None }).unwrap();
     let iterations = end["iteration"].as_i64().unwrap() + 1;
     let mut replayed = None;
     for it in 0..iterations {

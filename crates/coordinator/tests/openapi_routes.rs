@@ -102,6 +102,7 @@ async fn the_document_states_the_bounds_the_server_enforces_and_its_error_answer
     let target = &schemas["TargetSpec"]["properties"];
     assert_eq!(target["x"]["maxItems"], MAX_TARGET_POINTS);
     assert_eq!(target["y"]["maxItems"], MAX_TARGET_POINTS);
+    assert_eq!(target["y_err"]["maxItems"], MAX_TARGET_POINTS);
     let curve = &schemas["Curve"]["properties"];
     assert_eq!(curve["x"]["maxItems"], MAX_CURVE_POINTS);
     assert_eq!(curve["series"]["maxProperties"], MAX_CURVE_SERIES);

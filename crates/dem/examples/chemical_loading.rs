@@ -156,6 +156,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sample.clusters = args.clusters;
         sample.particles_per_cluster = args.particles;
         sample.templates = args.templates;
+        // Records keep the preset's strain spacing at a faster rate, so each
+        // branch has enough of them to fit.
         let mut protocol = p.protocol.with_strain_rate_scaled(args.rate_scale);
         if args.reloading_factor > 0.0 {
             for stage in protocol.stages.iter_mut().filter(|s| s.name == "reloading") {
@@ -165,10 +167,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }];
             }
         }
-        // Records keep the preset's strain spacing at a faster rate (as the
-        // worker's dem_oedometer does), so each branch has enough of them to fit.
-        protocol.sample_every =
-            ((protocol.sample_every as f64 / args.rate_scale).round() as u64).max(1);
         let mut parameters = p.model;
         for item in &args.set {
             parameters.apply_override(item)?;

@@ -42,9 +42,7 @@ fn curve(job: &ProtocolJob) -> Curve {
 /// The thesis protocol ten times faster, sampled at the thesis's strain
 /// spacing, so stop conditions are checked as often per unit strain.
 fn fast_protocol() -> Protocol {
-    let mut p = dual_porosity_protocol().with_strain_rate_scaled(10.0);
-    p.sample_every /= 10;
-    p
+    dual_porosity_protocol().with_strain_rate_scaled(10.0)
 }
 
 /// Largest |σ_zz(2k)/σ_zz(k) − 2| per stage over the records loaded above

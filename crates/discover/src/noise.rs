@@ -107,6 +107,7 @@ mod tests {
         let t = Target {
             x: vec![1.0, 10.0],
             y: vec![1.0, 2.0],
+            y_err: None,
         };
         let n = NoiseModel {
             observation: 0.03,

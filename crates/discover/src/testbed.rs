@@ -160,7 +160,11 @@ pub fn target(effect: Option<(&str, f64)>, seed: u64) -> Target {
         .iter()
         .map(|v| v * (1.0 + noise().observation * rng.sample::<f64, _>(StandardNormal)))
         .collect();
-    Target { x: curve.x, y }
+    Target {
+        x: curve.x,
+        y,
+        y_err: None,
+    }
 }
 
 #[cfg(test)]

@@ -48,6 +48,7 @@ fn line_problem() -> (Vec<Parameter>, Target, NoiseModel, f64, (f64, f64)) {
     let target = Target {
         x: T.to_vec(),
         y: y.clone(),
+        y_err: None,
     };
     let noise = NoiseModel {
         observation: 0.004,
@@ -185,6 +186,7 @@ fn a_target_with_too_few_points_is_refused_naming_the_field() {
     let short = Target {
         x: full.x[..3].to_vec(),
         y: full.y[..3].to_vec(),
+        y_err: None,
     };
     let err = discover(
         &AnalyticBed,

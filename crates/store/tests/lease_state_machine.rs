@@ -20,6 +20,7 @@ fn spec(max_attempts: u32, max_lease_expiries: u32) -> CreateCampaign {
         target: TargetSpec {
             x: vec![1.0],
             y: vec![1.0],
+            y_err: None,
         },
         filter: FilterSpec::default(),
         seed: 1,

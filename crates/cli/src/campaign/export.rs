@@ -70,6 +70,11 @@ pub async fn rows(
     let target = Target {
         x: campaign.spec.target.x.clone(),
         y: campaign.spec.target.y.clone(),
+        // The scales the filter weighs with, so the misfits agree with its.
+        y_err: campaign
+            .spec
+            .target
+            .residual_scales(campaign.spec.filter.relative_noise),
     };
     let mut out = Vec::new();
     for it in client.iterations(campaign.id).await? {

@@ -7,6 +7,7 @@ pub mod client;
 pub mod export;
 pub mod file;
 pub mod progress;
+mod target_file;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};

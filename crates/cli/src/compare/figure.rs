@@ -4,7 +4,7 @@
 
 use super::{CommonRescaling, RunComparison};
 use crate::report::plots::{
-    SIZE, finish_with_legend_at, plot_error, stress_chart, tick, value_range,
+    SIZE, finish_with_legend, plot_error, stress_chart, tick, value_range,
 };
 use plotters::prelude::*;
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
@@ -103,8 +103,6 @@ pub(crate) fn write(
             .label(format!("{fluid}, measured"))
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
     }
-    // Compression curves fall from the upper left to the lower right, and
-    // the curves as simulated lie left of the data: the lower left is free.
-    finish_with_legend_at(&mut chart, &root, SeriesLabelPosition::LowerLeft)?;
+    finish_with_legend(&mut chart, &root)?;
     Ok(path.to_path_buf())
 }

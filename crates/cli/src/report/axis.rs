@@ -139,7 +139,10 @@ impl Ranged for XCoord {
 
     fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
         match self {
-            XCoord::Log(c) => c.key_points(hint),
+            XCoord::Log(c) => {
+                let r = c.range();
+                log_key_points(r.start, r.end, hint.max_num_points(), hint.weight().allow_light_points())
+            }
             XCoord::Linear(c) => c.key_points(hint),
         }
     }
@@ -149,6 +152,46 @@ impl Ranged for XCoord {
             XCoord::Log(c) => c.range(),
             XCoord::Linear(c) => c.range(),
         }
+    }
+}
+
+/// Mantissas of the ticks of a log axis, coarsest first: decades, then
+/// 1-2-5, then every digit.
+const LOG_MANTISSAS: [&[f64]; 3] = [
+    &[1.0],
+    &[1.0, 2.0, 5.0],
+    &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+];
+
+/// The ticks m·10^k of a log axis over `lo..hi` (0 < lo < hi): the coarsest
+/// mantissa set giving at least 3 ticks and at most `max` (the finest for
+/// the light grid lines). A span too short for 3 such ticks (under a factor
+/// of about 3) gets linear ticks: on it, log and linear nearly agree.
+pub(crate) fn log_key_points(lo: f64, hi: f64, max: usize, light: bool) -> Vec<f64> {
+    let ticks = |mantissas: &[f64]| -> Vec<f64> {
+        let mut out = Vec::new();
+        for k in lo.log10().floor() as i32..=hi.log10().ceil() as i32 {
+            for m in mantissas {
+                // Written as m·10^k (not m·10f64.powi) so 0.2 is exactly "0.2".
+                let v: f64 = format!("{m}e{k}").parse().expect("a number");
+                if (lo..=hi).contains(&v) {
+                    out.push(v);
+                }
+            }
+        }
+        out
+    };
+    let sets = LOG_MANTISSAS.map(ticks);
+    let fits = |t: &&Vec<f64>| t.len() <= max.max(1);
+    let chosen = if light {
+        sets.iter().rev().find(fits)
+    } else {
+        sets.iter().find(|t| t.len() >= 3 && fits(t))
+    };
+    match chosen {
+        Some(t) => t.clone(),
+        None if sets[0].len() > max => sets[0].iter().step_by(sets[0].len().div_ceil(max.max(1))).copied().collect(),
+        None => RangedCoordf64::from(lo..hi).key_points(max),
     }
 }
 
@@ -205,6 +248,29 @@ mod tests {
             let axes = CurveAxes::of(&dem(x, ObservableY::E));
             assert!(!axes.x_log && axes.x_desc != STRESS_DESC, "{x:?}");
         }
+    }
+
+    #[test]
+    fn a_log_axis_gets_at_least_three_ticks_on_round_numbers() {
+        // The campaign default's 500–2000 kPa, padded by 1.5: 1-2-5 ticks.
+        assert_eq!(
+            log_key_points(333.3, 3000.0, 8, false),
+            vec![500.0, 1000.0, 2000.0]
+        );
+        // Three decades: the decades alone.
+        assert_eq!(
+            log_key_points(1.0, 1000.0, 8, false),
+            vec![1.0, 10.0, 100.0, 1000.0]
+        );
+        // Many decades: no more than asked for.
+        let wide = log_key_points(1e-3, 1e9, 5, false);
+        assert!(wide.len() >= 3 && wide.len() <= 5, "{wide:?}");
+        // Under a factor of 3: linear ticks, still at least 3.
+        let narrow = log_key_points(900.0, 1100.0, 8, false);
+        assert!(narrow.len() >= 3, "{narrow:?}");
+        assert!(narrow.iter().all(|v| (900.0..=1100.0).contains(v)));
+        // The light grid takes every digit when it fits.
+        assert_eq!(log_key_points(333.3, 3000.0, 20, true).len(), 9);
     }
 
     #[test]

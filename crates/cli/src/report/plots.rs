@@ -6,15 +6,18 @@ use super::axis::{CurveAxes, STRESS_DESC, XCoord};
 use super::load::CampaignData;
 use super::summary::Summary;
 use anyhow::{Context, anyhow};
-use plotters::coord::combinators::LogCoord;
+use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use smectite_api::{Curve, Scale};
 use std::path::{Path, PathBuf};
 
-/// Pixel size of every figure.
-pub(crate) const SIZE: (u32, u32) = (800, 600);
+/// Pixel size of every figure: an 800 × 600 chart and the legend's column
+/// to its right.
+pub(crate) const SIZE: (u32, u32) = (800 + LEGEND_WIDTH, 600);
+/// Width of the legend's column, right of the data so it covers none of it.
+const LEGEND_WIDTH: u32 = 300;
 /// How many of the heaviest runs the curve figure draws.
 const BEST_CURVES: usize = 5;
 
@@ -33,13 +36,14 @@ pub(crate) fn stress_chart<'a, 'b>(
     (xlo, xhi): (f64, f64),
     (ylo, yhi): (f64, f64),
     y_desc: &str,
-) -> anyhow::Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, RangedCoordf64>>> {
-    let x = (xlo..xhi).log_scale();
+) -> anyhow::Result<CurveChart<'a, 'b>> {
+    let x = XCoord::Log((xlo..xhi).log_scale().into());
     chart_with_mesh(root, caption, x, ylo..yhi, (STRESS_DESC, y_desc))
 }
 
-/// A chart over `x` and a linear `y`, its mesh drawn with the axes' labels.
-fn chart_with_mesh<'a, 'b, X>(
+/// A chart over `x` and a linear `y`, its mesh drawn with the axes' labels,
+/// the legend's column kept free on its right.
+pub(crate) fn chart_with_mesh<'a, 'b, X>(
     root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     caption: &str,
     x: X,
@@ -53,6 +57,7 @@ where
     let mut chart = ChartBuilder::on(root)
         .caption(caption, ("sans-serif", 22))
         .margin(15)
+        .margin_right(15 + LEGEND_WIDTH)
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(x, y)
@@ -122,26 +127,19 @@ fn curve_chart<'a, 'b>(
     )
 }
 
-/// The common end of every figure: the legend in the upper right, and the
-/// file written.
+/// The common end of every figure: the legend in its column right of the
+/// data, and the file written.
 pub(crate) fn finish_with_legend<'a, 'b: 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
     root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
 ) -> anyhow::Result<()> {
-    finish_with_legend_at(chart, root, SeriesLabelPosition::UpperRight)
-}
-
-/// The common end of every figure, the legend at `position`.
-pub(crate) fn finish_with_legend_at<'a, 'b: 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
-    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
-    position: SeriesLabelPosition,
-) -> anyhow::Result<()> {
+    let (width, _) = chart.plotting_area().dim_in_pixel();
     chart
         .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.8))
+        .position(SeriesLabelPosition::Coordinate(width as i32 + 20, 0))
+        .background_style(WHITE)
         .border_style(BLACK)
+        .label_font(("sans-serif", 13))
         .draw()
         .map_err(plot_error)?;
     root.present().map_err(plot_error)
@@ -152,6 +150,13 @@ fn weight_colour(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let mix = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
     RGBColor(mix(215.0, 150.0), mix(215.0, 0.0), mix(215.0, 20.0))
+}
+
+/// Whether a run's e_m shows an intra-aggregate porosity: a single-porosity
+/// sample's aggregates are its spheres, so its e_m is 0 (to rounding) and its
+/// e_M is e, and neither is worth a line or a legend entry.
+pub(crate) fn has_micro_porosity(mut e_micro: impl Iterator<Item = f64>) -> bool {
+    e_micro.any(|e| e.abs() > 1e-6)
 }
 
 pub(crate) fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -166,16 +171,22 @@ pub(crate) fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// The heaviest runs of the final posterior, heaviest first.
-fn heaviest(data: &CampaignData) -> Vec<(f64, &Curve)> {
+/// The heaviest runs of the final posterior other than job `except` (drawn
+/// apart), heaviest first, as (weight, job, curve); runs of weight 0 carry
+/// nothing to show.
+fn heaviest(data: &CampaignData, except: i64) -> Vec<(f64, i64, &Curve)> {
     let Some(p) = data.posterior() else {
         return Vec::new();
     };
     let samples = data.all_samples();
-    let mut runs: Vec<(f64, &Curve)> = samples
+    let mut runs: Vec<(f64, i64, &Curve)> = samples
         .iter()
         .enumerate()
-        .filter_map(|(i, s)| Some((p.weights.get(i).copied()?, data.curves.get(&s.job_id)?)))
+        .filter(|(_, s)| s.job_id != except)
+        .filter_map(|(i, s)| {
+            let w = p.weights.get(i).copied().filter(|w| *w > 0.0)?;
+            Some((w, s.job_id, data.curves.get(&s.job_id)?))
+        })
         .collect();
     runs.sort_by(|a, b| b.0.total_cmp(&a.0));
     runs.truncate(BEST_CURVES);
@@ -186,9 +197,18 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     let target = &data.campaign.spec.target;
     let axes = CurveAxes::of(&data.campaign.spec.model);
     let measured = axes.points(&target.x, &target.y);
-    let runs: Vec<(f64, Vec<(f64, f64)>)> = heaviest(data)
+    // ±1 standard deviation of each measured point, when the target has them.
+    let bars: Vec<[(f64, f64); 2]> = match &target.y_err {
+        Some(err) => measured
+            .iter()
+            .zip(err)
+            .map(|(&(x, y), e)| [(x, y - e), (x, y + e)])
+            .collect(),
+        None => Vec::new(),
+    };
+    let runs: Vec<(f64, i64, Vec<(f64, f64)>)> = heaviest(data, summary.best_job)
         .into_iter()
-        .map(|(w, c)| (w, axes.points(&c.x, &c.y)))
+        .map(|(w, job, c)| (w, job, axes.points(&c.x, &c.y)))
         .collect();
     let best = data
         .curves
@@ -196,10 +216,11 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
         .map(|c| axes.points(&c.x, &c.y));
     let all: Vec<(f64, f64)> = runs
         .iter()
-        .map(|r| &r.1)
+        .map(|r| &r.2)
         .chain(&best)
         .chain([&measured])
         .flatten()
+        .chain(bars.iter().flatten())
         .copied()
         .collect();
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
@@ -213,12 +234,12 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
         axes.y_desc,
     )?;
     let wmax = runs.first().map_or(1.0, |r| r.0.max(f64::MIN_POSITIVE));
-    for (w, points) in runs.iter().rev() {
+    for (w, job, points) in runs.iter().rev() {
         let colour = weight_colour(w / wmax);
         chart
             .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
             .map_err(plot_error)?
-            .label(format!("weight {w:.3}"))
+            .label(format!("job {job}, weight {}", tick(*w)))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
     if let Some(points) = best {
@@ -228,6 +249,9 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
             .label(format!("most probable (job {})", summary.best_job))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
     }
+    chart
+        .draw_series(bars.into_iter().map(|b| PathElement::new(b, BLACK)))
+        .map_err(plot_error)?;
     finish_curve_plot(chart, &root, &measured, "measured")
 }
 
@@ -244,12 +268,12 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     if axes.y_is_void_ratio {
         lines.push(line("e", &c.y, BLACK));
     }
-    let macro_e = c.series.get("e_macro");
-    if let Some(y) = macro_e.or(axes.y_is_void_ratio.then_some(&c.y)) {
-        lines.push(line("e_M (macro)", y, BLUE));
-    }
-    if let Some(y) = c.series.get("e_micro") {
-        lines.push(line("e_m (micro)", y, RED));
+    // Only a run reporting an intra-aggregate porosity has an e_M and e_m.
+    if let (Some(macro_e), Some(micro_e)) = (c.series.get("e_macro"), c.series.get("e_micro"))
+        && has_micro_porosity(micro_e.iter().copied())
+    {
+        lines.push(line("e_M (macro)", macro_e, BLUE));
+        lines.push(line("e_m (micro)", micro_e, RED));
     }
     let measured = match axes.y_is_void_ratio {
         true => axes.points(&target.x, &target.y),
@@ -298,12 +322,29 @@ fn finish_curve_plot<'a, 'b: 'a>(
     finish_with_legend(&mut chart, root)
 }
 
-/// A parameter as plotted (log10 for log-scale parameters): its axis name and range.
+/// The unit of a calibration parameter of `smectite_dem::sample::parameters`
+/// ("–" for a ratio), or `None` for a name it does not define.
+fn unit(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "k1" => "N/m",
+        "r" => "m",
+        "density" => "kg/m³",
+        "rk_c" | "rk_t" | "mu" | "D_s" | "delta0" | "restitution" => "–",
+        _ => return None,
+    })
+}
+
+/// A parameter as plotted (log10 for log-scale parameters): its axis name,
+/// with its unit when known, and range.
 fn axis(data: &CampaignData, j: usize) -> (String, (f64, f64)) {
     let p = &data.campaign.spec.parameters[j];
+    let name = match unit(&p.name) {
+        Some(u) => format!("{} ({u})", p.name),
+        None => p.name.clone(),
+    };
     match p.scale {
-        Scale::Log => (format!("log10 {}", p.name), (p.lo.log10(), p.hi.log10())),
-        Scale::Linear => (p.name.clone(), (p.lo, p.hi)),
+        Scale::Log => (format!("log10 {name}"), (p.lo.log10(), p.hi.log10())),
+        Scale::Linear => (name, (p.lo, p.hi)),
     }
 }
 
@@ -354,18 +395,23 @@ fn samples(data: &CampaignData, iteration: usize, path: &Path) -> anyhow::Result
         } else {
             axis(data, b)
         };
+        // Room for a tick label of tick()'s at most 7 characters and the
+        // axis name beside it.
         let mut chart = ChartBuilder::on(area)
             .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
+            .margin_right(20)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(plot_error)?;
         chart
             .configure_mesh()
             .x_desc(xname)
             .y_desc(yname)
-            .x_labels(5)
+            .x_labels(4)
             .y_labels(5)
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .draw()
             .map_err(plot_error)?;
         let dots = order.iter().filter_map(|&i| {

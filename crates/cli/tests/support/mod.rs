@@ -532,6 +532,7 @@ pub fn check_replay(api: &Api, id: i64, spec: &Value) -> usize {
     let target = Target {
         x: floats(&spec["target"]["x"]),
         y: floats(&spec["target"]["y"]),
+        y_err: None,
     };
     // Values crossed JSON and SQLite several times; serde_json's default float
     // parsing can be 1 ulp off, and the filter is continuous in its inputs,

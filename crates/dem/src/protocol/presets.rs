@@ -325,10 +325,52 @@ mod tests {
         };
         assert!((rate + 1e-5).abs() < 1e-18);
         assert_eq!(fast.stages[1].max_steps, 500_000);
+        assert_eq!(fast.sample_every, 100, "records keep their strain spacing");
         assert_eq!(
             fast.stages[3].until,
             dual_porosity_protocol().stages[3].until
         );
         fast.validate().unwrap();
+    }
+
+    /// Uniaxial strain per record of `protocol`'s uniaxial stage.
+    fn strain_per_record(protocol: &Protocol) -> f64 {
+        let stage = protocol.stages.last().unwrap();
+        let AxisDrive::StrainPerStep(rate) = stage.axes[2] else {
+            panic!("not a strain drive")
+        };
+        rate.abs() * protocol.sample_every as f64
+    }
+
+    #[test]
+    fn every_uniaxial_stage_has_enough_records_for_the_anchor_window_at_any_rate() {
+        // The uniaxial stage runs from the previous stage's void ratio to its
+        // own, at constant lateral size: Δε = ln((1 + e0)/(1 + e1)). The
+        // stiffness-rescaling anchor (`compare`, ±0.02 in e around the first
+        // measured point) needs several records in its window: at least 5.
+        for name in PRESET_NAMES {
+            let p = preset(name).unwrap().protocol;
+            let stop_e = |s: &Stage| {
+                s.until.iter().find_map(|c| match c {
+                    StopCondition::VoidRatioAtMost(e) | StopCondition::VoidRatioAtLeast(e) => {
+                        Some(*e)
+                    }
+                    _ => None,
+                })
+            };
+            let n = p.stages.len();
+            let (e0, e1) = (
+                stop_e(&p.stages[n - 2]).unwrap(),
+                stop_e(&p.stages[n - 1]).unwrap(),
+            );
+            for scale in [1.0, 10.0, 100.0] {
+                let scaled = p.with_strain_rate_scaled(scale);
+                let per_record = strain_per_record(&scaled);
+                let records = ((1.0 + e0) / (1.0 + e1)).ln() / per_record;
+                assert!(records >= 50.0, "{name} ×{scale}: {records:.0} records");
+                let in_window = (1.0 + 0.04 / (1.0 + e0)).ln() / per_record;
+                assert!(in_window >= 5.0, "{name} ×{scale}: {in_window:.1} in the window");
+            }
+        }
     }
 }

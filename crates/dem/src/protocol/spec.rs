@@ -280,9 +280,12 @@ impl Protocol {
 
     /// A copy with every loading rate (strain per step, the servo's
     /// strain per step, the chemical α) multiplied by `factor` and the step
-    /// limits divided by it, for short runs of the same loading path.
+    /// limits and the record spacing `sample_every` divided by it, for short
+    /// runs of the same loading path: each stage keeps as many records, and
+    /// stop checks, per unit strain as at the protocol's own rate.
     pub fn with_strain_rate_scaled(&self, factor: f64) -> Protocol {
         let mut scaled = self.clone();
+        scaled.sample_every = ((self.sample_every as f64 / factor).round() as u64).max(1);
         for stage in &mut scaled.stages {
             for axis in &mut stage.axes {
                 match axis {

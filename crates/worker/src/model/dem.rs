@@ -73,11 +73,9 @@ impl DemOedometerModel {
                 .set(K1, reference_k1)
                 .map_err(|e| ModelError::Failed(e.to_string()))?;
         }
-        let mut protocol = p.protocol.with_strain_rate_scaled(self.strain_rate_scale);
         // Records, and the stop checks made at them, keep the preset's strain
         // spacing: a faster rate must not overshoot the stages' void ratios.
-        protocol.sample_every =
-            ((protocol.sample_every as f64 / self.strain_rate_scale).round() as u64).max(1);
+        let protocol = p.protocol.with_strain_rate_scaled(self.strain_rate_scale);
         let job = ProtocolJob {
             parameters: model,
             protocol,
