@@ -158,8 +158,8 @@ max_iterations = 2
 workers = 1
 "#;
 
-/// Left edge of the legend's column: the figures are 1100 px wide, of which
-/// the legend takes the last 300 (`report::plots::SIZE`).
+/// Left edge of the legend's column: the figures are 1140 px wide, of which
+/// the legend takes the last 340 (`report::plots::SIZE`).
 const LEGEND_LEFT: f64 = 800.0;
 
 fn run(args: &[&str]) {
@@ -216,7 +216,7 @@ fn a_report_on_a_csv_target_with_uncertainties_draws_readable_figures() {
     assert!(ticks.len() >= 3, "stress ticks {ticks:?}");
     let entries = legend("best_curves", &curves, LEGEND_LEFT);
     assert!(entries.iter().any(|e| e.starts_with("most probable")));
-    assert!(entries.iter().any(|e| e == "measured"), "{entries:?}");
+    assert!(entries.iter().any(|e| e == "measured (± 1 s.d.)"), "{entries:?}");
 
     // The analytic model reports no e_M: only e is drawn.
     let along = read(&plots.join("void_ratios_best_run.svg"));

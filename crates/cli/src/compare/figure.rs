@@ -3,8 +3,9 @@
 //! points; one colour per run.
 
 use super::{CommonRescaling, RunComparison};
+use crate::report::legend::{Legend, Mark};
 use crate::report::plots::{
-    SIZE, finish_with_legend, plot_error, stress_chart, tick, value_range,
+    SIZE, plot_error, stress_chart, tick, value_range,
 };
 use plotters::prelude::*;
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
@@ -80,29 +81,31 @@ pub(crate) fn write(
         (ylo, yhi),
         "void ratio e",
     )?;
+    let mut legend = Legend::default();
     for (run, colour, rescaled, simulated, data) in drawn {
         let fluid = &run.fluid;
         if let Some((points, factor)) = rescaled {
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                .map_err(plot_error)?
-                .label(format!("{fluid}, rescaled {factor}"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .map_err(plot_error)?;
+            legend.add(
+                format!("{fluid}, rescaled {factor}"),
+                Mark::Line(colour.stroke_width(2)),
+            );
         }
         let faded = colour.mix(0.5);
         chart
             .draw_series(LineSeries::new(simulated, faded.stroke_width(1)))
-            .map_err(plot_error)?
-            .label(format!("{fluid}, as simulated"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], faded));
+            .map_err(plot_error)?;
+        legend.add(
+            format!("{fluid}, as simulated"),
+            Mark::Line(faded.stroke_width(1)),
+        );
         chart
             .draw_series(data.into_iter().map(|p| Circle::new(p, 5, colour.filled())))
-            .map_err(plot_error)?
-            .label(format!("{fluid}, measured"))
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+            .map_err(plot_error)?;
+        legend.add(format!("{fluid}, measured"), Mark::Dot(colour.filled()));
     }
-    finish_with_legend(&mut chart, &root)?;
+    legend.finish(&root)?;
     Ok(path.to_path_buf())
 }

@@ -3,6 +3,7 @@
 //! campaign folder (holding campaign.db) or a coordinator's database file.
 
 mod axis;
+pub(crate) mod legend;
 pub mod load;
 pub mod plots;
 pub mod summary;

@@ -3,6 +3,7 @@
 //! and 4.12), and e, e_M, e_m along the best run.
 
 use super::axis::{CurveAxes, STRESS_DESC, XCoord};
+use super::legend::{Legend, Mark};
 use super::load::CampaignData;
 use super::summary::Summary;
 use anyhow::{Context, anyhow};
@@ -17,7 +18,7 @@ use std::path::{Path, PathBuf};
 /// to its right.
 pub(crate) const SIZE: (u32, u32) = (800 + LEGEND_WIDTH, 600);
 /// Width of the legend's column, right of the data so it covers none of it.
-const LEGEND_WIDTH: u32 = 300;
+pub(crate) const LEGEND_WIDTH: u32 = 340;
 /// How many of the heaviest runs the curve figure draws.
 const BEST_CURVES: usize = 5;
 
@@ -127,24 +128,6 @@ fn curve_chart<'a, 'b>(
     )
 }
 
-/// The common end of every figure: the legend in its column right of the
-/// data, and the file written.
-pub(crate) fn finish_with_legend<'a, 'b: 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
-    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
-) -> anyhow::Result<()> {
-    let (width, _) = chart.plotting_area().dim_in_pixel();
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::Coordinate(width as i32 + 20, 0))
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
-}
-
 /// Weight fraction t ∈ [0, 1] → light grey (light) to dark red (heavy).
 fn weight_colour(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
@@ -234,25 +217,35 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
         axes.y_desc,
     )?;
     let wmax = runs.first().map_or(1.0, |r| r.0.max(f64::MIN_POSITIVE));
-    for (w, job, points) in runs.iter().rev() {
-        let colour = weight_colour(w / wmax);
-        chart
-            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
-            .map_err(plot_error)?
-            .label(format!("job {job}, weight {}", tick(*w)))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-    }
+    let mut legend = Legend::default();
     if let Some(points) = best {
         chart
             .draw_series(LineSeries::new(points, BLUE.stroke_width(2)))
-            .map_err(plot_error)?
-            .label(format!("most probable (job {})", summary.best_job))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+            .map_err(plot_error)?;
+        legend.add(
+            format!("most probable (job {})", summary.best_job),
+            Mark::Line(BLUE.stroke_width(2)),
+        );
+    }
+    // Heaviest last, on top; listed heaviest first.
+    for (w, _, points) in runs.iter().rev() {
+        let colour = weight_colour(w / wmax);
+        chart
+            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+            .map_err(plot_error)?;
+    }
+    for (w, job, _) in &runs {
+        let style = weight_colour(w / wmax).stroke_width(2);
+        legend.add(format!("job {job}, weight {}", tick(*w)), Mark::Line(style));
     }
     chart
         .draw_series(bars.into_iter().map(|b| PathElement::new(b, BLACK)))
         .map_err(plot_error)?;
-    finish_curve_plot(chart, &root, &measured, "measured")
+    let label = match target.y_err {
+        Some(_) => "measured (± 1 s.d.)",
+        None => "measured",
+    };
+    finish_curve_plot(chart, &root, &measured, label, legend)
 }
 
 fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::Result<()> {
@@ -294,14 +287,14 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     let x = axes.x_range(&all);
     let y = value_range(all.iter().map(|p| p.1));
     let mut chart = curve_chart(&root, &caption, &axes, x, y, "void ratio")?;
+    let mut legend = Legend::default();
     for (name, points, colour) in lines {
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-            .map_err(plot_error)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            .map_err(plot_error)?;
+        legend.add(name, Mark::Line(colour.stroke_width(2)));
     }
-    finish_curve_plot(chart, &root, &measured, "measured e")
+    finish_curve_plot(chart, &root, &measured, "measured e", legend)
 }
 
 /// The common end of the curve figures: the measured points (plotted units),
@@ -311,15 +304,15 @@ fn finish_curve_plot<'a, 'b: 'a>(
     root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     measured: &[(f64, f64)],
     label: &str,
+    mut legend: Legend,
 ) -> anyhow::Result<()> {
     if !measured.is_empty() {
         chart
             .draw_series(measured.iter().map(|p| Circle::new(*p, 5, BLACK.filled())))
-            .map_err(plot_error)?
-            .label(label)
-            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
+            .map_err(plot_error)?;
+        legend.add(label, Mark::Dot(BLACK.filled()));
     }
-    finish_with_legend(&mut chart, root)
+    legend.finish(root)
 }
 
 /// The unit of a calibration parameter of `smectite_dem::sample::parameters`

@@ -4,9 +4,9 @@
 //! figs. 5.2–5.6), and `void_ratios.svg`, e (and e_M, e_m for a
 //! dual-porosity sample) against the step, chemical steps shaded.
 
+use crate::report::legend::{Legend, Mark};
 use crate::report::plots::{
-    SIZE, chart_with_mesh, finish_with_legend, has_micro_porosity, plot_error, stress_chart,
-    value_range,
+    SIZE, chart_with_mesh, has_micro_porosity, plot_error, stress_chart, value_range,
 };
 use anyhow::Context;
 use plotters::prelude::*;
@@ -80,7 +80,7 @@ fn compression_figure(
         (ylo, yhi),
         "void ratio e",
     )?;
-    let mut labelled = Vec::new();
+    let mut legend = Legend::default();
     for piece in pieces {
         let (colour, name) = style(piece);
         let range = piece.range();
@@ -91,18 +91,13 @@ fn compression_figure(
             .filter(|x| x.sigma_zz_pa > 0.0)
             .map(|x| (x.sigma_zz_pa / 1e3, x.e))
             .collect();
-        let series = chart
+        chart
             .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
             .map_err(plot_error)?;
-        if !labelled.contains(&name) {
-            labelled.push(name);
-            series
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-        }
+        legend.add(name, Mark::Line(colour.stroke_width(2)));
     }
     let Some(a) = analysis else {
-        return finish_with_legend(&mut chart, &root);
+        return legend.finish(&root);
     };
     let lines = [
         (a.ncl_before, "NCL before", RGBColor(120, 120, 120)),
@@ -118,9 +113,11 @@ fn compression_figure(
                 4,
                 colour.stroke_width(1),
             ))
-            .map_err(plot_error)?
-            .label(format!("{name}: slope {:.3}, N {:.3}", line.slope, line.n))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            .map_err(plot_error)?;
+        legend.add(
+            format!("{name}: slope {:.3}, N {:.3}", line.slope, line.n),
+            Mark::Dashed(colour.stroke_width(1)),
+        );
     }
     let marks = [(Some(a.sigma0_pa), "σ0'"), (a.sigma_c_pa, "σC'")];
     for (sigma, name) in marks {
@@ -143,7 +140,7 @@ fn compression_figure(
             )))
             .map_err(plot_error)?;
     }
-    finish_with_legend(&mut chart, &root)
+    legend.finish(&root)
 }
 
 /// A compression line sampled across the figure's stress range [kPa].
@@ -198,17 +195,17 @@ fn void_ratio_figure(curve: &Curve, pieces: &[Piece], path: &Path) -> anyhow::Re
         series.push(("e_M (macro)", |x| x.e_macro, BLUE));
         series.push(("e_m (micro)", |x| x.e_micro, RED));
     }
+    let mut legend = Legend::default();
     for (name, value, colour) in series {
         chart
             .draw_series(LineSeries::new(
                 shown.iter().map(|x| (x.step as f64, value(x))),
                 colour.stroke_width(2),
             ))
-            .map_err(plot_error)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            .map_err(plot_error)?;
+        legend.add(name, Mark::Line(colour.stroke_width(2)));
     }
-    finish_with_legend(&mut chart, &root)
+    legend.finish(&root)
 }
 
 #[cfg(test)]
