@@ -324,13 +324,21 @@ mod tests {
         }
         assert!((misfit(&t, &sim).unwrap() - 8.25).abs() < 1e-12);
         assert!((t.log_scale_sum() - (0.05f64 * 0.4 * 0.5).ln()).abs() < 1e-12);
-        // A missing point takes the worst covered residual in the same (scaled) units.
+        // A missing point is compared in the same (scaled) units: held flat,
+        // (2.2 − 4)/0.5 = −3.6, worse than the covered worst 2, so it stays.
         let short = SimCurve {
             x: vec![1.0, 10.0],
             y: vec![1.1, 2.2],
         };
         let r = relative_residuals(&t, &short).unwrap();
-        assert!((r[2] - 2.0).abs() < 1e-12, "{r:?}");
+        assert!((r[2] + 3.6).abs() < 1e-12, "{r:?}");
+        // Held flat at 4 it would be 0; it takes the covered worst, (4 − 2)/0.4 = 5.
+        let short = SimCurve {
+            x: vec![1.0, 10.0],
+            y: vec![1.1, 4.0],
+        };
+        let r = relative_residuals(&t, &short).unwrap();
+        assert!((r[2] - 5.0).abs() < 1e-12, "{r:?}");
     }
 
     #[test]
