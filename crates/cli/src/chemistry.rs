@@ -84,7 +84,11 @@ pub(crate) mod tests {
     #[test]
     fn a_chemical_run_gets_its_table_and_a_mechanical_one_none() {
         let dir = tempfile::tempdir().unwrap();
-        assert!(write_if_chemical(&run(false), dir.path()).unwrap().is_none());
+        assert!(
+            write_if_chemical(&run(false), dir.path())
+                .unwrap()
+                .is_none()
+        );
         assert!(!dir.path().join("analysis.csv").exists());
         let analysis = write_if_chemical(&run(true), dir.path()).unwrap();
         assert!(analysis.is_some());

@@ -216,16 +216,16 @@ fn a_report_on_a_csv_target_with_uncertainties_draws_readable_figures() {
     assert!(ticks.len() >= 3, "stress ticks {ticks:?}");
     let entries = legend("best_curves", &curves, LEGEND_LEFT);
     assert!(entries.iter().any(|e| e.starts_with("most probable")));
-    assert!(entries.iter().any(|e| e == "measured (± 1 s.d.)"), "{entries:?}");
+    assert!(
+        entries.iter().any(|e| e == "measured (± 1 s.d.)"),
+        "{entries:?}"
+    );
 
     // The analytic model reports no e_M: only e is drawn.
     let along = read(&plots.join("void_ratios_best_run.svg"));
     texts_inside("void_ratios_best_run", &along);
     let entries = legend("void_ratios_best_run", &along, LEGEND_LEFT);
-    assert!(
-        entries.iter().all(|e| !e.starts_with("e_M")),
-        "{entries:?}"
-    );
+    assert!(entries.iter().all(|e| !e.starts_with("e_M")), "{entries:?}");
 
     for entry in std::fs::read_dir(&plots).unwrap() {
         let path = entry.unwrap().path();

@@ -4,7 +4,7 @@
 //! (`smectite_api::limits`); lengths and ranges are checked here.
 
 use crate::ApiError;
-use crate::settings::{filter_settings, parameters, observed};
+use crate::settings::{filter_settings, observed, parameters};
 use smectite_api::limits::{
     MAX_DEM_PARTICLES, MAX_ERROR_LEN, MAX_ITERATIONS, MAX_KEY_LEN, MAX_NAME_LEN, MAX_TEXT_LEN,
     MAX_TIMEOUT_S, check_len, is_blank,

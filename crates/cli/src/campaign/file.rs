@@ -305,7 +305,10 @@ mod tests {
         );
         assert_ne!(text, DEFAULT_CAMPAIGN);
         let err = format!("{:#}", CampaignFile::parse(&text, None).unwrap_err());
-        assert!(err.contains("target.y_err") && err.contains("2 values for 3"), "{err}");
+        assert!(
+            err.contains("target.y_err") && err.contains("2 values for 3"),
+            "{err}"
+        );
         let ok = text.replace("[0.01, 0.02]", "[0.01, 0.02, 0.03]");
         let c = CampaignFile::parse(&ok, None).unwrap();
         assert_eq!(c.spec.target.y_err, Some(vec![0.01, 0.02, 0.03]));

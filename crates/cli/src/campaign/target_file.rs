@@ -123,7 +123,9 @@ impl TargetFile {
             if let (Some((i, name)), Some(errs)) = (ei, points.y_err.as_mut()) {
                 let e = number(i, name)?;
                 if e <= 0.0 {
-                    bail!("row {row}, column `{name}`: {e}; expected a positive standard deviation");
+                    bail!(
+                        "row {row}, column `{name}`: {e}; expected a positive standard deviation"
+                    );
                 }
                 errs.push(e);
             }
@@ -169,7 +171,9 @@ mod tests {
             y_err_column = "e_sd"
             x_factor = 1000.0"#,
         );
-        let p = t.parse("sigma_v_kpa,e,e_sd\n500,0.96,0.01\n1000,0.93,0.01\n").unwrap();
+        let p = t
+            .parse("sigma_v_kpa,e,e_sd\n500,0.96,0.01\n1000,0.93,0.01\n")
+            .unwrap();
         assert_eq!(p.x, vec![5e5, 1e6]);
         let err = error(&t, "sigma_v_kpa,e\n500,0.96\n");
         assert!(
@@ -182,12 +186,21 @@ mod tests {
     fn bad_rows_are_named_by_row_and_column() {
         let t = spec(r#"file = "t.csv""#);
         for (text, says) in [
-            ("x,y\n1,0.9\n2,abc\n", "row 2, column `y`: expected a number, got `abc`"),
+            (
+                "x,y\n1,0.9\n2,abc\n",
+                "row 2, column `y`: expected a number, got `abc`",
+            ),
             ("x,y\n1,0.9\n0,0.8\n", "row 2, column `x`: 0"),
-            ("x,y\n2,0.9\n1,0.8\n", "row 2, column `x`: 1 does not increase"),
+            (
+                "x,y\n2,0.9\n1,0.8\n",
+                "row 2, column `x`: 1 does not increase",
+            ),
             ("x,y\n1,0\n", "row 1, column `y`: 0"),
             ("x,y,y_err\n1,0.9,-0.1\n", "row 1, column `y_err`: -0.1"),
-            ("x,y,y_err\n1,0.9,\n", "row 1, column `y_err`: expected a number, got ``"),
+            (
+                "x,y,y_err\n1,0.9,\n",
+                "row 1, column `y_err`: expected a number, got ``",
+            ),
             ("x,y\n", "no points"),
             ("a,y\n1,2\n", "no column `x` (target.x_column)"),
         ] {
@@ -204,6 +217,9 @@ mod tests {
         assert_eq!(t.read(Some(dir.path())).unwrap().y, vec![0.5]);
         let missing = spec(r#"file = "absent.csv""#);
         let err = format!("{:#}", missing.read(Some(dir.path())).unwrap_err());
-        assert!(err.contains("target.file") && err.contains("absent.csv"), "{err}");
+        assert!(
+            err.contains("target.file") && err.contains("absent.csv"),
+            "{err}"
+        );
     }
 }

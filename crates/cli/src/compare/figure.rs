@@ -4,9 +4,7 @@
 
 use super::{CommonRescaling, RunComparison};
 use crate::report::legend::{Legend, Mark};
-use crate::report::plots::{
-    SIZE, plot_error, stress_chart, tick, value_range,
-};
+use crate::report::plots::{SIZE, plot_error, stress_chart, tick, value_range};
 use plotters::prelude::*;
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
 use std::path::{Path, PathBuf};

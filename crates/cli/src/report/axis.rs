@@ -141,7 +141,12 @@ impl Ranged for XCoord {
         match self {
             XCoord::Log(c) => {
                 let r = c.range();
-                log_key_points(r.start, r.end, hint.max_num_points(), hint.weight().allow_light_points())
+                log_key_points(
+                    r.start,
+                    r.end,
+                    hint.max_num_points(),
+                    hint.weight().allow_light_points(),
+                )
             }
             XCoord::Linear(c) => c.key_points(hint),
         }
@@ -190,7 +195,11 @@ pub(crate) fn log_key_points(lo: f64, hi: f64, max: usize, light: bool) -> Vec<f
     };
     match chosen {
         Some(t) => t.clone(),
-        None if sets[0].len() > max => sets[0].iter().step_by(sets[0].len().div_ceil(max.max(1))).copied().collect(),
+        None if sets[0].len() > max => sets[0]
+            .iter()
+            .step_by(sets[0].len().div_ceil(max.max(1)))
+            .copied()
+            .collect(),
         None => RangedCoordf64::from(lo..hi).key_points(max),
     }
 }

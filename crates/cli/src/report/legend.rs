@@ -57,13 +57,12 @@ impl Legend {
                     Mark::Dot(style) => root.draw(&Circle::new((x0 + 20, y), 5, style)),
                 }
                 .map_err(plot_error)?;
-                let font = ("sans-serif", FONT)
-                    .into_font()
-                    .into_text_style(root)
-                    .pos(plotters::style::text_anchor::Pos::new(
+                let font = ("sans-serif", FONT).into_font().into_text_style(root).pos(
+                    plotters::style::text_anchor::Pos::new(
                         plotters::style::text_anchor::HPos::Left,
                         plotters::style::text_anchor::VPos::Center,
-                    ));
+                    ),
+                );
                 root.draw(&Text::new(label.as_str(), (x0 + 40, y), font))
                     .map_err(plot_error)?;
             }

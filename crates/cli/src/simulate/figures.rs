@@ -165,9 +165,12 @@ fn void_ratio_figure(curve: &Curve, pieces: &[Piece], path: &Path) -> anyhow::Re
     let (xlo, xhi) = (steps(start), steps(r.len() - 1).max(steps(start) + 1.0));
     let micro = has_micro_porosity(shown.iter().map(|x| x.e_micro));
     let (ylo, yhi) = value_range(shown.iter().flat_map(|x| {
-        [x.e]
-            .into_iter()
-            .chain(micro.then_some([x.e_macro, x.e_micro]).into_iter().flatten())
+        [x.e].into_iter().chain(
+            micro
+                .then_some([x.e_macro, x.e_micro])
+                .into_iter()
+                .flatten(),
+        )
     }));
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_error)?;

@@ -322,7 +322,10 @@ impl Api {
             .nth(1)
             .and_then(|s| s.parse().ok())
             .unwrap_or_else(|| panic!("status line {status_line:?}"));
-        assert_ne!(status, 100, "the server asked for a body it should refuse by its length");
+        assert_ne!(
+            status, 100,
+            "the server asked for a body it should refuse by its length"
+        );
         let mut length = 0;
         loop {
             let mut line = String::new();

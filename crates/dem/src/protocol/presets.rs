@@ -369,7 +369,10 @@ mod tests {
                 let records = ((1.0 + e0) / (1.0 + e1)).ln() / per_record;
                 assert!(records >= 50.0, "{name} ×{scale}: {records:.0} records");
                 let in_window = (1.0 + 0.04 / (1.0 + e0)).ln() / per_record;
-                assert!(in_window >= 5.0, "{name} ×{scale}: {in_window:.1} in the window");
+                assert!(
+                    in_window >= 5.0,
+                    "{name} ×{scale}: {in_window:.1} in the window"
+                );
             }
         }
     }
