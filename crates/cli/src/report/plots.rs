@@ -189,7 +189,7 @@ fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
             .collect(),
         None => Vec::new(),
     };
-    let runs: Vec<(f64, i64, Vec<(f64, f64)>)> = heaviest(data, summary.best_job)
+    let runs: Vec<_> = heaviest(data, summary.best_job)
         .into_iter()
         .map(|(w, job, c)| (w, job, axes.points(&c.x, &c.y)))
         .collect();
