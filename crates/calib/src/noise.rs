@@ -24,6 +24,19 @@ pub(crate) struct SimulatorNoise {
     pub rel_se: f64,
 }
 
+impl SimulatorNoise {
+    /// τ² in the units of the residuals, averaged over the points: τ² itself for relative
+    /// residuals, `τ² mean_j (y_j/y_err_j)²` with uncertainties.
+    pub(crate) fn in_residual_units(&self, target: &Target) -> f64 {
+        let m = target.y.len().max(1) as f64;
+        self.tau2
+            * (0..target.y.len())
+                .map(|j| observed_in_scale(target, j).powi(2))
+                .sum::<f64>()
+            / m
+    }
+}
+
 /// τ² from the pairs of runs at the same unit-cube point: half the mean square of their
 /// relative difference `(y − y′)/((y + y′)/2)` over pairs and points. `None` without a
 /// successful pair.
@@ -38,10 +51,9 @@ pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<
         let Some(rb) = twin.and_then(|b| b.residuals.as_ref()) else {
             continue;
         };
-        for ((x, y), obs) in ra.iter().zip(rb).zip(&target.y) {
-            // y_sim / y_obs = 1 + sign(y_obs)·r.
-            let s = obs.signum();
-            let mean = 1.0 + s * 0.5 * (x + y);
+        for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
+            // y_sim = y_obs + r·scale_j, so the relative difference is (x − y) over this mean.
+            let mean = observed_in_scale(target, j) + 0.5 * (x + y);
             sum += ((x - y) / mean).powi(2);
             count += 1;
         }
@@ -54,7 +66,8 @@ pub(crate) fn simulator_variance(samples: &[Sample], target: &Target) -> Option<
 
 /// Each run's misfit replaced by that of the emulated mean curve under the noise-aware
 /// likelihood, as the misfit `S` that the plain likelihood `−S/(2σ) − (m/2) ln(2πσ)` turns
-/// into it: `S = σ Σ_j (r_j²/v_j + ln(v_j/σ))`, `v_j = σ + τ²(1 + sign(y_j) r_j)²`. `None`
+/// into it: `S = σ Σ_j (r_j²/v_j + ln(v_j/σ))`, `v_j = σ + τ²(f_j/scale_j)²` with
+/// `f_j/scale_j = y_j/scale_j + r_j` (`1 + sign(y_j) r_j` up to sign without `y_err`). `None`
 /// (use the runs as they are) if the emulator cannot be fitted.
 pub(crate) fn mean_curve_misfits(
     samples: &[Sample],
@@ -76,9 +89,9 @@ pub(crate) fn mean_curve_misfits(
                 misfit: w.misfit.map(|_| {
                     em.residuals(&s.unit, &mut scratch)
                         .iter()
-                        .zip(&target.y)
-                        .map(|(r, y)| {
-                            let v = sigma + tau2 * (1.0 + y.signum() * r).powi(2);
+                        .enumerate()
+                        .map(|(j, r)| {
+                            let v = sigma + tau2 * (observed_in_scale(target, j) + r).powi(2);
                             sigma * (r * r / v + (v / sigma).ln())
                         })
                         .sum()
@@ -87,6 +100,12 @@ pub(crate) fn mean_curve_misfits(
             })
             .collect(),
     )
+}
+
+/// Point j's observation in the units of its residual, `y_j/scale_j`: ±1 for relative
+/// residuals, `y_j/y_err_j` with uncertainties.
+fn observed_in_scale(target: &Target, j: usize) -> f64 {
+    target.y[j] / target.scale(j)
 }
 
 #[cfg(test)]
@@ -111,6 +130,7 @@ mod tests {
         let t = Target {
             x: vec![1.0, 2.0],
             y: vec![1.0, 1.0],
+            y_err: None,
         };
         let s = [
             sample(0.5, vec![0.01, 0.0]),

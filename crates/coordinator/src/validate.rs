@@ -6,7 +6,7 @@
 mod spheres;
 
 use crate::ApiError;
-use crate::settings::{filter_settings, parameters, target};
+use crate::settings::{filter_settings, observed, parameters};
 use smectite_api::limits::{
     MAX_DEM_PARTICLES, MAX_ERROR_LEN, MAX_ITERATIONS, MAX_KEY_LEN, MAX_NAME_LEN, MAX_TEXT_LEN,
     MAX_TIMEOUT_S, check_len, is_blank,
@@ -102,7 +102,7 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
             t.y.len()
         ));
     }
-    target(spec)
+    observed(spec)
         .validate()
         .map_err(|e| ApiError::invalid(format!("target: {e}")))?;
     if let Some(noise) = spec.filter.relative_noise
@@ -311,7 +311,7 @@ fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> 
             }
             timeout("model.timeout_s", *timeout_s)?;
             stiffness_mode(stiffness, spec)?;
-            observed(observable, &p.protocol)?;
+            observable_fits_protocol(observable, &p.protocol)?;
         }
         ModelSpec::Spheres {
             data,
@@ -328,7 +328,7 @@ fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> 
                     "model.observable.x: delta0 is the pore fluid of clusters; plain spheres have none",
                 ));
             }
-            observed(observable, &protocol)?;
+            observable_fits_protocol(observable, &protocol)?;
         }
     }
     Ok(())
@@ -337,7 +337,7 @@ fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> 
 /// The observable against the stages of `protocol`: names it has, and for
 /// an axial-strain abscissa stages that hold x and y fixed (where the
 /// volumetric strain is the z strain).
-fn observed(observable: &Observable, protocol: &Protocol) -> Result<(), ApiError> {
+fn observable_fits_protocol(observable: &Observable, protocol: &Protocol) -> Result<(), ApiError> {
     let stages: Vec<&str> = protocol.stages.iter().map(|s| s.name.as_str()).collect();
     for (i, stage) in observable.stages.iter().enumerate() {
         length(

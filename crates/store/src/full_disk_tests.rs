@@ -27,6 +27,7 @@ fn spec() -> CreateCampaign {
         target: TargetSpec {
             x: vec![1.0],
             y: vec![1.0],
+            y_err: None,
         },
         filter: FilterSpec::default(),
         seed: 1,

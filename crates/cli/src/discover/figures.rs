@@ -4,8 +4,9 @@
 //! against the noise band (|z| ≤ 1 and 2).
 
 use crate::report::axis::CurveAxes;
+use crate::report::legend::{Legend, Mark};
 use crate::report::plots::{
-    CurveChart, SIZE, curve_chart, finish_curve_plot, finish_with_legend, plot_error, value_range,
+    CurveChart, SIZE, curve_chart, finish_curve_plot, plot_error, value_range,
 };
 use plotters::prelude::*;
 use smectite_discover::DiscoveryReport;
@@ -60,6 +61,7 @@ fn draw_band(
     mean: Vec<(f64, f64)>,
     colour: RGBColor,
     label: &str,
+    legend: &mut Legend,
 ) -> anyhow::Result<()> {
     chart
         .draw_series(std::iter::once(Polygon::new(
@@ -69,9 +71,8 @@ fn draw_band(
         .map_err(plot_error)?;
     chart
         .draw_series(LineSeries::new(mean, colour.stroke_width(2)))
-        .map_err(plot_error)?
-        .label(label.to_string())
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        .map_err(plot_error)?;
+    legend.add(label, Mark::Line(colour.stroke_width(2)));
     Ok(())
 }
 
@@ -119,10 +120,11 @@ fn fit_figure(report: &DiscoveryReport, axes: &CurveAxes, path: &Path) -> anyhow
         value_range(all.iter().map(|p| p.1)),
         axes.y_desc,
     )?;
+    let mut legend = Legend::default();
     for (outline, mean, colour, label) in drawn {
-        draw_band(&mut chart, outline, mean, colour, &label)?;
+        draw_band(&mut chart, outline, mean, colour, &label, &mut legend)?;
     }
-    finish_curve_plot(chart, &root, &measured, "measured")
+    finish_curve_plot(chart, &root, &measured, "measured", legend)
 }
 
 fn residual_figure(report: &DiscoveryReport, axes: &CurveAxes, path: &Path) -> anyhow::Result<()> {
@@ -144,6 +146,7 @@ fn residual_figure(report: &DiscoveryReport, axes: &CurveAxes, path: &Path) -> a
         (zlo, zhi),
         "standardised residual (y − μ)/s",
     )?;
+    let mut legend = Legend::default();
     for (k, colour) in [
         (2.0, RGBColor(235, 235, 235)),
         (1.0, RGBColor(205, 205, 205)),
@@ -151,18 +154,14 @@ fn residual_figure(report: &DiscoveryReport, axes: &CurveAxes, path: &Path) -> a
         let outline = vec![(xlo, k), (xhi, k), (xhi, -k), (xlo, -k)];
         chart
             .draw_series(std::iter::once(Polygon::new(outline, colour.filled())))
-            .map_err(plot_error)?
-            .label(format!("|z| ≤ {k}"))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], colour.filled()));
+            .map_err(plot_error)?;
+        legend.add(format!("|z| ≤ {k}"), Mark::Line(colour.stroke_width(8)));
     }
     for (points, colour, label) in lines {
         chart
             .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
-            .map_err(plot_error)?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+            .map_err(plot_error)?;
+        legend.add(label, Mark::Line(colour.stroke_width(2)));
         chart
             .draw_series(
                 points
@@ -171,5 +170,6 @@ fn residual_figure(report: &DiscoveryReport, axes: &CurveAxes, path: &Path) -> a
             )
             .map_err(plot_error)?;
     }
-    finish_with_legend(&mut chart, &root)
+    drop(chart);
+    legend.finish(&root)
 }

@@ -122,8 +122,7 @@ impl DiscoverFile {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading the discovery file {}", path.display()))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        Self::parse(&text, dir)
-            .with_context(|| format!("in the discovery file {}", path.display()))
+        Self::parse(&text, dir).with_context(|| format!("in the discovery file {}", path.display()))
     }
 
     /// Parses and checks a discovery file's text; relative paths in it are
@@ -255,9 +254,15 @@ fn parameters(specs: &[smectite_api::ParameterSpec]) -> anyhow::Result<Vec<Param
 }
 
 fn target(t: &TargetSpec) -> anyhow::Result<Target> {
+    if t.y_err.is_some() {
+        bail!(
+            "target.y_err: not read by discover; expected the noise model in discover.observation and discover.simulator"
+        );
+    }
     let target = Target {
         x: t.x.clone(),
         y: t.y.clone(),
+        y_err: None,
     };
     target.validate()?;
     Ok(target)
