@@ -123,10 +123,10 @@ fn delta0_ramps_geometrically_there_and_back_and_is_recorded() {
         .iter()
         .position(|r| r.delta0 == NACL_DELTA0)
         .unwrap();
-    // 1000 steps between records: δ0 grows by (1 + α)^1000 while ramping up
-    // (rounding of 1000 products: 1e-12 relative).
-    let growth = (1.0 + alpha).powi(1000);
+    // Between records n steps apart δ0 grows by (1 + α)^n while ramping up
+    // (rounding of at most a few thousand products: 1e-12 relative).
     for w in chemical[..peak].windows(2) {
+        let growth = (1.0 + alpha).powi((w[1].step - w[0].step) as i32);
         assert!(
             (w[1].delta0 / w[0].delta0 / growth - 1.0).abs() < 1e-12,
             "{w:?}"

@@ -212,6 +212,11 @@ fn stages_switch_where_their_stress_thresholds_are_crossed_either_way() {
         measure: smectite_dem::protocol::spec::StressMeasure::Zz,
         pa,
     };
+    // Checked every 10 steps at ×10 (sample_every scales with the rate), the
+    // isotropic stage stops at its threshold instead of overshooting it, so the
+    // oedometric stage starts looser: room to reach 1 MPa, which is all a step
+    // limit is for here.
+    job.protocol.stages[1].max_steps *= 2;
     let oedometric = job.protocol.stages[1].clone();
     let mut unload = oedometric.clone();
     unload.name = "unload".into();
