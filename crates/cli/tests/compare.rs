@@ -290,8 +290,7 @@ fn unknown_fluids_and_folders_without_a_curve_are_refused_by_name() {
 
 #[test]
 fn the_febex_file_gives_both_fluids_three_points() {
-    let febex = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/febex/oedometer_febex.csv");
+    let febex = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/data/oedometer_febex.csv");
     let tmp = tempfile::tempdir().unwrap();
     let run = run_folder(tmp.path(), "run", 1.0, false);
     let out = tmp.path().join("out");

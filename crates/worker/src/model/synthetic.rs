@@ -36,14 +36,15 @@ mod tests {
 
     use super::*;
 
-    /// The noise-free truth curve of `shared/data/synthetic/synthetic_truth.json`.
+    /// The noise-free truth curve of `shared/data/synthetic/synthetic_truth.json`
+    /// (copied into the calib crate's data).
     fn truth_file() -> serde_json::Value {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/synthetic/synthetic_truth.json"
+            "/../calib/data/synthetic/synthetic_truth.json"
         );
         serde_json::from_str(
-            &std::fs::read_to_string(path).expect("shared data beside the repository"),
+            &std::fs::read_to_string(path).expect("the calib crate's copy of the truth"),
         )
         .unwrap()
     }
