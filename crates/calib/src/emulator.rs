@@ -129,7 +129,7 @@ impl Emulator {
     }
 
     /// The emulated misfit `Σ_k r_k(u)²`.
-    fn misfit(&self, u: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    pub(crate) fn misfit(&self, u: &[f64], scratch: &mut Vec<f64>) -> f64 {
         self.residuals(u, scratch).iter().map(|r| r * r).sum()
     }
 

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
 use crate::curve::{SimCurve, Target, scored_residuals};
-use crate::mixture::log_sum_exp;
+use crate::evidence::{Runs, best_log_evidence, evidence_rng, log_likelihood};
 use crate::noise::{SimulatorNoise, mean_curve_misfits, simulator_variance};
 use crate::params::{Parameter, unit_to_physical, validate_all};
 use crate::posterior::{PosteriorSummary, SummaryInputs, summarise};
@@ -280,8 +280,9 @@ fn noise_aware(
     }
 }
 
-/// `ln Z` and its standard error; with a measured simulator noise the error also holds the
-/// spread of `ln Z` over τ² ± its standard error (half the difference, in quadrature).
+/// `ln Z` and its standard error ([`crate::evidence`]); with a measured simulator noise, the
+/// plain estimate over the runs scored by their emulated mean curve, its error also holding
+/// the spread of `ln Z` over τ² ± its standard error (half the difference, in quadrature).
 fn evidence_with_noise(
     st: &FilterState,
     raw: &[Weighed],
@@ -289,13 +290,21 @@ fn evidence_with_noise(
     sigma: f64,
     noise: Option<SimulatorNoise>,
 ) -> Option<(f64, f64)> {
-    let (lz, se) = evidence(st, weighed)?;
+    let log_lik = log_likelihood(&st.settings, &st.target)?;
     let Some(n) = noise else {
-        return Some((lz, se));
+        let runs = Runs {
+            params: &st.params,
+            proposals: &st.proposals,
+            samples: &st.samples,
+            weighed,
+        };
+        let mut rng = evidence_rng(st.settings.seed, st.iteration);
+        return best_log_evidence(&runs, &*log_lik, sigma, &mut rng);
     };
-    let at = |f: f64| evidence(st, &noise_aware(st, raw.to_vec(), sigma, f).0).map(|e| e.0);
+    let (lz, se) = log_evidence(weighed, &*log_lik)?;
+    let at = |f: f64| log_evidence(&noise_aware(st, raw.to_vec(), sigma, f).0, &*log_lik);
     let spread = match (at(1.0 + n.rel_se), at((1.0 - n.rel_se).max(0.0))) {
-        (Some(a), Some(b)) => 0.5 * (a - b).abs(),
+        (Some(a), Some(b)) => 0.5 * (a.0 - b.0).abs(),
         _ => 0.0,
     };
     Some((lz, se.hypot(spread)))
@@ -306,61 +315,6 @@ fn evidence_with_noise(
 fn min_ess(st: &FilterState) -> f64 {
     let s = &st.settings;
     ((st.params.len() + 1) as f64).max(s.ess_target * s.samples_per_iteration as f64)
-}
-
-/// `ln Z` and its standard error under the settings' noise model: the Gaussian likelihood
-/// `N(y_obs, σ·diag(scale²))` (scale `|y_obs|`, or `y_err`: [`Target::scale`]) with σ fixed, or with σ integrated out under Jeffreys' prior
-/// `dσ/σ` (improper: `ln Z` is then defined up to a constant shared by every model fitted to
-/// the same target, which is what a comparison needs). `None` for a σ chosen from the data
-/// or the ESS (it would differ between models) and for weights without an importance
-/// correction (`last_batch`).
-fn evidence(st: &FilterState, weighed: &[Weighed]) -> Option<(f64, f64)> {
-    if st.settings.weighting == Weighting::LastBatch {
-        return None;
-    }
-    let m = st.target.x.len() as f64;
-    let log_scale = st.target.log_scale_sum();
-    let tau = 2.0 * std::f64::consts::PI;
-    match st.settings.sigma_rule {
-        SigmaRule::Fixed { sigma } => log_evidence(weighed, |s| {
-            -0.5 * m * (tau * sigma).ln() - log_scale - 0.5 * s / sigma
-        }),
-        // ∫ (2πσ)^(−m/2) e^(−S/2σ) dσ/σ = Γ(m/2) (πS)^(−m/2).
-        SigmaRule::Marginal => log_evidence(weighed, |s| {
-            ln_gamma(0.5 * m)
-                - 0.5 * m * (std::f64::consts::PI * s.max(f64::MIN_POSITIVE)).ln()
-                - log_scale
-        }),
-        SigmaRule::ResidualVariance | SigmaRule::EssTarget => None,
-    }
-}
-
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, 9 terms: relative error below 1e-13).
-fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.9999999999998099,
-        676.5203681218851,
-        -1259.1392167224028,
-        771.3234287776531,
-        -176.6150291621406,
-        12.507343278686905,
-        -0.13857109526572012,
-        9.984369578019572e-6,
-        1.5056327351493116e-7,
-    ];
-    if x < 0.5 {
-        // Reflection: Γ(x) Γ(1 − x) = π / sin(πx).
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let t = x + G + 0.5;
-    let a = C[1..]
-        .iter()
-        .enumerate()
-        .fold(C[0], |acc, (i, c)| acc + c / (x + i as f64 + 1.0));
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
 }
 
 /// The σ of the reported posterior, by the settings' rule.
@@ -390,7 +344,6 @@ fn posterior_sigma(st: &FilterState, weighed: &[Weighed], best_misfit: f64) -> f
 fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
     let densities = Densities::new(&st.params, &st.proposals);
     let log_q = |k: usize, x: &[f64]| densities.log_density(k, x);
-    let total: usize = st.proposals.iter().map(|p| p.count).sum();
     let last = st.samples.last().map_or(0, |s| s.iteration);
     // A run that reached no observed point is scored no better than the worst run that did.
     let worst_covering = st
@@ -412,15 +365,7 @@ fn weighed_samples(st: &FilterState) -> Vec<Weighed> {
             let (misfit, log_correction) = match st.settings.weighting {
                 Weighting::LastBatch => (misfit.filter(|_| s.iteration == last), 0.0),
                 Weighting::PerBatchImportance => (misfit, -log_q(s.proposal, &s.unit)),
-                Weighting::DeterministicMixture => {
-                    let terms: Vec<f64> = st
-                        .proposals
-                        .iter()
-                        .enumerate()
-                        .map(|(k, p)| (p.count as f64 / total as f64).ln() + log_q(k, &s.unit))
-                        .collect();
-                    (misfit, -log_sum_exp(&terms))
-                }
+                Weighting::DeterministicMixture => (misfit, -densities.log_pooled(&s.unit)),
             };
             Weighed {
                 misfit,
@@ -443,20 +388,4 @@ fn converged(st: &FilterState, post: &PosteriorSummary) -> Option<StopReason> {
             normalised_covariance: post.normalised_covariance,
             tolerance: tol,
         })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::ln_gamma;
-
-    #[test]
-    fn ln_gamma_matches_factorials_and_the_half_integer_value() {
-        // Γ(5) = 24, Γ(1) = 1, Γ(1/2) = √π, Γ(10.5) = 9.5·8.5·…·0.5·√π.
-        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-13);
-        assert!(ln_gamma(1.0).abs() < 1e-13);
-        let sqrt_pi = std::f64::consts::PI.sqrt();
-        assert!((ln_gamma(0.5) - sqrt_pi.ln()).abs() < 1e-13);
-        let g = (0..10).map(|k| 0.5 + k as f64).product::<f64>() * sqrt_pi;
-        assert!((ln_gamma(10.5) - g.ln()).abs() < 1e-12);
-    }
 }

@@ -8,6 +8,7 @@ mod curve;
 mod driver;
 mod emulator;
 mod error;
+mod evidence;
 mod filter;
 mod linearise;
 mod mixture;

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::emulator::{Emulator, n_terms};
 use crate::linearise::linearised_posterior;
-use crate::mixture::{GaussianMixture, Prepared, fit_selected};
+use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::qmc::scrambled_halton;
 use crate::samples::{Pending, Sample};
@@ -59,11 +59,18 @@ pub struct ProposalInfo {
 pub(crate) struct Densities<'a> {
     params: &'a [Parameter],
     prepared: Vec<Option<(Prepared, f64, MixtureSpace)>>,
+    /// Each proposal's share of all draws, as a log.
+    log_shares: Vec<f64>,
 }
 
 impl<'a> Densities<'a> {
     /// Factorises each mixture once.
     pub(crate) fn new(params: &'a [Parameter], proposals: &[Proposal]) -> Self {
+        let total: usize = proposals.iter().map(|p| p.count).sum();
+        let log_shares = proposals
+            .iter()
+            .map(|p| (p.count as f64 / total as f64).ln())
+            .collect();
         let prepared = proposals
             .iter()
             .map(|p| match &p.kind {
@@ -75,7 +82,23 @@ impl<'a> Densities<'a> {
                 } => mixture.prepare().map(|m| (m, mass_in_cube.ln(), *space)),
             })
             .collect();
-        Self { params, prepared }
+        Self {
+            params,
+            prepared,
+            log_shares,
+        }
+    }
+
+    /// Log-density at `u` of the pooled proposal `Σ_k (n_k/n) q_k`, the deterministic
+    /// mixture every sample so far was drawn from.
+    pub(crate) fn log_pooled(&self, u: &[f64]) -> f64 {
+        let terms: Vec<f64> = self
+            .log_shares
+            .iter()
+            .enumerate()
+            .map(|(k, s)| s + self.log_density(k, u))
+            .collect();
+        log_sum_exp(&terms)
     }
 
     /// Log-density of proposal `k` at the unit-cube point `u` (the Jacobian of the fit
@@ -241,10 +264,11 @@ fn emulated_posterior(
         .map(|u| to_fit_space(params, s.mixture_space, u))
         .collect();
     let n = draws.len();
+    let k: usize = std::env::var("XK").ok().and_then(|v| v.parse().ok()).unwrap_or(s.max_components);
     fit_selected(
         &draws,
         &vec![1.0 / n as f64; n],
-        s.max_components,
+        k,
         s.select_components_by_bic,
         n as f64,
         rng,
