@@ -32,6 +32,9 @@ pub(crate) struct Emulator {
     d: usize,
     /// (terms × residuals) coefficients.
     coef: DMatrix<f64>,
+    /// The fit's own error: the weighted mean over runs and points of the squared
+    /// difference between a run's residual and its emulation (0 for an exact quadratic).
+    error_variance: f64,
 }
 
 /// Number of terms of a full quadratic in `d` variables.
@@ -108,10 +111,23 @@ impl Emulator {
         // Singular values below 1e-10 of the largest are dropped (a design that cannot
         // separate some terms fits the others).
         let tol = 1e-10 * x.norm();
-        let coef = x.svd(true, true).solve(&y, tol).ok()?;
-        coef.iter()
-            .all(|v| v.is_finite())
-            .then_some(Self { d, coef })
+        let coef = x.clone().svd(true, true).solve(&y, tol).ok()?;
+        if !coef.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        // Rows are already scaled by √w: the squared misfit of the fit is Σ w_i |r_i − r̃_i|².
+        let w_sum: f64 = used.iter().map(|&i| w[i]).sum();
+        let error_variance = (&x * &coef - &y).norm_squared() / (w_sum * m as f64);
+        Some(Self {
+            d,
+            coef,
+            error_variance,
+        })
+    }
+
+    /// The fit's own error per point (see the field), in the units of σ.
+    pub(crate) fn error_variance(&self) -> f64 {
+        self.error_variance
     }
 
     /// The emulated residuals at `u`.
@@ -259,6 +275,25 @@ mod tests {
         let u = [0.9, 0.1];
         let exact = ((0.9f64 - 0.3).powi(2) - 0.1 + 0.2).powi(2);
         assert!((em.misfit(&u, &mut s) - exact).abs() < 1e-12);
+        assert!(em.error_variance() < 1e-24, "{}", em.error_variance());
+        // r = 10 u0³ is not in the basis: the fit's error is what least squares leaves of it,
+        // the same as a direct evaluation at the points (equal weights), and below the
+        // variance of r itself (a quadratic explains most of a cubic on [0, 1]).
+        let res: Vec<Vec<f64>> = pts.iter().map(|u| vec![10.0 * u[0].powi(3)]).collect();
+        let em = Emulator::fit(&pts, &res, &[1.0 / 30.0; 30]).unwrap();
+        let direct = pts
+            .iter()
+            .zip(&res)
+            .map(|(u, r)| (em.residuals(u, &mut s)[0] - r[0]).powi(2))
+            .sum::<f64>()
+            / 30.0;
+        let mean = res.iter().map(|r| r[0]).sum::<f64>() / 30.0;
+        let var = res.iter().map(|r| (r[0] - mean).powi(2)).sum::<f64>() / 30.0;
+        assert!(
+            (em.error_variance() - direct).abs() < 1e-12 * direct,
+            "{direct}"
+        );
+        assert!(direct > 0.0 && direct < 0.1 * var, "{direct} {var}");
     }
 
     #[test]

@@ -20,8 +20,8 @@ use crate::emulator::{Emulator, n_terms};
 use crate::mixture::{Prepared, in_cube, log_sum_exp};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::proposal::{Proposal, ProposalKind};
-use crate::settings::MixtureSpace;
 use crate::samples::Sample;
+use crate::settings::MixtureSpace;
 use crate::settings::{FilterSettings, SigmaRule, Weighting};
 use crate::weights::{Weighed, log_evidence};
 
@@ -107,14 +107,21 @@ fn control_variate(
         .zip(runs.weighed)
         .map(|(s, w)| {
             let l = w.misfit.map_or(f64::NEG_INFINITY, log_lik);
-            (l + w.log_correction, log_emulated(&s.unit) + w.log_correction)
+            (
+                l + w.log_correction,
+                log_emulated(&s.unit) + w.log_correction,
+            )
         })
         .collect();
     let broad = Broadened::new(runs.params, runs.proposals)?;
     let draw_terms: Vec<f64> = broad
         .sample(DRAWS_PER_RUN, rng)
         .iter()
-        .map(|u| u.as_ref().map_or(f64::NEG_INFINITY, |u| log_emulated(u) - broad.log_density(u)))
+        .map(|u| {
+            u.as_ref().map_or(f64::NEG_INFINITY, |u| {
+                log_emulated(u) - broad.log_density(u)
+            })
+        })
         .collect();
     let top = run_terms
         .iter()
@@ -306,7 +313,10 @@ mod tests {
         assert!((0.3..0.6).contains(&plain.1), "plain se {}", plain.1);
         assert!((0.025..0.05).contains(&se), "control-variate se {se}");
         assert!((lz - exact).abs() < 3.0 * se, "{lz} against {exact} ± {se}");
-        assert_eq!(best_log_evidence(&runs, &log_lik, 1.0, &mut rng).unwrap().1 < plain.1, true);
+        assert_eq!(
+            best_log_evidence(&runs, &log_lik, 1.0, &mut rng).unwrap().1 < plain.1,
+            true
+        );
     }
 
     #[test]

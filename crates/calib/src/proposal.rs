@@ -258,17 +258,18 @@ fn emulated_posterior(
     let misfits: Vec<Option<f64>> = weighed.iter().map(|w| w.misfit).collect();
     let ess = 2.0 * n_terms(params.len()) as f64;
     let em = Emulator::fit_local(samples, &misfits, sigma, ess)?;
+    // Where the quadratic is only an approximation its error adds to the noise, so that the
+    // emulated posterior is not narrower than the emulator can tell.
     let draws: Vec<Vec<f64>> = em
-        .sample_posterior(sigma, EMULATOR_PARTICLES, rng)
+        .sample_posterior(sigma + em.error_variance(), EMULATOR_PARTICLES, rng)
         .iter()
         .map(|u| to_fit_space(params, s.mixture_space, u))
         .collect();
     let n = draws.len();
-    let k: usize = std::env::var("XK").ok().and_then(|v| v.parse().ok()).unwrap_or(s.max_components);
     fit_selected(
         &draws,
         &vec![1.0 / n as f64; n],
-        k,
+        s.max_components,
         s.select_components_by_bic,
         n as f64,
         rng,
