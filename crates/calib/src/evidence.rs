@@ -313,10 +313,7 @@ mod tests {
         assert!((0.3..0.6).contains(&plain.1), "plain se {}", plain.1);
         assert!((0.025..0.05).contains(&se), "control-variate se {se}");
         assert!((lz - exact).abs() < 3.0 * se, "{lz} against {exact} ± {se}");
-        assert_eq!(
-            best_log_evidence(&runs, &log_lik, 1.0, &mut rng).unwrap().1 < plain.1,
-            true
-        );
+        assert!(best_log_evidence(&runs, &log_lik, 1.0, &mut rng).unwrap().1 < plain.1);
     }
 
     #[test]
