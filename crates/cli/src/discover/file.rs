@@ -35,6 +35,10 @@ struct Table {
     max_runs: Option<usize>,
     /// The dual-porosity preset `micro_porosity` runs.
     micro_porosity_preset: Option<String>,
+    /// Objective evaluations of each absorbability re-fit.
+    absorb_evaluations: Option<usize>,
+    /// Seeds each absorbability curve is averaged over.
+    absorb_seeds: Option<usize>,
 }
 
 /// The simulator part of the noise model: given, or measured before the discovery.
@@ -202,6 +206,24 @@ impl DiscoverFile {
         settings.seed = d.seed.unwrap_or(parts.seed);
         if let Some(r) = d.replicates {
             settings.replicates = r;
+        }
+        for (field, value, slot) in [
+            (
+                "discover.absorb_evaluations",
+                d.absorb_evaluations,
+                &mut settings.absorb.budget,
+            ),
+            (
+                "discover.absorb_seeds",
+                d.absorb_seeds,
+                &mut settings.absorb.seeds,
+            ),
+        ] {
+            match value {
+                Some(0) => bail!("{field} = 0: expected at least 1"),
+                Some(v) => *slot = v,
+                None => {}
+            }
         }
         if d.max_runs == Some(0) {
             bail!("discover.max_runs = 0: expected at least 1 (or leave it out for no limit)");

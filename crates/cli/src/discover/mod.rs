@@ -9,6 +9,7 @@ pub mod file;
 mod journal;
 mod models;
 mod runner;
+mod spheres;
 
 use crate::report::axis::CurveAxes;
 use anyhow::{Context, bail};

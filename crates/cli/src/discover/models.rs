@@ -1,12 +1,13 @@
 //! The one place that maps a discovery file's model table to the criterion's model kind
 //! and to a [`Simulator`] for every variant (the base, and each candidate effect the kind
-//! supports). A new model kind (plain spheres) is one more arm in [`DiscoverModel::kind`]
-//! and [`build`].
+//! supports). A new model kind is one more arm in [`DiscoverModel::kind`] and [`build`]
+//! (plain spheres: `spheres.rs`).
 //!
 //! The DEM simulator lives here, in the command, not in `smectite-discover`: it runs the
 //! job through `smectite_worker::model` (the code path a worker runs a DEM job on), and
 //! the criterion library stays free of the engine, the API types and the worker.
 
+use super::spheres::{PLAIN_SPHERE, Spheres};
 use anyhow::{Context, bail};
 use smectite_api::ModelSpec;
 use smectite_calib::SimCurve;
@@ -47,8 +48,9 @@ impl DiscoverModel {
         Ok(match self {
             Self::Analytic { .. } => ANALYTIC.into(),
             Self::Campaign(ModelSpec::DemOedometer { preset, .. }) => dem_kind(preset)?.into(),
+            Self::Campaign(ModelSpec::Spheres { .. }) => PLAIN_SPHERE.into(),
             Self::Campaign(other) => bail!(
-                "model.kind: `{}` has no discovery; expected analytic or dem_oedometer",
+                "model.kind: `{}` has no discovery; expected analytic, dem_oedometer or spheres",
                 serde_json::to_value(other)?["kind"]
                     .as_str()
                     .unwrap_or("this kind")
@@ -121,7 +123,12 @@ pub fn build(
                 threads,
             }))
         }
-        DiscoverModel::Campaign(_) => bail!("model.kind: expected analytic or dem_oedometer"),
+        DiscoverModel::Campaign(spec @ ModelSpec::Spheres { .. }) => Ok(Box::new(Spheres::new(
+            spec, fixed, free, candidates, threads,
+        )?)),
+        DiscoverModel::Campaign(_) => {
+            bail!("model.kind: expected analytic, dem_oedometer or spheres")
+        }
     }
 }
 

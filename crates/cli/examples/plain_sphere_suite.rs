@@ -1,0 +1,262 @@
+//! The hidden-effect suite on plain spheres: targets made by our engine with one effect on
+//! (or none), noise added, each written as a discovery file in `config/discover-suite/`
+//! (the base file `config/discover-spheres.toml` with its `[target]` filled in), then
+//! given to `smectite discover` without the effect's name; prints each verdict and the
+//! detection and false-claim counts.
+//!
+//!   cargo build --release -p smectite --bin smectite
+//!   cargo run --release -p smectite --example plain_sphere_suite -- [--generate-only] [--cases a,b]
+//!
+//! It is an example of the `smectite` package, not of `smectite-discover`, because the
+//! plain-sphere simulator runs the worker's engine model, which the criterion library does
+//! not depend on; it compiles the command's own simulator file (`src/discover/spheres.rs`)
+//! so that the targets come from exactly the model the discovery runs.
+
+#[path = "../src/discover/spheres.rs"]
+mod spheres;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64;
+use smectite_api::ModelSpec;
+use smectite_discover::candidate::{catalogue, select};
+use smectite_discover::{Point, Simulator, Variant};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The stresses of every target, kPa (inside the oedometric stage's 50 kPa – 1 MPa).
+const STRESS_KPA: [f64; 8] = [80.0, 110.0, 150.0, 210.0, 290.0, 400.0, 560.0, 780.0];
+/// The relative measurement noise added (the file's `discover.observation`).
+const NOISE: f64 = 0.003;
+/// The truth of the base parameters.
+const TRUTH: [(&str, f64); 2] = [("mu", 0.3), ("kn", 1000.0)];
+
+/// One case: a label, the effect and its parameter (name, value), whether a claim is
+/// expected, and the seed of the run and of the noise.
+struct Case {
+    label: &'static str,
+    effect: Option<&'static str>,
+    extra: Option<(&'static str, f64)>,
+    named: bool,
+    seed: u64,
+}
+
+fn cases() -> Vec<Case> {
+    let case = |label, effect, extra, named, seed| Case {
+        label,
+        effect,
+        extra,
+        named,
+        seed,
+    };
+    vec![
+        case("base", None, None, false, 7),
+        case(
+            "rolling_resistance",
+            Some("rolling_resistance"),
+            Some(("mu_r", 0.3)),
+            true,
+            7,
+        ),
+        case(
+            "cohesion",
+            Some("cohesion"),
+            Some(("cohesion_energy_density", 1e7)),
+            true,
+            7,
+        ),
+        case("hertz", Some("hertz"), None, true, 7),
+        case(
+            "rolling_small",
+            Some("rolling_resistance"),
+            Some(("mu_r", 0.01)),
+            false,
+            7,
+        ),
+        case(
+            "cohesion_small",
+            Some("cohesion"),
+            Some(("cohesion_energy_density", 1e4)),
+            false,
+            7,
+        ),
+    ]
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let generate_only = args.iter().any(|a| a == "--generate-only");
+    let only: Option<Vec<String>> = args
+        .iter()
+        .position(|a| a == "--cases")
+        .map(|i| args[i + 1].split(',').map(String::from).collect());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let base_file = root.join("config/discover-spheres.toml");
+    let template = std::fs::read_to_string(&base_file)?;
+    let spec = model_spec(&template, &root.join("config"))?;
+    let all = select(&catalogue(), spheres::PLAIN_SPHERE, None)?;
+    let sim = spheres::Spheres::new(&spec, &BTreeMap::new(), &[], &all, 1)?;
+    let out_dir = root.join("config/discover-suite");
+    std::fs::create_dir_all(&out_dir)?;
+    let (mut detected, mut discriminative, mut false_claims, mut no_claim) = (0, 0, 0, 0);
+    for case in cases() {
+        if only
+            .as_ref()
+            .is_some_and(|o| !o.iter().any(|c| c == case.label))
+        {
+            continue;
+        }
+        let file = out_dir.join(format!("{}.toml", case.label));
+        let y = target(&sim, &case)?;
+        std::fs::write(&file, with_target(&template, &case, &y))?;
+        eprintln!("{}: target written to {}", case.label, file.display());
+        if generate_only {
+            continue;
+        }
+        let report = discover(&root, &file, case.label)?;
+        let verdict = report["verdict"].as_str().unwrap_or("?").to_string();
+        let effect = report["effect"].as_str().map(String::from);
+        let claim = verdict == "effect" || verdict == "ambiguous";
+        println!(
+            "{:<20} expected {:<20} verdict {verdict} {:<20} gap {:.5} -> {}",
+            case.label,
+            if case.named {
+                case.effect.unwrap_or("-")
+            } else {
+                "no claim"
+            },
+            effect.clone().unwrap_or_default(),
+            report["gap_before"].as_f64().unwrap_or(f64::NAN),
+            report["gap_after"]
+                .as_f64()
+                .map_or("-".into(), |g| format!("{g:.5}")),
+        );
+        if case.named {
+            discriminative += 1;
+            if verdict == "effect" && effect.as_deref() == case.effect {
+                detected += 1;
+            } else if claim {
+                false_claims += 1;
+            }
+        } else {
+            no_claim += 1;
+            if claim {
+                false_claims += 1;
+            }
+        }
+    }
+    if !generate_only {
+        println!(
+            "detected {detected}/{discriminative}; false claims {false_claims}/{} (of which {no_claim} no-claim cases)",
+            discriminative + no_claim
+        );
+    }
+    Ok(())
+}
+
+/// The `[model]` table of the base file as a campaign model, its data file read in.
+fn model_spec(template: &str, dir: &Path) -> anyhow::Result<ModelSpec> {
+    let doc: toml::Table = toml::from_str(template)?;
+    let mut model = doc["model"].as_table().cloned().expect("a [model] table");
+    let data_file = model
+        .remove("data_file")
+        .and_then(|v| v.as_str().map(String::from))
+        .expect("model.data_file");
+    let data = std::fs::read_to_string(dir.join(data_file))?;
+    model.insert("data".into(), toml::Value::String(data));
+    Ok(serde_json::from_value(serde_json::to_value(model)?)?)
+}
+
+/// The case's run at the truth, read at the stresses (linear in ln σ) with noise added.
+fn target(sim: &spheres::Spheres, case: &Case) -> anyhow::Result<Vec<f64>> {
+    let mut names: Vec<String> = TRUTH.iter().map(|(n, _)| (*n).into()).collect();
+    let mut values: Vec<f64> = TRUTH.iter().map(|(_, v)| *v).collect();
+    if let Some((n, v)) = case.extra {
+        names.push(n.into());
+        values.push(v);
+    }
+    let variant = Variant {
+        kind: spheres::PLAIN_SPHERE,
+        effect: case.effect,
+    };
+    let point = Point {
+        names: &names,
+        values: &values,
+    };
+    let curve = sim
+        .simulate(variant, point, case.seed)
+        .ok_or_else(|| anyhow::anyhow!("{}: the run failed", case.label))?;
+    let mut rng = Pcg64::seed_from_u64(case.seed ^ 0x5eed);
+    let noise = Normal::new(0.0, NOISE)?;
+    STRESS_KPA
+        .iter()
+        .map(|s| {
+            let e = at(&curve.x, &curve.y, s * 1e3)
+                .ok_or_else(|| anyhow::anyhow!("{}: {s} kPa outside the run", case.label))?;
+            Ok(e * (1.0 + noise.sample(&mut rng)))
+        })
+        .collect()
+}
+
+/// y at x, linear in ln x between the first bracketing records.
+fn at(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
+    let k = xs
+        .windows(2)
+        .position(|w| w[0] <= x && x <= w[1] && w[0] > 0.0)?;
+    let (x0, x1) = (xs[k].ln(), xs[k + 1].ln());
+    let t = if x1 > x0 {
+        (x.ln() - x0) / (x1 - x0)
+    } else {
+        0.0
+    };
+    Some(ys[k] + t * (ys[k + 1] - ys[k]))
+}
+
+/// The base file with its `[target]` table replaced by the case's target.
+fn with_target(template: &str, case: &Case, y: &[f64]) -> String {
+    let start = template.find("[target]").expect("a [target] table");
+    let end = template.find("[filter]").expect("a [filter] table");
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let header = format!(
+        "# Hidden-effect suite case `{}` (crates/cli/examples/plain_sphere_suite.rs): made with {} at μ = 0.3, k_n = 1000 N/m, seed {}, {} % noise.\n",
+        case.label,
+        match (case.effect, case.extra) {
+            (Some(e), Some((n, v))) => format!("`{e}` ({n} = {v})"),
+            (Some(e), None) => format!("`{e}`"),
+            _ => "the base model".into(),
+        },
+        case.seed,
+        NOISE * 100.0
+    );
+    let body = format!(
+        "{}[target]\nstress_kpa = [{}]\nvoid_ratio = [{}]\n\n{}",
+        &template[..start],
+        list(&STRESS_KPA),
+        list(y),
+        &template[end..]
+    )
+    .replace("data_file = \"data/", "data_file = \"../data/");
+    header + &body
+}
+
+/// Runs `smectite discover` on `file` into `runs/plain-sphere-suite/<label>` and reads its report.
+fn discover(root: &Path, file: &Path, label: &str) -> anyhow::Result<serde_json::Value> {
+    let bin: PathBuf = root.join("target/release/smectite");
+    let out = root.join("runs/plain-sphere-suite").join(label);
+    let status = Command::new(&bin)
+        .arg("discover")
+        .arg(file)
+        .arg("--out")
+        .arg(&out)
+        .status()?;
+    anyhow::ensure!(status.success(), "{label}: smectite discover failed");
+    Ok(serde_json::from_str(&std::fs::read_to_string(
+        out.join("report.json"),
+    )?)?)
+}
