@@ -207,20 +207,22 @@ impl DiscoverFile {
         if let Some(r) = d.replicates {
             settings.replicates = r;
         }
-        for (field, value, slot) in [
+        for (field, value, least, slot) in [
             (
                 "discover.absorb_evaluations",
                 d.absorb_evaluations,
+                10,
                 &mut settings.absorb.budget,
             ),
             (
                 "discover.absorb_seeds",
                 d.absorb_seeds,
+                1,
                 &mut settings.absorb.seeds,
             ),
         ] {
             match value {
-                Some(0) => bail!("{field} = 0: expected at least 1"),
+                Some(v) if v < least => bail!("{field} = {v}: expected at least {least}"),
                 Some(v) => *slot = v,
                 None => {}
             }
