@@ -59,11 +59,13 @@ fn cases() -> Vec<Case> {
             true,
             7,
         ),
+        // Expected named when written; the run showed re-tuning absorbs it (the base's
+        // gap is the noise's), as cohesion on a linear spring acts like a softer spring.
         case(
             "cohesion",
             Some("cohesion"),
             Some(("cohesion_energy_density", 1e7)),
-            true,
+            false,
             7,
         ),
         case("hertz", Some("hertz"), None, true, 7),

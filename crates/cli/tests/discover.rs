@@ -256,4 +256,11 @@ fn bad_input_is_refused_naming_the_field() {
     let budget = HARDENING.replace("[discover]\n", "[discover]\nmax_runs = 100\n");
     let err = refused(&budget);
     assert!(err.contains("discover.max_runs = 100"), "{err}");
+
+    let refit = HARDENING.replace("[discover]\n", "[discover]\nabsorb_evaluations = 5\n");
+    let err = refused(&refit);
+    assert!(
+        err.contains("discover.absorb_evaluations = 5: expected at least 10"),
+        "{err}"
+    );
 }
