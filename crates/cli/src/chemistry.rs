@@ -21,8 +21,9 @@ pub fn write_if_chemical(curve: &Curve, dir: &Path) -> anyhow::Result<Option<Che
         .collect();
     let md = format!(
         "# Chemical loading\n\nLines e = N − λ log10(σ/1 kPa) in σ_zz; λ, N after the last fluid \
-         change, λ0, N0 before the first; σC' by the Casagrande construction (see \
-         `smectite_dem::analysis`). Stresses as simulated, not rescaled to the thesis's \
+         change, λ0, N0 before the first; σC' by the Casagrande construction; Δe_m, Δe_M from \
+         the aggregates' gyration volumes, eq. 3.1's (which drift by more than the fluid's \
+         effect) labelled beside them (see `smectite_dem::analysis`). Stresses as simulated, not rescaled to the thesis's \
          σ_ref = 500 kPa at e0 (the `chemical_loading` example does that).\n\n{}",
         table::markdown(&["quantity", "value"], &md_rows)
     );

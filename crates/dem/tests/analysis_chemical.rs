@@ -239,3 +239,43 @@ fn the_table_has_the_thesis_columns_and_a_curve_without_chemistry_is_refused() {
     assert!(md.contains("| Δe (total) | -0.200 |"), "{md}");
     assert!(md.contains("| κ (unloading) | – |"), "{md}");
 }
+
+#[test]
+fn micro_void_ratio_changes_come_from_gyration_volumes_with_eq_3_1_beside_them() {
+    // A salinisation where eq. 3.1's e_m drifts up by 0.05 while the
+    // gyration e_m falls by 0.13: the table's thesis keys carry the
+    // gyration change, the `_eq31` keys the other, each labelled.
+    let mut b = prepared(DW, 1.0);
+    b.path(UNIAXIAL_STAGE, 1600.0, 20, 0.5, 200.0, 0.5);
+    b.chemical(NACL, -0.2, -0.13);
+    let first_chemical = b
+        .curve
+        .records
+        .iter()
+        .position(|r| r.stage == CHEMICAL_STAGE)
+        .unwrap();
+    let em31_before = b.curve.records[first_chemical - 1].e_micro;
+    for r in &mut b.curve.records[first_chemical..] {
+        r.e_micro_gyration = r.e_micro;
+        r.e_micro = em31_before + 0.05;
+        r.e_macro = (1.0 + r.e) / (1.0 + r.e_micro) - 1.0;
+    }
+    b.path("reloading", 9000.0, 20, 0.5, 200.0, 0.5);
+    let a = analyse(&b.curve).unwrap();
+    let c = a.steps[0].change_of;
+    assert!((c.e_micro + 0.13).abs() < 1e-9, "{c:?}");
+    assert!((c.e_micro_eq31 - 0.05).abs() < 1e-9, "{c:?}");
+    // Each measure's Δe_M closes (1 + e) = (1 + e_m)(1 + e_M) with its own e_m.
+    let before = &b.curve.records[first_chemical - 1];
+    let after = &b.curve.records[a.steps[0].records.end - 1];
+    let e_macro = |e: f64, em: f64| (1.0 + e) / (1.0 + em) - 1.0;
+    let gyration = e_macro(after.e, after.e_micro_gyration) - e_macro(before.e, before.e_micro_gyration);
+    let eq31 = e_macro(after.e, after.e_micro) - e_macro(before.e, before.e_micro);
+    assert!((c.e_macro - gyration).abs() < 1e-12 && (c.e_macro_eq31 - eq31).abs() < 1e-12);
+    let rows = table::rows(&a);
+    let value = |key: &str| rows.iter().find(|r| r.key == key).unwrap();
+    assert!((value("delta_e_micro").value.unwrap() + 0.13).abs() < 1e-9);
+    assert!((value("delta_e_micro_eq31").value.unwrap() - 0.05).abs() < 1e-9);
+    assert!(value("delta_e_micro").label.contains("gyration"));
+    assert!(value("delta_e_micro_eq31").label.contains("eq. 3.1"));
+}

@@ -14,7 +14,14 @@
 //!   with λ close to the new fluid's);
 //! - κ: least squares over the whole of the last unloading branch;
 //! - Δe, Δe_m, Δe_M of a step: last record of the step minus the record just
-//!   before it; the total runs from before the first step to the end of the last;
+//!   before it; the total runs from before the first step to the end of the last.
+//!   Δe_m and Δe_M are reported from the aggregates' gyration volumes
+//!   (`e_micro_gyration`), the measure `tests/protocol_chemical.rs` trusts:
+//!   eq. 3.1's spheres follow a cluster's outermost particles, so within a
+//!   control run whose δ0 never changes they drift by more than the fluid's
+//!   effect, and on a small desalinised sample they give the wrong sign.
+//!   The eq.-3.1 changes are kept beside them, labelled, for comparison
+//!   with the thesis, which used eq. 3.1;
 //! - σ0': mean σ_zz over the chemical records (the servo holds it);
 //! - σC': where the loading after the change rejoins a virgin line, by the
 //!   Casagrande construction: the intersection of the reloading line (least
@@ -46,18 +53,32 @@ const ON_VIRGIN_LINE: f64 = 0.9;
 pub struct VoidRatioChange {
     /// Δe.
     pub e: f64,
-    /// Δe_m (inside the aggregates).
+    /// Δe_m (inside the aggregates), aggregate volumes from their gyration
+    /// ellipsoids: the measure reported (see the module documentation).
     pub e_micro: f64,
-    /// Δe_M (between the aggregates).
+    /// Δe_M (between the aggregates), with the same volumes:
+    /// (1 + e_M) = (1 + e)/(1 + e_m).
     pub e_macro: f64,
+    /// Δe_m with eq. 3.1's aggregate volumes (the thesis's measure).
+    pub e_micro_eq31: f64,
+    /// Δe_M with eq. 3.1's aggregate volumes.
+    pub e_macro_eq31: f64,
+}
+
+/// e_M from e and e_m: the aggregates' share of the box, (1 + e)/(1 + e_m) − 1.
+fn macro_of(e: f64, e_micro: f64) -> f64 {
+    (1.0 + e) / (1.0 + e_micro) - 1.0
 }
 
 impl VoidRatioChange {
     fn between(from: &CurveRecord, to: &CurveRecord) -> Self {
         Self {
             e: to.e - from.e,
-            e_micro: to.e_micro - from.e_micro,
-            e_macro: to.e_macro - from.e_macro,
+            e_micro: to.e_micro_gyration - from.e_micro_gyration,
+            e_macro: macro_of(to.e, to.e_micro_gyration)
+                - macro_of(from.e, from.e_micro_gyration),
+            e_micro_eq31: to.e_micro - from.e_micro,
+            e_macro_eq31: to.e_macro - from.e_macro,
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The analysis as rows like the thesis's tables 5.1–5.5, written as
 //! Markdown or CSV. The keys of the rows the thesis has are the column names
 //! of `shared/data/thesis/chemical_loading.csv` (λ, κ and N are those of the
-//! NCL after the change, stresses in kPa).
+//! NCL after the change, stresses in kPa). Δe_m and Δe_M come from the
+//! aggregates' gyration volumes, with eq. 3.1's beside them (`_eq31` keys):
+//! see the `analysis` module for why.
 
 use super::ChemicalAnalysis;
 use super::branches::FluidChange;
@@ -53,13 +55,23 @@ pub fn rows(a: &ChemicalAnalysis) -> Vec<Row> {
         ));
         out.push(row(
             format!("step{n}_delta_e_micro"),
-            format!("Δe_m^{tag}"),
+            format!("Δe_m^{tag} (gyration volumes)"),
             Some(c.e_micro),
         ));
         out.push(row(
             format!("step{n}_delta_e_macro"),
-            format!("Δe_M^{tag}"),
+            format!("Δe_M^{tag} (gyration volumes)"),
             Some(c.e_macro),
+        ));
+        out.push(row(
+            format!("step{n}_delta_e_micro_eq31"),
+            format!("Δe_m^{tag} (eq. 3.1 volumes, drifts)"),
+            Some(c.e_micro_eq31),
+        ));
+        out.push(row(
+            format!("step{n}_delta_e_macro_eq31"),
+            format!("Δe_M^{tag} (eq. 3.1 volumes, drifts)"),
+            Some(c.e_macro_eq31),
         ));
         out.push(row(
             format!("step{n}_sigma_spread"),
@@ -69,8 +81,26 @@ pub fn rows(a: &ChemicalAnalysis) -> Vec<Row> {
     }
     out.extend([
         row("delta_e", "Δe (total)", Some(a.total.e)),
-        row("delta_e_micro", "Δe_m (total)", Some(a.total.e_micro)),
-        row("delta_e_macro", "Δe_M (total)", Some(a.total.e_macro)),
+        row(
+            "delta_e_micro",
+            "Δe_m (total, gyration volumes)",
+            Some(a.total.e_micro),
+        ),
+        row(
+            "delta_e_macro",
+            "Δe_M (total, gyration volumes)",
+            Some(a.total.e_macro),
+        ),
+        row(
+            "delta_e_micro_eq31",
+            "Δe_m (total, eq. 3.1 volumes, drifts)",
+            Some(a.total.e_micro_eq31),
+        ),
+        row(
+            "delta_e_macro_eq31",
+            "Δe_M (total, eq. 3.1 volumes, drifts)",
+            Some(a.total.e_macro_eq31),
+        ),
         row("sigma0_kpa", "σ0' (kPa)", Some(a.sigma0_pa / 1e3)),
         row("sigmaC_kpa", "σC' (kPa)", a.sigma_c_pa.map(|s| s / 1e3)),
         row("sigmaC_over_sigma0", "σC'/σ0'", a.sigma_ratio()),
