@@ -2,7 +2,8 @@
 //! intra-cluster law (thesis ch. 5). Bonds keep their history in units of
 //! the fluid-limit overlap δ*, so every bond's rest overlap follows δ0 and a
 //! generated cluster shrinks (salinisation, δ0 up) or swells
-//! (desalinisation, δ0 down) towards the size eq. 3.3 gives for the new δ0.
+//! (desalinisation, δ0 down) towards the size eq. 3.3 gives for the new δ0,
+//! by a measured fraction of eq. 3.3's change (0.62 and 0.70, below).
 
 use smectite_dem::cluster::generate::{ClusterSpec, generate};
 use smectite_dem::cluster::geometry::ClusterShape;
@@ -76,40 +77,43 @@ fn eq_3_3_ratio(from: f64, to: f64) -> f64 {
     (1.0 - ZETA0 * to) / (1.0 - ZETA0 * from)
 }
 
-#[test]
-fn salinisation_shrinks_a_cluster_as_eq_3_3_says() {
-    // 0.123 → 0.251 (distilled water to 5.5 M NaCl): eq. 3.3 shrinks R̂ by
-    // 8.0 %, the ramped cluster by 4.9 % (seed 1). The ratio must be within
-    // 5 % of eq. 3.3's, the tolerance asked of generated clusters (which
-    // themselves deviate from eq. 3.3 by 8–12 % in size).
-    let (before, after) = radius_before_and_after(0.251);
+/// The fraction of eq. 3.3's relative change of R̂ that the ramped cluster
+/// shows: (1 − R̂1/R̂0)/(1 − eq. 3.3's ratio).
+fn fraction_of_eq_3_3(target: f64) -> f64 {
+    let (before, after) = radius_before_and_after(target);
     let ratio = after / before;
-    let expected = eq_3_3_ratio(0.123, 0.251);
-    println!("salinisation: R̂ {before:.4} → {after:.4}, ratio {ratio:.4}, eq. 3.3 {expected:.4}");
-    assert!(
-        ratio < 1.0,
-        "R̂ {before} → {after}: the cluster did not shrink"
+    let expected = eq_3_3_ratio(0.123, target);
+    let fraction = (1.0 - ratio) / (1.0 - expected);
+    println!(
+        "δ0 0.123 → {target}: R̂ {before:.4} → {after:.4}, ratio {ratio:.4}, eq. 3.3 {expected:.4}, fraction {fraction:.3}"
     );
+    fraction
+}
+
+// The cluster follows eq. 3.3 only in part. Why was not measured; a
+// candidate is that a generated cluster of 50 is 7–12 % larger than eq.
+// 3.3's R̂ (a surface layer, README "Cluster geometry") whose particles have
+// fewer bonds to pull them along. Measured (seed 1, deterministic): 0.615 of eq. 3.3's
+// change on salinisation, 0.702 on desalinisation. The bands (±0.1 about
+// those) fail if the cluster does not move (0), moves the wrong way (< 0,
+// as with bond histories kept in metres) or follows eq. 3.3 fully (1).
+
+#[test]
+fn salinisation_shrinks_a_cluster_by_about_sixty_percent_of_eq_3_3() {
+    // 0.123 → 0.251 (distilled water to 5.5 M NaCl): eq. 3.3 shrinks R̂ by 8.0 %.
+    let fraction = fraction_of_eq_3_3(0.251);
     assert!(
-        (ratio / expected - 1.0).abs() < 0.05,
-        "R̂ ratio {ratio:.4}, eq. 3.3 {expected:.4}"
+        (0.5..0.72).contains(&fraction),
+        "fraction of eq. 3.3's shrinkage {fraction:.3}"
     );
 }
 
 #[test]
-fn desalinisation_swells_a_cluster_as_eq_3_3_says() {
-    // 0.123 → 0.06: eq. 3.3 grows R̂ by 3.9 %, the cluster by 2.8 % (seed 1);
-    // the same 5 % on the ratio.
-    let (before, after) = radius_before_and_after(0.06);
-    let ratio = after / before;
-    let expected = eq_3_3_ratio(0.123, 0.06);
-    println!("desalinisation: R̂ {before:.4} → {after:.4}, ratio {ratio:.4}, eq. 3.3 {expected:.4}");
+fn desalinisation_swells_a_cluster_by_about_seventy_percent_of_eq_3_3() {
+    // 0.123 → 0.06: eq. 3.3 grows R̂ by 3.9 %.
+    let fraction = fraction_of_eq_3_3(0.06);
     assert!(
-        ratio > 1.0,
-        "R̂ {before} → {after}: the cluster did not swell"
-    );
-    assert!(
-        (ratio / expected - 1.0).abs() < 0.05,
-        "R̂ ratio {ratio:.4}, eq. 3.3 {expected:.4}"
+        (0.6..0.8).contains(&fraction),
+        "fraction of eq. 3.3's swelling {fraction:.3}"
     );
 }
