@@ -5,11 +5,15 @@
 //! Where it stops holding: once the packing is unloaded (relaxation),
 //! rounding differences grow into different realisations, and stop
 //! conditions in absolute stress units (the thesis deposition ends at a mean
-//! stress of 1 kPa) do not scale.
+//! stress of 1 kPa) do not scale. The first test is the guarantee of
+//! `anchored` mode (config/README.md): on the default path with every stop
+//! condition a void ratio, step for step, e to 1e-6 and stresses to 2e-4;
+//! the second what is left of it on the thesis's path with its 1 kPa
+//! deposition and its unloading relaxation: the uniaxial mean to 25 %.
 
 use smectite_dem::protocol::curve::{Curve, UNIAXIAL_STAGE};
-use smectite_dem::protocol::presets::dual_porosity_protocol;
-use smectite_dem::protocol::spec::Protocol;
+use smectite_dem::protocol::presets::{dual_porosity_protocol, preset};
+use smectite_dem::protocol::spec::{Protocol, StopCondition};
 use smectite_dem::protocol::{Flow, ProtocolJob, RunOptions, run};
 use smectite_dem::sample::SampleSpec;
 use smectite_dem::sample::parameters::{DualPorosityParameters, ModelParameters};
@@ -96,4 +100,56 @@ fn doubling_every_stiffness_doubles_the_stresses_exactly_when_loaded_and_on_aver
         (ratio - 2.0).abs() < 0.5,
         "mean uniaxial σ_zz ratio {ratio}"
     );
+}
+
+
+/// Void ratio that ends the deposition of [`void_ratio_protocol`]: the
+/// gas's, well above jamming, so no stress decides where it stops.
+const DEPOSITION_VOID_RATIO: f64 = 3.0;
+
+/// The default calibration's path (`febex-water-nc`, ten times faster) with
+/// its deposition ended by void ratio instead of by 1 kPa: every stop
+/// condition is then a void ratio, which strain control reaches at the same
+/// step whatever the stiffness.
+fn void_ratio_protocol() -> Protocol {
+    let mut p = preset("febex-water-nc")
+        .unwrap()
+        .protocol
+        .with_strain_rate_scaled(10.0);
+    p.stages[0].until = vec![StopCondition::VoidRatioAtMost(DEPOSITION_VOID_RATIO)];
+    p
+}
+
+#[test]
+fn with_every_stop_a_void_ratio_doubling_every_stiffness_doubles_every_stress_step_for_step() {
+    let protocol = void_ratio_protocol();
+    let (a, b) = (
+        curve(&job(327.0, protocol.clone())),
+        curve(&job(654.0, protocol)),
+    );
+    assert_eq!(a.records.len(), b.records.len(), "same number of records");
+    let mut worst_e = 0.0f64;
+    let mut worst_stress = 0.0f64;
+    for (ra, rb) in a.records.iter().zip(&b.records) {
+        assert_eq!((ra.stage.as_str(), ra.step), (rb.stage.as_str(), rb.step));
+        worst_e = worst_e.max((ra.e - rb.e).abs());
+        for (x, y) in [
+            (ra.sigma_xx_pa, rb.sigma_xx_pa),
+            (ra.sigma_yy_pa, rb.sigma_yy_pa),
+            (ra.sigma_zz_pa, rb.sigma_zz_pa),
+            (ra.sigma_mean_pa, rb.sigma_mean_pa),
+        ] {
+            if x.abs() > 1e3 {
+                worst_stress = worst_stress.max((y / x - 2.0).abs() / 2.0);
+            }
+        }
+    }
+    println!("|Δe| ≤ {worst_e:.1e}, relative stress error ≤ {worst_stress:.1e}");
+    // The box follows the strains alone, so e is the same to rounding (1e-6
+    // bounds it; measured 0). The stresses differ by the rounding of
+    // sqrt(2) in the time step grown over the run (measured 4.5e-7, 8
+    // clusters, seed 7); 2e-4 is the bound config/README.md states for
+    // `anchored` mode, far below the record-to-record scatter of any sample.
+    assert!(worst_e < 1e-6, "|Δe| = {worst_e:.3e}");
+    assert!(worst_stress < 2e-4, "relative stress error {worst_stress:.3e}");
 }
