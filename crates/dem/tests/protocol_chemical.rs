@@ -19,7 +19,10 @@ use std::sync::OnceLock;
 mod protocol_support;
 use protocol_support::run_job;
 
-const CYCLE: &str = "DW_NC_Sa_Cy_1100";
+/// Its first chemical stage is `DW_NC_Sa_Mo_1600`'s step for step (the same
+/// preparation, loading to 1600 kPa and salinisation), so the servo's check
+/// on it is that preset's.
+const CYCLE: &str = "DW_NC_Sa_Cy_1600";
 const DESALINISATION: &str = "NaCl_NC_Des_Mo_4100";
 const DW_DELTA0: f64 = 0.123;
 const NACL_DELTA0: f64 = 0.251;
@@ -150,37 +153,48 @@ fn delta0_ramps_geometrically_there_and_back_and_is_recorded() {
 }
 
 #[test]
-fn the_servo_holds_the_stress_reached_before_the_fluid_change() {
+fn the_servo_holds_each_axis_within_5_percent_of_the_stress_reached_before_each_fluid_change() {
     let out = cycle();
     let job = small_job(CYCLE);
-    let first = out
-        .curve
-        .records
-        .iter()
-        .position(|r| r.stage == CHEMICAL_STAGE)
-        .unwrap();
     let AxisDrive::HoldStress { records, .. } = first_chemical_stage(&job).axes[2] else {
         panic!("the chemical stage holds the stress")
     };
     let mean = |rs: &[CurveRecord], f: fn(&CurveRecord) -> f64| {
         rs.iter().map(f).sum::<f64>() / rs.len() as f64
     };
-    let before = &out.curve.records[first - records..first];
-    let during: Vec<CurveRecord> = out.curve.stage(CHEMICAL_STAGE).cloned().collect();
+    let r = &out.curve.records;
     let axes: [fn(&CurveRecord) -> f64; 3] =
         [|r| r.sigma_xx_pa, |r| r.sigma_yy_pa, |r| r.sigma_zz_pa];
-    for (axis, stress) in axes.into_iter().enumerate() {
-        let target = mean(before, stress);
-        let held = mean(&during, stress);
-        // Records scatter by ~50 % here, the mean of ~160 of them by a few
-        // %; the proportional servo lags the chemical strain by ~10 %. A box
-        // left fixed instead loses ~95 % of this stress (measured: the
-        // loading stress of this sample is mostly dynamic), so a 25 % band
-        // separates holding from not holding.
-        assert!(
-            (held / target - 1.0).abs() < 0.25,
-            "axis {axis}: held {held:.1} Pa against a target of {target:.1} Pa"
-        );
+    // The two chemical stages: each holds the mean of the `records` records before it.
+    let mut stages = Vec::new();
+    let mut start = 0;
+    for s in chemical_summaries(out) {
+        let first = start + r[start..].iter().position(|x| x.stage == CHEMICAL_STAGE).unwrap();
+        let n = (s.steps / job.protocol.sample_every) as usize;
+        stages.push(first..first + n);
+        start = first + n;
+    }
+    assert_eq!(stages.len(), 2);
+    for (k, stage) in stages.iter().enumerate() {
+        let before = &r[stage.start - records..stage.start];
+        for (axis, stress) in axes.into_iter().enumerate() {
+            let target = mean(before, stress);
+            // Single records of this sample scatter by ~50 %; a tenth of
+            // the stage (~70 records) averages that to ~2 %. Every tenth
+            // must be within 5 % of the held stress: measured at most 2.3 %
+            // (σ_zz, the first tenth, while the servo restores the
+            // loading's dynamic part); the servo at the loading rate was
+            // 20 % low there and 8.5 % on average. At the thesis's size
+            // (2 % asked) it was not measured.
+            let during = &r[stage.clone()];
+            for (t, tenth) in during.chunks(during.len().div_ceil(10)).enumerate() {
+                let held = mean(tenth, stress);
+                assert!(
+                    (held / target - 1.0).abs() < 0.05,
+                    "stage {k}, axis {axis}, tenth {t}: held {held:.1} Pa against {target:.1} Pa"
+                );
+            }
+        }
     }
 }
 
@@ -204,7 +218,7 @@ fn desalinisation_of_a_nacl_sample_raises_e_and_e_m_against_the_control() {
 
 /// Salinisation moves every bond's rest overlap out with δ0, so the
 /// clusters shrink and the sample compacts; desalinisation gives it back.
-/// Measured (seed 5): Δe^S = −0.052, Δe^D = +0.027, Δe_m^S = −0.26 against
+/// Measured (seed 5): Δe^S = −0.041, Δe^D = +0.049, Δe_m^S = −0.22 against
 /// the control (gyration volumes; eq. 3.1 follows only the outermost
 /// particles and drifts by more than the effect).
 #[test]
@@ -235,8 +249,10 @@ fn a_normally_consolidated_cycle_ends_near_where_the_control_ends() {
     let net = (cy[2].e - co[1].e).abs();
     println!("net Δe {net:.4}, one-way {one_way:.4}");
     // Thesis table 5.3 (DW_NC_Sa_Cy_1100): |Δe| = 0.004 after |Δe^S| = 0.194,
-    // 98 % reversible. This sample gives back about half (measured, seed 5:
-    // net 0.026 after 0.052); the bound, 75 % of the one-way change, checks
+    // 98 % reversible (the thesis's cycle at 1100 kPa; ours is at 1600).
+    // This sample gives back 81 % (measured, seed 5: net 0.008 after 0.041,
+    // with the servo of `HOLD_STRESS_STRAIN_PER_STEP`; with the servo
+    // at the loading rate, the cycle at 1100 kPa gave back half); the bound, 75 % of the one-way change, checks
     // that the cycle reverses a good part of it, with room for the scatter
     // of a 400-particle sample.
     assert!(

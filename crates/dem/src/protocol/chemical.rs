@@ -70,6 +70,19 @@ pub const SETTLING_STEPS: u64 = 100_000;
 /// virgin line, while one record of a small sample can be 50 % off).
 pub const HELD_STRESS_RECORDS: usize = 5;
 
+/// Strain per step of the held-stress servo at a relative stress error of
+/// one: 20 times the loading rate. When the loading stops, the dynamic part
+/// of its stress (10–20 % on small samples) goes, and the servo must
+/// compress the box to restore it; it closes a relative error e at about
+/// g·M·e per step, M = d ln σ/dε ≈ (1 + e) ln 10/κ ≈ 80 near the held
+/// state (κ ≈ 0.05). At the loading rate (g = 1e-6) that takes ~1e4 steps
+/// and the held σ_zz stayed 8.5 % low on average over the stage (20
+/// clusters of 20, `DW_NC_Sa_Mo_1600`, every rate ×10); at 20 times it, 0.8 %
+/// (each tenth of the stage within 2.3 %), with the closure time (~600
+/// steps at the thesis's rate) still several times the sample's wave
+/// crossing time, and the same max K/U over the stage.
+pub const HOLD_STRESS_STRAIN_PER_STEP: f64 = 2e-5;
+
 /// The pore fluid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fluid {
@@ -213,7 +226,7 @@ fn chemical_stage(to: Fluid) -> Stage {
         ..stage(
             CHEMICAL_STAGE,
             [AxisDrive::HoldStress {
-                strain_per_step: THESIS_STRAIN_PER_STEP,
+                strain_per_step: HOLD_STRESS_STRAIN_PER_STEP,
                 records: HELD_STRESS_RECORDS,
             }; 3],
             vec![

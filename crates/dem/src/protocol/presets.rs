@@ -130,6 +130,7 @@ pub(super) fn stage(
         max_steps: MAX_STAGE_STEPS,
         quasi_static,
         chemical: None,
+        adaptive_rate: None,
     }
 }
 

@@ -5,7 +5,8 @@
 use super::curve::{Curve, CurveRecord};
 use super::record::{intra_cluster_delta0, record};
 use super::spec::{
-    AxisDrive, ChemicalRamp, Protocol, SpecError, Stage, StopCondition, StressMeasure,
+    AdaptiveRate, AxisDrive, ChemicalRamp, Protocol, SpecError, Stage, StopCondition,
+    StressMeasure,
 };
 use crate::contact::{ContactLaws, LawError};
 use crate::sample::SampleSpec;
@@ -355,6 +356,55 @@ fn control(
     })
 }
 
+/// The adaptive rate of a stage and its current strain per step: the
+/// stage's `StrainPerStep` axes scaled so that the fastest runs at `rate`.
+struct AdaptiveState {
+    settings: AdaptiveRate,
+    rate: f64,
+    fastest: f64,
+}
+
+impl AdaptiveState {
+    /// Starts at the stage's own fastest rate, clamped to the bounds.
+    fn new(stage: &Stage) -> Option<Self> {
+        let settings = stage.adaptive_rate?;
+        let fastest = stage
+            .axes
+            .iter()
+            .map(|a| match a {
+                AxisDrive::StrainPerStep(r) => r.abs(),
+                _ => 0.0,
+            })
+            .fold(0.0, f64::max);
+        let rate = fastest.clamp(settings.min_strain_per_step, settings.max_strain_per_step);
+        Some(Self {
+            settings,
+            rate,
+            fastest,
+        })
+    }
+
+    /// Sets every `StrainPerStep` axis of `stage` at the current rate.
+    fn apply(&self, sim: &mut Simulation<ContactLaws>, stage: &Stage) -> Result<(), DemError> {
+        for (axis, drive) in stage.axes.iter().enumerate() {
+            if let AxisDrive::StrainPerStep(r) = *drive {
+                sim.set_control(axis, AxisControl::StrainPerStep(r * self.rate / self.fastest))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The rate for the next records after `now`.
+    fn update(&mut self, now: &CurveRecord) {
+        self.rate = self.settings.next(
+            self.rate,
+            now.sigma_mean_pa,
+            now.inertia_number,
+            now.ke_over_ue,
+        );
+    }
+}
+
 /// Sets δ0 of every intra-cluster law. In place, without the copy that
 /// `ContactLaws::set_intra_cluster_penetration_depth_max` makes to stay
 /// unchanged on an error: this runs every step, and [`check_ramp`] has
@@ -527,6 +577,10 @@ fn run_stage(
     if let Some(ramp) = &stage.chemical {
         check_ramp(sim.laws(), ramp, &stage.name)?;
     }
+    let mut adaptive = AdaptiveState::new(stage);
+    if let Some(a) = &adaptive {
+        a.apply(sim, stage)?;
+    }
     for cond in &stage.until {
         if let StopCondition::StressFactorAtLeast { measure, .. }
         | StopCondition::StressFactorAtMost { measure, .. } = *cond
@@ -595,6 +649,10 @@ fn run_stage(
                 max_ke_over_ue,
                 max_inertia_number,
             });
+        }
+        if let Some(a) = &mut adaptive {
+            a.update(curve.records.last().expect("just pushed"));
+            a.apply(sim, stage)?;
         }
         if steps >= stage.max_steps {
             return Err(ProtocolError::StageLimit {

@@ -72,6 +72,99 @@ impl ChemicalRamp {
     }
 }
 
+/// A strain rate set from the measured state (quasi-static adaptive rate):
+/// at every record the stage's strain per step is multiplied by
+/// min(I_max/I, sqrt(K/U_max / K/U))/2, so it settles where the measures
+/// are at half their targets and a record's spike of twice that stays
+/// under them (I grows with the rate, K/U with its square). The change per
+/// record is bounded to ×[1/4, 2], the rate to [`min_strain_per_step`,
+/// `max_strain_per_step`]; below `loaded_above_pa` of mean stress the
+/// sample carries nothing worth keeping quasi-static and the rate doubles
+/// per record up to the maximum. The stage's `StrainPerStep` axes keep
+/// their ratios; the fastest of them runs at the adaptive rate.
+///
+/// [`min_strain_per_step`]: AdaptiveRate::min_strain_per_step
+/// [`max_strain_per_step`]: AdaptiveRate::max_strain_per_step
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveRate {
+    /// Inertia number the stage keeps under.
+    pub inertia_number_max: f64,
+    /// Kinetic over elastic energy the stage keeps under.
+    pub kinetic_over_elastic_max: f64,
+    /// Smallest strain per step of the fastest axis (magnitude).
+    pub min_strain_per_step: f64,
+    /// Largest strain per step of the fastest axis (magnitude).
+    pub max_strain_per_step: f64,
+    /// Mean stress below which the sample counts as unloaded [Pa].
+    #[serde(default = "default_loaded_above_pa")]
+    pub loaded_above_pa: f64,
+}
+
+/// The presets' jamming stress (the end of deposition), 1 kPa.
+fn default_loaded_above_pa() -> f64 {
+    1e3
+}
+
+/// Largest factor on the rate from one record to the next.
+const ADAPTIVE_GROWTH_MAX: f64 = 2.0;
+/// Smallest factor on the rate from one record to the next.
+const ADAPTIVE_SHRINK_MAX: f64 = 0.25;
+
+impl AdaptiveRate {
+    /// The strain per step after a record with mean stress `sigma_mean_pa`,
+    /// inertia number `inertia` and K/U `ke_over_ue`, from the current `rate`.
+    pub fn next(&self, rate: f64, sigma_mean_pa: f64, inertia: f64, ke_over_ue: f64) -> f64 {
+        let factor = if !(sigma_mean_pa >= self.loaded_above_pa) {
+            ADAPTIVE_GROWTH_MAX
+        } else {
+            let by_inertia = self.inertia_number_max / inertia;
+            let by_energy = (self.kinetic_over_elastic_max / ke_over_ue).sqrt();
+            // A NaN measure (no elastic energy) counts as far over its target.
+            let headroom = by_inertia.min(by_energy);
+            let headroom = if headroom.is_nan() { 0.0 } else { headroom };
+            (0.5 * headroom).clamp(ADAPTIVE_SHRINK_MAX, ADAPTIVE_GROWTH_MAX)
+        };
+        (rate * factor).clamp(self.min_strain_per_step, self.max_strain_per_step)
+    }
+
+    fn validate(&self, at: &str) -> Result<(), SpecError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        for (name, v) in [
+            ("inertia_number_max", self.inertia_number_max),
+            ("kinetic_over_elastic_max", self.kinetic_over_elastic_max),
+        ] {
+            if !positive(v) {
+                return Err(invalid(format!("{at}.{name}"), "a positive finite target", v));
+            }
+        }
+        if !(positive(self.min_strain_per_step) && self.min_strain_per_step < 0.01) {
+            return Err(invalid(
+                format!("{at}.min_strain_per_step"),
+                "a strain per step in (0, 0.01)",
+                self.min_strain_per_step,
+            ));
+        }
+        if !(self.max_strain_per_step >= self.min_strain_per_step
+            && self.max_strain_per_step < 0.01)
+        {
+            return Err(invalid(
+                format!("{at}.max_strain_per_step"),
+                "a strain per step from min_strain_per_step to below 0.01",
+                self.max_strain_per_step,
+            ));
+        }
+        if !(self.loaded_above_pa.is_finite() && self.loaded_above_pa >= 0.0) {
+            return Err(invalid(
+                format!("{at}.loaded_above_pa"),
+                "a finite stress ≥ 0",
+                self.loaded_above_pa,
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Which scalar of the stress tensor a stop condition looks at (compressive positive).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -204,6 +297,10 @@ pub struct Stage {
     /// A change of pore fluid during the stage (none if absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chemical: Option<ChemicalRamp>,
+    /// A strain rate set from the measured state (the fixed rates of
+    /// `axes` if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive_rate: Option<AdaptiveRate>,
 }
 
 fn default_true() -> bool {
@@ -301,6 +398,10 @@ impl Protocol {
             if let Some(ramp) = &mut stage.chemical {
                 ramp.alpha *= factor;
             }
+            if let Some(adaptive) = &mut stage.adaptive_rate {
+                adaptive.min_strain_per_step *= factor;
+                adaptive.max_strain_per_step *= factor;
+            }
             let steps = |n: u64| ((n as f64 / factor).ceil() as u64).max(1);
             stage.max_steps = steps(stage.max_steps);
             for cond in &mut stage.until {
@@ -369,6 +470,25 @@ impl Stage {
                         ));
                     }
                 }
+            }
+        }
+        if let Some(adaptive) = &self.adaptive_rate {
+            let field = format!("{at}.adaptive_rate");
+            adaptive.validate(&field)?;
+            let strained = self
+                .axes
+                .iter()
+                .any(|a| matches!(a, AxisDrive::StrainPerStep(r) if *r != 0.0));
+            let other = self
+                .axes
+                .iter()
+                .any(|a| !matches!(a, AxisDrive::StrainPerStep(_) | AxisDrive::Fixed));
+            if !strained || other {
+                return Err(invalid(
+                    field,
+                    "a stage whose axes are `fixed` or `strain_per_step`, at least one non-zero",
+                    format!("{:?}", self.axes),
+                ));
             }
         }
         if let Some(ramp) = &self.chemical {
