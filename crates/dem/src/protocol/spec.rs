@@ -78,9 +78,10 @@ impl ChemicalRamp {
 /// are at half their targets and a record's spike of twice that stays
 /// under them (I grows with the rate, K/U with its square). The change per
 /// record is bounded to ×[1/4, 2], the rate to [`min_strain_per_step`,
-/// `max_strain_per_step`]; below `loaded_above_pa` of mean stress the
-/// sample carries nothing worth keeping quasi-static and the rate doubles
-/// per record up to the maximum. The stage's `StrainPerStep` axes keep
+/// `max_strain_per_step`]; below `loaded_above_pa` of mean stress, or
+/// without compressive contact stress on the straining axis (cohesive
+/// clusters can pull), the sample carries nothing worth keeping
+/// quasi-static and the rate doubles per record up to the maximum. The stage's `StrainPerStep` axes keep
 /// their ratios; the fastest of them runs at the adaptive rate.
 ///
 /// [`min_strain_per_step`]: AdaptiveRate::min_strain_per_step
@@ -115,15 +116,18 @@ impl AdaptiveRate {
     /// The strain per step after a record with mean stress `sigma_mean_pa`,
     /// inertia number `inertia` and K/U `ke_over_ue`, from the current `rate`.
     pub fn next(&self, rate: f64, sigma_mean_pa: f64, inertia: f64, ke_over_ue: f64) -> f64 {
-        let factor = if !(sigma_mean_pa >= self.loaded_above_pa) {
-            ADAPTIVE_GROWTH_MAX
-        } else {
+        // Unloaded: too little mean stress, no compressive contact stress on
+        // the straining axis (an infinite inertia number) or no elastic
+        // energy (K/U not finite).
+        let loaded = sigma_mean_pa >= self.loaded_above_pa
+            && inertia.is_finite()
+            && ke_over_ue.is_finite();
+        let factor = if loaded {
             let by_inertia = self.inertia_number_max / inertia;
             let by_energy = (self.kinetic_over_elastic_max / ke_over_ue).sqrt();
-            // A NaN measure (no elastic energy) counts as far over its target.
-            let headroom = by_inertia.min(by_energy);
-            let headroom = if headroom.is_nan() { 0.0 } else { headroom };
-            (0.5 * headroom).clamp(ADAPTIVE_SHRINK_MAX, ADAPTIVE_GROWTH_MAX)
+            (0.5 * by_inertia.min(by_energy)).clamp(ADAPTIVE_SHRINK_MAX, ADAPTIVE_GROWTH_MAX)
+        } else {
+            ADAPTIVE_GROWTH_MAX
         };
         (rate * factor).clamp(self.min_strain_per_step, self.max_strain_per_step)
     }
@@ -414,7 +418,36 @@ impl Protocol {
     }
 }
 
+impl Protocol {
+    /// A copy whose quasi-static strain-driven stages (axes `fixed` or
+    /// `strain_per_step`) set their rate by `adaptive`; the other stages
+    /// (deposition, held stresses) keep theirs.
+    pub fn with_adaptive_rate(&self, adaptive: AdaptiveRate) -> Protocol {
+        let mut out = self.clone();
+        for stage in &mut out.stages {
+            if stage.quasi_static && stage.is_strain_driven() {
+                stage.adaptive_rate = Some(adaptive);
+            }
+        }
+        out
+    }
+}
+
 impl Stage {
+    /// Whether every axis is `fixed` or `strain_per_step`, at least one
+    /// straining: the stages an adaptive rate can drive.
+    fn is_strain_driven(&self) -> bool {
+        let strained = self
+            .axes
+            .iter()
+            .any(|a| matches!(a, AxisDrive::StrainPerStep(r) if *r != 0.0));
+        strained
+            && self
+                .axes
+                .iter()
+                .all(|a| matches!(a, AxisDrive::StrainPerStep(_) | AxisDrive::Fixed))
+    }
+
     fn validate(&self, at: &str) -> Result<(), SpecError> {
         if self.name.is_empty() {
             return Err(invalid(format!("{at}.name"), "a non-empty name", "\"\""));
@@ -475,15 +508,7 @@ impl Stage {
         if let Some(adaptive) = &self.adaptive_rate {
             let field = format!("{at}.adaptive_rate");
             adaptive.validate(&field)?;
-            let strained = self
-                .axes
-                .iter()
-                .any(|a| matches!(a, AxisDrive::StrainPerStep(r) if *r != 0.0));
-            let other = self
-                .axes
-                .iter()
-                .any(|a| !matches!(a, AxisDrive::StrainPerStep(_) | AxisDrive::Fixed));
-            if !strained || other {
+            if !self.is_strain_driven() {
                 return Err(invalid(
                     field,
                     "a stage whose axes are `fixed` or `strain_per_step`, at least one non-zero",
@@ -565,5 +590,90 @@ mod tests {
         };
         assert_eq!(unload.to_string(), "σ_zz fell to 0.5 kPa");
         assert_eq!(StopCondition::Steps(20).to_string(), "20 steps ran");
+    }
+
+    const ADAPTIVE: AdaptiveRate = AdaptiveRate {
+        inertia_number_max: 1e-3,
+        kinetic_over_elastic_max: 1e-5,
+        min_strain_per_step: 1e-8,
+        max_strain_per_step: 1e-4,
+        loaded_above_pa: 1e3,
+    };
+
+    #[test]
+    fn the_adaptive_rate_settles_where_the_measures_are_at_half_their_targets() {
+        let a = ADAPTIVE;
+        // I at half its target and K/U at a quarter of its (so sqrt: half): unchanged.
+        assert_eq!(a.next(1e-6, 1e5, 5e-4, 2.5e-6), 1e-6);
+        // I at a tenth of its target: the rate may grow 5×, capped at 2×.
+        assert_eq!(a.next(1e-6, 1e5, 1e-4, 1e-9), 2e-6);
+        // K/U at 4 × its target: sqrt(1/4)/2 = 1/4 of the rate.
+        assert_eq!(a.next(1e-6, 1e5, 1e-5, 4e-5), 2.5e-7);
+        // Far over: at most a quarter per record, and never below the minimum.
+        assert_eq!(a.next(1e-6, 1e5, 1.0, 1.0), 2.5e-7);
+        assert_eq!(a.next(2e-8, 1e5, 1.0, 1.0), 1e-8);
+        // Unloaded (little mean stress, no compressive contact stress, no
+        // elastic energy): doubles, up to the maximum.
+        assert_eq!(a.next(1e-6, 10.0, 1.0, 1.0), 2e-6);
+        assert_eq!(a.next(1e-6, 1e5, f64::INFINITY, 1e-6), 2e-6);
+        assert_eq!(a.next(1e-6, 1e5, 1e-4, f64::NAN), 2e-6);
+        assert_eq!(a.next(8e-5, 10.0, 1.0, 1.0), 1e-4);
+    }
+
+    fn strain_stage() -> Stage {
+        Stage {
+            name: "uniaxial".into(),
+            axes: [
+                AxisDrive::Fixed,
+                AxisDrive::Fixed,
+                AxisDrive::StrainPerStep(-1e-6),
+            ],
+            until: vec![StopCondition::VoidRatioAtMost(0.8)],
+            max_steps: 1000,
+            quasi_static: true,
+            chemical: None,
+            adaptive_rate: Some(ADAPTIVE),
+        }
+    }
+
+    fn error_field(stage: Stage) -> String {
+        let protocol = Protocol {
+            stages: vec![stage],
+            sample_every: 10,
+            limits: Default::default(),
+        };
+        match protocol.validate() {
+            Err(SpecError::Invalid { field, .. }) => field,
+            Ok(()) => panic!("accepted"),
+        }
+    }
+
+    #[test]
+    fn bad_adaptive_settings_are_refused_naming_the_field() {
+        let with = |f: fn(&mut AdaptiveRate)| {
+            let mut s = strain_stage();
+            f(s.adaptive_rate.as_mut().unwrap());
+            error_field(s)
+        };
+        let at = "stages[0].adaptive_rate";
+        assert_eq!(with(|a| a.inertia_number_max = 0.0), format!("{at}.inertia_number_max"));
+        assert_eq!(
+            with(|a| a.kinetic_over_elastic_max = f64::NAN),
+            format!("{at}.kinetic_over_elastic_max")
+        );
+        assert_eq!(with(|a| a.min_strain_per_step = -1e-6), format!("{at}.min_strain_per_step"));
+        assert_eq!(with(|a| a.max_strain_per_step = 1e-9), format!("{at}.max_strain_per_step"));
+        assert_eq!(with(|a| a.max_strain_per_step = 0.02), format!("{at}.max_strain_per_step"));
+        assert_eq!(with(|a| a.loaded_above_pa = -1.0), format!("{at}.loaded_above_pa"));
+        // A held stress has no strain rate to adapt.
+        let mut held = strain_stage();
+        held.axes[0] = AxisDrive::HoldStress {
+            strain_per_step: 1e-6,
+            records: 5,
+        };
+        assert_eq!(error_field(held), at);
+        let mut still = strain_stage();
+        still.axes[2] = AxisDrive::Fixed;
+        assert_eq!(error_field(still), at);
     }
 }
