@@ -3,7 +3,7 @@
 //! atom style, a free parameter the law does not have (or whose effect it
 //! does not list), bounds outside a parameter's physical domain, an
 //! axial-strain abscissa over stages that move x or y, a data file over its
-//! bound.
+//! bound, a stage whose threshold its step limit cannot reach.
 
 mod common;
 
@@ -201,4 +201,36 @@ async fn observables_and_stages_a_run_cannot_give_are_refused_naming_the_field()
     axial["model"]["observable"] =
         json!({"stages": ["oedometric"], "x": "axial_strain", "y": "sigma_zz_pa"});
     submit_ok(&c, axial).await;
+}
+
+#[tokio::test]
+async fn a_stage_whose_threshold_cannot_be_reached_in_its_step_limit_is_refused() {
+    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
+    // 100 steps of 1e-5 isotropic strain shrink the box by 0.1 %: the gas
+    // (at rest, φ = 0.3) gets no contact, so its stress stays zero.
+    let mut short = spheres_campaign();
+    short["model"]["protocol"]["stages"][0]["max_steps"] = json!(100);
+    assert_refused(
+        submit(&c, short).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        &["model.protocol", "stages[0].max_steps", "touch"],
+    );
+    // An extension asked to raise σ_zz.
+    let mut backwards = spheres_campaign();
+    backwards["model"]["protocol"]["stages"][1]["axes"][2] = json!({"strain_per_step": 1e-5});
+    assert_refused(
+        submit(&c, backwards).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        &["model.protocol", "stages[1].until[0]", "extension"],
+    );
+    // A constant-velocity compression past zero length.
+    let mut through = spheres_campaign();
+    through["model"]["protocol"]["stages"][1]["axes"][2] =
+        json!({"engineering_strain_per_step": -1e-4});
+    through["model"]["protocol"]["stages"][1]["max_steps"] = json!(20000);
+    assert_refused(
+        submit(&c, through).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        &["model.protocol", "stages[1].max_steps", "zero length"],
+    );
 }

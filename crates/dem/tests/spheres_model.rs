@@ -3,7 +3,7 @@
 //! strain-controlled stages switched by stress thresholds.
 
 use smectite_dem::io::lammps_data::{parse_data_file, read_data_file};
-use smectite_dem::protocol::spec::{AxisDrive, StopCondition};
+use smectite_dem::protocol::spec::{AxisDrive, SpecError, StopCondition, StressMeasure};
 use smectite_dem::protocol::{Flow, ProtocolError, RunOptions};
 use smectite_dem::spheres::{SphereJob, SphereModel, SphereParameterError, run};
 use smectite_dem::{DemError, Vec3};
@@ -157,7 +157,7 @@ fn calibration_names_set_their_parameter_and_null_effects_stay_off() {
 }
 
 /// A gas of 125 spheres (radii 12–14.6 µm, the peers' law) on a jittered
-/// lattice at solid fraction ≈ 0.3, written as a data file in `dir`.
+/// lattice at solid fraction ≈ 0.26, written as a data file in `dir`.
 fn small_gas(dir: &Path) -> std::path::PathBuf {
     let (n, spacing) = (5, 3.4e-5);
     let length = n as f64 * spacing;
@@ -271,6 +271,9 @@ fn a_threshold_never_reached_is_a_stage_limit_error() {
     let dir = tempfile::tempdir().unwrap();
     let mut job = small_job(dir.path());
     job.protocol.stages.truncate(1);
+    // 2000 steps take the gas (φ ≈ 0.26) to φ ≈ 0.47: its spheres touch
+    // (from φ ≈ 0.37), so the refusal's bound lets it run, and it does not
+    // reach 1e5 Pa.
     job.protocol.stages[0].max_steps = 2000;
     match run_job(&job) {
         Err(ProtocolError::StageLimit {
@@ -303,6 +306,8 @@ fn engineering_strain_moves_the_side_at_a_constant_rate() {
         AxisDrive::EngineeringStrainPerStep(-1e-3),
     ];
     stage.until = vec![StopCondition::Steps(300)];
+    // Below 1/|r| = 1000 steps, where the side would reach zero length.
+    stage.max_steps = 300;
     let out = run_job(&job).unwrap();
     let data = read_data_file(&job.data_file).unwrap();
     let l0 = data.periodic_box.lengths.z;
@@ -321,4 +326,70 @@ fn engineering_strain_moves_the_side_at_a_constant_rate() {
             r.step
         );
     }
+}
+
+/// The field a refused job's protocol error names.
+fn refused_field(job: &SphereJob) -> String {
+    match run_job(job) {
+        Err(ProtocolError::Spec(SpecError::Invalid { field, .. })) => field,
+        other => panic!(
+            "expected a refusal before the run, got {:?}",
+            other.map(|o| o.curve.records.len())
+        ),
+    }
+}
+
+#[test]
+fn a_compression_too_short_for_any_sphere_to_touch_is_refused_before_running() {
+    // The gas is at rest; under the box's affine strain its first two
+    // spheres touch at a length factor of 0.886 (φ ≈ 0.37). 500 steps of
+    // 1e-4 isotropic strain (the example ×10) reach e^{−0.05} = 0.951: no
+    // contact, so the stress stays exactly zero and 1e5 Pa cannot be met.
+    let dir = tempfile::tempdir().unwrap();
+    let mut job = small_job(dir.path());
+    job.protocol.stages[0].max_steps = 500;
+    assert_eq!(refused_field(&job), "stages[0].max_steps");
+    let err = run_job(&job).unwrap_err().to_string();
+    assert!(err.contains("touch") && err.contains("0.951"), "{err}");
+    let data = read_data_file(&job.data_file).unwrap();
+    let touch = smectite_dem::spheres::reach::touching_factor(&data).unwrap();
+    assert!((touch - 0.886).abs() < 1e-3, "{touch}");
+    // With steps enough to reach it (1300 steps: 0.878) it runs.
+    job.protocol.stages[0].max_steps = 1300;
+    assert!(smectite_dem::spheres::reach::check_reachable(&data, &job.protocol).is_ok());
+}
+
+#[test]
+fn an_extension_asked_to_raise_the_stress_is_refused_naming_the_condition() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut job = small_job(dir.path());
+    let mut unload = job.protocol.stages[1].clone();
+    unload.name = "unload".into();
+    unload.axes[2] = AxisDrive::StrainPerStep(1e-5);
+    // Asks σ_zz to rise while the box only extends along z.
+    job.protocol.stages.push(unload.clone());
+    assert_eq!(refused_field(&job), "stages[2].until[0]");
+    // Unloading to a lower σ_zz is what an extension does: accepted.
+    job.protocol.stages[2].until = vec![StopCondition::StressAtMost {
+        measure: StressMeasure::Zz,
+        pa: 3e5,
+    }];
+    job.protocol.validate().unwrap();
+    // And a compression asked to lower the stress is refused the same way.
+    job.protocol.stages[1].until = job.protocol.stages[2].until.clone();
+    assert_eq!(refused_field(&job), "stages[1].until[0]");
+}
+
+#[test]
+fn a_compression_past_zero_box_length_is_refused_naming_max_steps() {
+    // L^n = L^0 (1 − 1e-3 n) reaches zero at n = 1000.
+    let dir = tempfile::tempdir().unwrap();
+    let mut job = small_job(dir.path());
+    job.protocol.stages.truncate(1);
+    let stage = &mut job.protocol.stages[0];
+    stage.axes[2] = AxisDrive::EngineeringStrainPerStep(-1e-3);
+    stage.max_steps = 1000;
+    assert_eq!(refused_field(&job), "stages[0].max_steps");
+    job.protocol.stages[0].max_steps = 999;
+    job.protocol.validate().unwrap();
 }

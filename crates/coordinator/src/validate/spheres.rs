@@ -1,6 +1,7 @@
 //! A `spheres` model: the data file reads as atom style sphere, the law's
 //! values lie in their physical domains and every parameter is one of its
-//! calibration names, and the protocol can run.
+//! calibration names, and the protocol can run (no stage asks for a stress
+//! its step limit cannot reach from the sample at rest).
 
 use super::length;
 use crate::ApiError;
@@ -12,6 +13,7 @@ use smectite_dem::io::lammps_data::parse_data_file;
 use smectite_dem::protocol::spec::Protocol;
 use smectite_dem::sample::parameters::domain;
 use smectite_dem::spheres::SphereModel;
+use smectite_dem::spheres::reach::check_reachable;
 use std::collections::BTreeSet;
 
 /// Checks the model's parts against the parameter names `known` it will
@@ -24,7 +26,8 @@ pub(super) fn check(
 ) -> Result<Protocol, ApiError> {
     length("model.data", data, 1, MAX_SPHERE_DATA_LEN)?;
     // The message names `model.data`, the line and what was expected.
-    parse_data_file(data, "model.data").map_err(|e| ApiError::invalid(e.to_string()))?;
+    let sample =
+        parse_data_file(data, "model.data").map_err(|e| ApiError::invalid(e.to_string()))?;
     law_values(law)?;
     let engine = |e: String| ApiError::invalid(format!("model.law: {e}"));
     let mut model: SphereModel = same_shape(law).map_err(engine)?;
@@ -40,6 +43,9 @@ pub(super) fn check(
         same_shape(protocol).map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
     p.validate()
         .map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
+    // A threshold the sample cannot reach within its step limit, refused
+    // now rather than as a failed job (`smectite_dem::spheres::reach`).
+    check_reachable(&sample, &p).map_err(|e| ApiError::invalid(format!("model.protocol: {e}")))?;
     Ok(p)
 }
 

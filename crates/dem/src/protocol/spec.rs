@@ -434,6 +434,66 @@ impl Protocol {
 }
 
 impl Stage {
+    /// An engineering strain per step r < 0 shrinks its side to zero length
+    /// at 1/|r| steps: a step limit that far asks for a box past zero volume.
+    fn check_box_survives(&self, at: &str) -> Result<(), SpecError> {
+        for drive in &self.axes {
+            if let AxisDrive::EngineeringStrainPerStep(r) = *drive
+                && r < 0.0
+                && self.max_steps as f64 * -r >= 1.0
+            {
+                return Err(invalid(
+                    format!("{at}.max_steps"),
+                    "fewer steps than 1/|r| of its engineering strain per step r < 0 (the side reaches zero length there)",
+                    self.max_steps,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A stage that only extends (or only compresses) its box, whose every
+    /// stop condition asks a stress to rise (fall), is refused: extension
+    /// opens contacts and lowers the stress of the mean and of the extended
+    /// axes (compression raises it), so such a threshold could hold only at
+    /// the stage's first record, with the stage's own strain not yet done.
+    /// A fixed axis's stress, and relative thresholds, are left alone.
+    fn check_direction(&self, at: &str) -> Result<(), SpecError> {
+        let rate = |a: &AxisDrive| match *a {
+            AxisDrive::StrainPerStep(r) | AxisDrive::EngineeringStrainPerStep(r) => Some(r),
+            AxisDrive::Fixed => Some(0.0),
+            AxisDrive::StressServo { .. } | AxisDrive::HoldStress { .. } => None,
+        };
+        let Some(rates) = self.axes.iter().map(rate).collect::<Option<Vec<f64>>>() else {
+            return Ok(());
+        };
+        let extends = rates.iter().all(|r| *r >= 0.0) && rates.iter().any(|r| *r > 0.0);
+        let compresses = rates.iter().all(|r| *r <= 0.0) && rates.iter().any(|r| *r < 0.0);
+        let strained = |m: StressMeasure| match m {
+            StressMeasure::Mean => true,
+            StressMeasure::Xx => rates[0] != 0.0,
+            StressMeasure::Yy => rates[1] != 0.0,
+            StressMeasure::Zz => rates[2] != 0.0,
+        };
+        let against = |c: &StopCondition| match *c {
+            StopCondition::StressAtLeast { measure, .. } => extends && strained(measure),
+            StopCondition::StressAtMost { measure, .. } => compresses && strained(measure),
+            _ => false,
+        };
+        if (extends || compresses) && self.chemical.is_none() && self.until.iter().all(against) {
+            return Err(invalid(
+                format!("{at}.until[0]"),
+                if extends {
+                    "a threshold an extension can reach (`stress_at_most`, a void ratio or steps): extension lowers the stress"
+                } else {
+                    "a threshold a compression can reach (`stress_at_least`, a void ratio or steps): compression raises the stress"
+                },
+                format!("{:?}", self.until[0]),
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether every axis is `fixed` or `strain_per_step`, at least one
     /// straining: the stages an adaptive rate can drive.
     fn is_strain_driven(&self) -> bool {
@@ -532,6 +592,8 @@ impl Stage {
                 ));
             }
         }
+        self.check_box_survives(at)?;
+        self.check_direction(at)?;
         for (c, cond) in self.until.iter().enumerate() {
             let field = format!("{at}.until[{c}]");
             let ok = match *cond {

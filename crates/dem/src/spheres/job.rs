@@ -52,6 +52,7 @@ pub fn run_data(
     started: Instant,
 ) -> Result<RunOutput, ProtocolError> {
     protocol.validate()?;
+    super::reach::check_reachable(data, protocol)?;
     let law = model.contact_law()?;
     let mut particles = data.particles();
     let n = particles.len();

@@ -5,6 +5,7 @@
 
 mod job;
 mod model;
+pub mod reach;
 
 pub use job::{SphereJob, run, run_data};
 pub use model::{CohesionSjkr, Effects, NormalKind, RollingCdt, SphereModel, SphereParameterError};
