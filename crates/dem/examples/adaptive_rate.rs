@@ -52,7 +52,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             output_dir: None,
         };
         let out = run(&job, &options, &mut |_| Flow::Continue)?;
-        println!("{label}: {} particles, seed {seed}, rates ×{scale}", out.diagnostics.particles);
+        println!(
+            "{label}: {} particles, seed {seed}, rates ×{scale}",
+            out.diagnostics.particles
+        );
         println!("| stage | steps | wall s | max K/U | max I | stopped by |");
         println!("|---|---|---|---|---|---|");
         let mut total = 0;
@@ -60,10 +63,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             total += s.steps;
             println!(
                 "| {} | {} | {:.1} | {:.2e} | {:.2e} | {} |",
-                s.name, s.steps, s.wall_time_s, s.max_ke_over_ue, s.max_inertia_number, s.stopped_by
+                s.name,
+                s.steps,
+                s.wall_time_s,
+                s.max_ke_over_ue,
+                s.max_inertia_number,
+                s.stopped_by
             );
         }
-        println!("| total | {total} | {:.1} | | | |", out.diagnostics.wall_time_s);
+        println!(
+            "| total | {total} | {:.1} | | | |",
+            out.diagnostics.wall_time_s
+        );
         let curve: Vec<String> = out
             .curve
             .stage(UNIAXIAL_STAGE)

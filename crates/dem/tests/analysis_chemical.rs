@@ -269,7 +269,8 @@ fn micro_void_ratio_changes_come_from_gyration_volumes_with_eq_3_1_beside_them()
     let before = &b.curve.records[first_chemical - 1];
     let after = &b.curve.records[a.steps[0].records.end - 1];
     let e_macro = |e: f64, em: f64| (1.0 + e) / (1.0 + em) - 1.0;
-    let gyration = e_macro(after.e, after.e_micro_gyration) - e_macro(before.e, before.e_micro_gyration);
+    let gyration =
+        e_macro(after.e, after.e_micro_gyration) - e_macro(before.e, before.e_micro_gyration);
     let eq31 = e_macro(after.e, after.e_micro) - e_macro(before.e, before.e_micro);
     assert!((c.e_macro - gyration).abs() < 1e-12 && (c.e_macro_eq31 - eq31).abs() < 1e-12);
     let rows = table::rows(&a);

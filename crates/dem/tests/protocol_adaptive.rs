@@ -59,7 +59,10 @@ fn only_the_quasi_static_strain_stages_become_adaptive() {
     // Deposition (not quasi-static) keeps its rate.
     assert_eq!(adaptive, [false, true, true]);
     assert_eq!(
-        job.protocol.stages[1].adaptive_rate.unwrap().max_strain_per_step,
+        job.protocol.stages[1]
+            .adaptive_rate
+            .unwrap()
+            .max_strain_per_step,
         1e-4
     );
 }
@@ -99,8 +102,13 @@ fn adaptive_stages_end_at_the_fixed_stages_stop_conditions() {
             .collect()
     };
     assert_eq!(stops(a), stops(f));
-    let steps = |o: &RunOutput| -> Vec<u64> { o.diagnostics.stages.iter().map(|s| s.steps).collect() };
-    println!("steps per stage: fixed {:?}, adaptive {:?}", steps(f), steps(a));
+    let steps =
+        |o: &RunOutput| -> Vec<u64> { o.diagnostics.stages.iter().map(|s| s.steps).collect() };
+    println!(
+        "steps per stage: fixed {:?}, adaptive {:?}",
+        steps(f),
+        steps(a)
+    );
     // Where the packing is loaded and the targets allow it the stage runs
     // faster than at the fixed rate: the uniaxial stage (measured 5100
     // steps fixed, 1300 adaptive) takes at most half the fixed steps.

@@ -169,7 +169,11 @@ fn the_servo_holds_each_axis_within_5_percent_of_the_stress_reached_before_each_
     let mut stages = Vec::new();
     let mut start = 0;
     for s in chemical_summaries(out) {
-        let first = start + r[start..].iter().position(|x| x.stage == CHEMICAL_STAGE).unwrap();
+        let first = start
+            + r[start..]
+                .iter()
+                .position(|x| x.stage == CHEMICAL_STAGE)
+                .unwrap();
         let n = (s.steps / job.protocol.sample_every) as usize;
         stages.push(first..first + n);
         start = first + n;

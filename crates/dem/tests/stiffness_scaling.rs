@@ -102,7 +102,6 @@ fn doubling_every_stiffness_doubles_the_stresses_exactly_when_loaded_and_on_aver
     );
 }
 
-
 /// Void ratio that ends the deposition of [`void_ratio_protocol`]: the
 /// gas's, well above jamming, so no stress decides where it stops.
 const DEPOSITION_VOID_RATIO: f64 = 3.0;
@@ -151,5 +150,8 @@ fn with_every_stop_a_void_ratio_doubling_every_stiffness_doubles_every_stress_st
     // clusters, seed 7); 2e-4 is the bound config/README.md states for
     // `anchored` mode, far below the record-to-record scatter of any sample.
     assert!(worst_e < 1e-6, "|Δe| = {worst_e:.3e}");
-    assert!(worst_stress < 2e-4, "relative stress error {worst_stress:.3e}");
+    assert!(
+        worst_stress < 2e-4,
+        "relative stress error {worst_stress:.3e}"
+    );
 }

@@ -75,8 +75,7 @@ impl VoidRatioChange {
         Self {
             e: to.e - from.e,
             e_micro: to.e_micro_gyration - from.e_micro_gyration,
-            e_macro: macro_of(to.e, to.e_micro_gyration)
-                - macro_of(from.e, from.e_micro_gyration),
+            e_macro: macro_of(to.e, to.e_micro_gyration) - macro_of(from.e, from.e_micro_gyration),
             e_micro_eq31: to.e_micro - from.e_micro,
             e_macro_eq31: to.e_macro - from.e_macro,
         }

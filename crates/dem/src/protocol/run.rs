@@ -5,8 +5,7 @@
 use super::curve::{Curve, CurveRecord};
 use super::record::{intra_cluster_delta0, record};
 use super::spec::{
-    AdaptiveRate, AxisDrive, ChemicalRamp, Protocol, SpecError, Stage, StopCondition,
-    StressMeasure,
+    AdaptiveRate, AxisDrive, ChemicalRamp, Protocol, SpecError, Stage, StopCondition, StressMeasure,
 };
 use crate::contact::{ContactLaws, LawError};
 use crate::sample::SampleSpec;
@@ -388,7 +387,10 @@ impl AdaptiveState {
     fn apply(&self, sim: &mut Simulation<ContactLaws>, stage: &Stage) -> Result<(), DemError> {
         for (axis, drive) in stage.axes.iter().enumerate() {
             if let AxisDrive::StrainPerStep(r) = *drive {
-                sim.set_control(axis, AxisControl::StrainPerStep(r * self.rate / self.fastest))?;
+                sim.set_control(
+                    axis,
+                    AxisControl::StrainPerStep(r * self.rate / self.fastest),
+                )?;
             }
         }
         Ok(())

@@ -119,9 +119,8 @@ impl AdaptiveRate {
         // Unloaded: too little mean stress, no compressive contact stress on
         // the straining axis (an infinite inertia number) or no elastic
         // energy (K/U not finite).
-        let loaded = sigma_mean_pa >= self.loaded_above_pa
-            && inertia.is_finite()
-            && ke_over_ue.is_finite();
+        let loaded =
+            sigma_mean_pa >= self.loaded_above_pa && inertia.is_finite() && ke_over_ue.is_finite();
         let factor = if loaded {
             let by_inertia = self.inertia_number_max / inertia;
             let by_energy = (self.kinetic_over_elastic_max / ke_over_ue).sqrt();
@@ -139,7 +138,11 @@ impl AdaptiveRate {
             ("kinetic_over_elastic_max", self.kinetic_over_elastic_max),
         ] {
             if !positive(v) {
-                return Err(invalid(format!("{at}.{name}"), "a positive finite target", v));
+                return Err(invalid(
+                    format!("{at}.{name}"),
+                    "a positive finite target",
+                    v,
+                ));
             }
         }
         if !(positive(self.min_strain_per_step) && self.min_strain_per_step < 0.01) {
@@ -718,15 +721,30 @@ mod tests {
             error_field(s)
         };
         let at = "stages[0].adaptive_rate";
-        assert_eq!(with(|a| a.inertia_number_max = 0.0), format!("{at}.inertia_number_max"));
+        assert_eq!(
+            with(|a| a.inertia_number_max = 0.0),
+            format!("{at}.inertia_number_max")
+        );
         assert_eq!(
             with(|a| a.kinetic_over_elastic_max = f64::NAN),
             format!("{at}.kinetic_over_elastic_max")
         );
-        assert_eq!(with(|a| a.min_strain_per_step = -1e-6), format!("{at}.min_strain_per_step"));
-        assert_eq!(with(|a| a.max_strain_per_step = 1e-9), format!("{at}.max_strain_per_step"));
-        assert_eq!(with(|a| a.max_strain_per_step = 0.02), format!("{at}.max_strain_per_step"));
-        assert_eq!(with(|a| a.loaded_above_pa = -1.0), format!("{at}.loaded_above_pa"));
+        assert_eq!(
+            with(|a| a.min_strain_per_step = -1e-6),
+            format!("{at}.min_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.max_strain_per_step = 1e-9),
+            format!("{at}.max_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.max_strain_per_step = 0.02),
+            format!("{at}.max_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.loaded_above_pa = -1.0),
+            format!("{at}.loaded_above_pa")
+        );
         // A held stress has no strain rate to adapt.
         let mut held = strain_stage();
         held.axes[0] = AxisDrive::HoldStress {
