@@ -42,9 +42,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for (label, protocol) in runs {
         let job = ProtocolJob {
-            parameters: p.model.clone(),
+            parameters: p.model,
             protocol: protocol.with_strain_rate_scaled(scale),
-            sample: sample.clone(),
+            sample,
             seed,
         };
         let options = RunOptions {
