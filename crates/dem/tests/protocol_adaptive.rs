@@ -111,7 +111,7 @@ fn adaptive_stages_end_at_the_fixed_stages_stop_conditions() {
     );
     // Where the packing is loaded and the targets allow it the stage runs
     // faster than at the fixed rate: the uniaxial stage (measured 5100
-    // steps fixed, 1300 adaptive) takes at most half the fixed steps.
+    // steps fixed, 1200 adaptive) takes at most half the fixed steps.
     let (fu, au) = (steps(f)[2], steps(a)[2]);
     assert!(2 * au <= fu, "uniaxial: {au} adaptive steps, {fu} fixed");
     let e_end = |o: &RunOutput| o.curve.records.last().unwrap().e;
