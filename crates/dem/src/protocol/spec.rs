@@ -72,6 +72,106 @@ impl ChemicalRamp {
     }
 }
 
+/// A strain rate set from the measured state (quasi-static adaptive rate):
+/// at every record the stage's strain per step is multiplied by
+/// min(I_max/I, sqrt(K/U_max / K/U))/2, so it settles where the measures
+/// are at half their targets and a record's spike of twice that stays
+/// under them (I grows with the rate, K/U with its square). The change per
+/// record is bounded to ×[1/4, 2], the rate to [`min_strain_per_step`,
+/// `max_strain_per_step`]; below `loaded_above_pa` of mean stress, or
+/// without compressive contact stress on the straining axis (cohesive
+/// clusters can pull), the sample carries nothing worth keeping
+/// quasi-static and the rate doubles per record up to the maximum. The stage's `StrainPerStep` axes keep
+/// their ratios; the fastest of them runs at the adaptive rate.
+///
+/// [`min_strain_per_step`]: AdaptiveRate::min_strain_per_step
+/// [`max_strain_per_step`]: AdaptiveRate::max_strain_per_step
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveRate {
+    /// Inertia number the stage keeps under.
+    pub inertia_number_max: f64,
+    /// Kinetic over elastic energy the stage keeps under.
+    pub kinetic_over_elastic_max: f64,
+    /// Smallest strain per step of the fastest axis (magnitude).
+    pub min_strain_per_step: f64,
+    /// Largest strain per step of the fastest axis (magnitude).
+    pub max_strain_per_step: f64,
+    /// Mean stress below which the sample counts as unloaded [Pa].
+    #[serde(default = "default_loaded_above_pa")]
+    pub loaded_above_pa: f64,
+}
+
+/// The presets' jamming stress (the end of deposition), 1 kPa.
+fn default_loaded_above_pa() -> f64 {
+    1e3
+}
+
+/// Largest factor on the rate from one record to the next.
+const ADAPTIVE_GROWTH_MAX: f64 = 2.0;
+/// Smallest factor on the rate from one record to the next.
+const ADAPTIVE_SHRINK_MAX: f64 = 0.25;
+
+impl AdaptiveRate {
+    /// The strain per step after a record with mean stress `sigma_mean_pa`,
+    /// inertia number `inertia` and K/U `ke_over_ue`, from the current `rate`.
+    pub fn next(&self, rate: f64, sigma_mean_pa: f64, inertia: f64, ke_over_ue: f64) -> f64 {
+        // Unloaded: too little mean stress, no compressive contact stress on
+        // the straining axis (an infinite inertia number) or no elastic
+        // energy (K/U not finite).
+        let loaded =
+            sigma_mean_pa >= self.loaded_above_pa && inertia.is_finite() && ke_over_ue.is_finite();
+        let factor = if loaded {
+            let by_inertia = self.inertia_number_max / inertia;
+            let by_energy = (self.kinetic_over_elastic_max / ke_over_ue).sqrt();
+            (0.5 * by_inertia.min(by_energy)).clamp(ADAPTIVE_SHRINK_MAX, ADAPTIVE_GROWTH_MAX)
+        } else {
+            ADAPTIVE_GROWTH_MAX
+        };
+        (rate * factor).clamp(self.min_strain_per_step, self.max_strain_per_step)
+    }
+
+    fn validate(&self, at: &str) -> Result<(), SpecError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        for (name, v) in [
+            ("inertia_number_max", self.inertia_number_max),
+            ("kinetic_over_elastic_max", self.kinetic_over_elastic_max),
+        ] {
+            if !positive(v) {
+                return Err(invalid(
+                    format!("{at}.{name}"),
+                    "a positive finite target",
+                    v,
+                ));
+            }
+        }
+        if !(positive(self.min_strain_per_step) && self.min_strain_per_step < 0.01) {
+            return Err(invalid(
+                format!("{at}.min_strain_per_step"),
+                "a strain per step in (0, 0.01)",
+                self.min_strain_per_step,
+            ));
+        }
+        if !(self.max_strain_per_step >= self.min_strain_per_step
+            && self.max_strain_per_step < 0.01)
+        {
+            return Err(invalid(
+                format!("{at}.max_strain_per_step"),
+                "a strain per step from min_strain_per_step to below 0.01",
+                self.max_strain_per_step,
+            ));
+        }
+        if !(self.loaded_above_pa.is_finite() && self.loaded_above_pa >= 0.0) {
+            return Err(invalid(
+                format!("{at}.loaded_above_pa"),
+                "a finite stress ≥ 0",
+                self.loaded_above_pa,
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Which scalar of the stress tensor a stop condition looks at (compressive positive).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -204,6 +304,10 @@ pub struct Stage {
     /// A change of pore fluid during the stage (none if absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chemical: Option<ChemicalRamp>,
+    /// A strain rate set from the measured state (the fixed rates of
+    /// `axes` if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive_rate: Option<AdaptiveRate>,
 }
 
 fn default_true() -> bool {
@@ -301,6 +405,10 @@ impl Protocol {
             if let Some(ramp) = &mut stage.chemical {
                 ramp.alpha *= factor;
             }
+            if let Some(adaptive) = &mut stage.adaptive_rate {
+                adaptive.min_strain_per_step *= factor;
+                adaptive.max_strain_per_step *= factor;
+            }
             let steps = |n: u64| ((n as f64 / factor).ceil() as u64).max(1);
             stage.max_steps = steps(stage.max_steps);
             for cond in &mut stage.until {
@@ -313,7 +421,96 @@ impl Protocol {
     }
 }
 
+impl Protocol {
+    /// A copy whose quasi-static strain-driven stages (axes `fixed` or
+    /// `strain_per_step`) set their rate by `adaptive`; the other stages
+    /// (deposition, held stresses) keep theirs.
+    pub fn with_adaptive_rate(&self, adaptive: AdaptiveRate) -> Protocol {
+        let mut out = self.clone();
+        for stage in &mut out.stages {
+            if stage.quasi_static && stage.is_strain_driven() {
+                stage.adaptive_rate = Some(adaptive);
+            }
+        }
+        out
+    }
+}
+
 impl Stage {
+    /// An engineering strain per step r < 0 shrinks its side to zero length
+    /// at 1/|r| steps: a step limit that far asks for a box past zero volume.
+    fn check_box_survives(&self, at: &str) -> Result<(), SpecError> {
+        for drive in &self.axes {
+            if let AxisDrive::EngineeringStrainPerStep(r) = *drive
+                && r < 0.0
+                && self.max_steps as f64 * -r >= 1.0
+            {
+                return Err(invalid(
+                    format!("{at}.max_steps"),
+                    "fewer steps than 1/|r| of its engineering strain per step r < 0 (the side reaches zero length there)",
+                    self.max_steps,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A stage that only extends (or only compresses) its box, whose every
+    /// stop condition asks a stress to rise (fall), is refused: extension
+    /// opens contacts and lowers the stress of the mean and of the extended
+    /// axes (compression raises it), so such a threshold could hold only at
+    /// the stage's first record, with the stage's own strain not yet done.
+    /// A fixed axis's stress, and relative thresholds, are left alone.
+    fn check_direction(&self, at: &str) -> Result<(), SpecError> {
+        let rate = |a: &AxisDrive| match *a {
+            AxisDrive::StrainPerStep(r) | AxisDrive::EngineeringStrainPerStep(r) => Some(r),
+            AxisDrive::Fixed => Some(0.0),
+            AxisDrive::StressServo { .. } | AxisDrive::HoldStress { .. } => None,
+        };
+        let Some(rates) = self.axes.iter().map(rate).collect::<Option<Vec<f64>>>() else {
+            return Ok(());
+        };
+        let extends = rates.iter().all(|r| *r >= 0.0) && rates.iter().any(|r| *r > 0.0);
+        let compresses = rates.iter().all(|r| *r <= 0.0) && rates.iter().any(|r| *r < 0.0);
+        let strained = |m: StressMeasure| match m {
+            StressMeasure::Mean => true,
+            StressMeasure::Xx => rates[0] != 0.0,
+            StressMeasure::Yy => rates[1] != 0.0,
+            StressMeasure::Zz => rates[2] != 0.0,
+        };
+        let against = |c: &StopCondition| match *c {
+            StopCondition::StressAtLeast { measure, .. } => extends && strained(measure),
+            StopCondition::StressAtMost { measure, .. } => compresses && strained(measure),
+            _ => false,
+        };
+        if (extends || compresses) && self.chemical.is_none() && self.until.iter().all(against) {
+            return Err(invalid(
+                format!("{at}.until[0]"),
+                if extends {
+                    "a threshold an extension can reach (`stress_at_most`, a void ratio or steps): extension lowers the stress"
+                } else {
+                    "a threshold a compression can reach (`stress_at_least`, a void ratio or steps): compression raises the stress"
+                },
+                format!("{:?}", self.until[0]),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether every axis is `fixed` or `strain_per_step`, at least one
+    /// straining: the stages an adaptive rate can drive.
+    fn is_strain_driven(&self) -> bool {
+        let strained = self
+            .axes
+            .iter()
+            .any(|a| matches!(a, AxisDrive::StrainPerStep(r) if *r != 0.0));
+        strained
+            && self
+                .axes
+                .iter()
+                .all(|a| matches!(a, AxisDrive::StrainPerStep(_) | AxisDrive::Fixed))
+    }
+
     fn validate(&self, at: &str) -> Result<(), SpecError> {
         if self.name.is_empty() {
             return Err(invalid(format!("{at}.name"), "a non-empty name", "\"\""));
@@ -371,6 +568,17 @@ impl Stage {
                 }
             }
         }
+        if let Some(adaptive) = &self.adaptive_rate {
+            let field = format!("{at}.adaptive_rate");
+            adaptive.validate(&field)?;
+            if !self.is_strain_driven() {
+                return Err(invalid(
+                    field,
+                    "a stage whose axes are `fixed` or `strain_per_step`, at least one non-zero",
+                    format!("{:?}", self.axes),
+                ));
+            }
+        }
         if let Some(ramp) = &self.chemical {
             if !(ramp.target_delta0 > 0.0 && ramp.target_delta0 <= 1.0) {
                 return Err(invalid(
@@ -387,6 +595,8 @@ impl Stage {
                 ));
             }
         }
+        self.check_box_survives(at)?;
+        self.check_direction(at)?;
         for (c, cond) in self.until.iter().enumerate() {
             let field = format!("{at}.until[{c}]");
             let ok = match *cond {
@@ -445,5 +655,105 @@ mod tests {
         };
         assert_eq!(unload.to_string(), "σ_zz fell to 0.5 kPa");
         assert_eq!(StopCondition::Steps(20).to_string(), "20 steps ran");
+    }
+
+    const ADAPTIVE: AdaptiveRate = AdaptiveRate {
+        inertia_number_max: 1e-3,
+        kinetic_over_elastic_max: 1e-5,
+        min_strain_per_step: 1e-8,
+        max_strain_per_step: 1e-4,
+        loaded_above_pa: 1e3,
+    };
+
+    #[test]
+    fn the_adaptive_rate_settles_where_the_measures_are_at_half_their_targets() {
+        let a = ADAPTIVE;
+        // I at half its target and K/U at a quarter of its (so sqrt: half): unchanged.
+        assert_eq!(a.next(1e-6, 1e5, 5e-4, 2.5e-6), 1e-6);
+        // I at a tenth of its target: the rate may grow 5×, capped at 2×.
+        assert_eq!(a.next(1e-6, 1e5, 1e-4, 1e-9), 2e-6);
+        // K/U at 4 × its target: sqrt(1/4)/2 = 1/4 of the rate.
+        assert_eq!(a.next(1e-6, 1e5, 1e-5, 4e-5), 2.5e-7);
+        // Far over: at most a quarter per record, and never below the minimum.
+        assert_eq!(a.next(1e-6, 1e5, 1.0, 1.0), 2.5e-7);
+        assert_eq!(a.next(2e-8, 1e5, 1.0, 1.0), 1e-8);
+        // Unloaded (little mean stress, no compressive contact stress, no
+        // elastic energy): doubles, up to the maximum.
+        assert_eq!(a.next(1e-6, 10.0, 1.0, 1.0), 2e-6);
+        assert_eq!(a.next(1e-6, 1e5, f64::INFINITY, 1e-6), 2e-6);
+        assert_eq!(a.next(1e-6, 1e5, 1e-4, f64::NAN), 2e-6);
+        assert_eq!(a.next(8e-5, 10.0, 1.0, 1.0), 1e-4);
+    }
+
+    fn strain_stage() -> Stage {
+        Stage {
+            name: "uniaxial".into(),
+            axes: [
+                AxisDrive::Fixed,
+                AxisDrive::Fixed,
+                AxisDrive::StrainPerStep(-1e-6),
+            ],
+            until: vec![StopCondition::VoidRatioAtMost(0.8)],
+            max_steps: 1000,
+            quasi_static: true,
+            chemical: None,
+            adaptive_rate: Some(ADAPTIVE),
+        }
+    }
+
+    fn error_field(stage: Stage) -> String {
+        let protocol = Protocol {
+            stages: vec![stage],
+            sample_every: 10,
+            limits: Default::default(),
+        };
+        match protocol.validate() {
+            Err(SpecError::Invalid { field, .. }) => field,
+            Ok(()) => panic!("accepted"),
+        }
+    }
+
+    #[test]
+    fn bad_adaptive_settings_are_refused_naming_the_field() {
+        let with = |f: fn(&mut AdaptiveRate)| {
+            let mut s = strain_stage();
+            f(s.adaptive_rate.as_mut().unwrap());
+            error_field(s)
+        };
+        let at = "stages[0].adaptive_rate";
+        assert_eq!(
+            with(|a| a.inertia_number_max = 0.0),
+            format!("{at}.inertia_number_max")
+        );
+        assert_eq!(
+            with(|a| a.kinetic_over_elastic_max = f64::NAN),
+            format!("{at}.kinetic_over_elastic_max")
+        );
+        assert_eq!(
+            with(|a| a.min_strain_per_step = -1e-6),
+            format!("{at}.min_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.max_strain_per_step = 1e-9),
+            format!("{at}.max_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.max_strain_per_step = 0.02),
+            format!("{at}.max_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.loaded_above_pa = -1.0),
+            format!("{at}.loaded_above_pa")
+        );
+        // A held stress has no strain rate to adapt.
+        let mut held = strain_stage();
+        held.axes[0] = AxisDrive::HoldStress {
+            strain_per_step: 1e-6,
+            records: 5,
+        };
+        assert_eq!(error_field(held), at);
+        let mut still = strain_stage();
+        still.axes[2] = AxisDrive::Fixed;
+        assert_eq!(error_field(still), at);
     }
 }
