@@ -186,7 +186,8 @@ fn interpolate(pts: &[(f64, f64)], t: f64) -> f64 {
         return pts[0].1;
     }
     let (a, b) = (pts[k - 1], pts[k.min(pts.len() - 1)]);
-    if b.0 == a.0 {
+    // At a knot its own value, exactly (a + (b − a) need not round to b).
+    if b.0 == a.0 || b.0 == t {
         b.1
     } else {
         a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)

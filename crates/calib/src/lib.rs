@@ -9,6 +9,7 @@ mod driver;
 mod emulator;
 mod error;
 mod filter;
+mod joint;
 mod linearise;
 mod mixture;
 mod noise;
@@ -24,6 +25,7 @@ mod weights;
 pub use curve::{SimCurve, Target, misfit, relative_residuals};
 pub use driver::{Calibration, calibrate, calibrate_batches, run_seed};
 pub use error::CalibError;
+pub use joint::{joint_curve, joint_target};
 pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
     posterior_of, start,
