@@ -2,9 +2,10 @@
 
 use crate::ModelSpec;
 use crate::limits::{
-    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_TARGET_POINTS, bounded_map, bounded_vec,
-    optional_bounded_vec,
+    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_TARGET_POINTS, MAX_TARGETS, bounded_map,
+    bounded_vec, optional_bounded_vec,
 };
+use crate::NamedTarget;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -134,8 +135,19 @@ pub struct CreateCampaign {
     )]
     #[schema(schema_with = crate::limits::fixed_schema)]
     pub fixed: BTreeMap<String, f64>,
-    /// The observed curve.
-    pub target: TargetSpec,
+    /// The observed curve; or several in `targets` (one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetSpec>,
+    /// Several observed curves fitted together, each with its own model
+    /// settings, sharing the free parameters: one job per target and
+    /// parameter set, the log-likelihoods summed (see [`NamedTarget`]).
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "bounded_vec::<_, _, MAX_TARGETS>"
+    )]
+    #[schema(max_items = 16)]
+    pub targets: Vec<NamedTarget>,
     /// Filter settings.
     #[serde(default)]
     pub filter: FilterSpec,

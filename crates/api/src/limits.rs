@@ -30,8 +30,10 @@ pub const MAX_ERROR_LEN: usize = 8192;
 pub const MAX_FREE_PARAMETERS: usize = 32;
 /// Most fixed parameters of a campaign.
 pub const MAX_FIXED_PARAMETERS: usize = 64;
-/// Most target points of a campaign.
+/// Most points of one target of a campaign.
 pub const MAX_TARGET_POINTS: usize = 10_000;
+/// Most targets of a campaign (each parameter set runs one job per target).
+pub const MAX_TARGETS: usize = 16;
 /// Most points of a posted curve.
 pub const MAX_CURVE_POINTS: usize = 100_000;
 /// Most extra series of a posted curve.
