@@ -26,7 +26,7 @@ pub struct IterationView {
 pub struct SampleRecord {
     /// The job that ran it.
     pub job_id: i64,
-    /// Its position in the iteration.
+    /// Its position in the iteration: parameter set × targets + target.
     pub index: i64,
     /// `queued`, `leased`, `done` or `failed`.
     pub state: String,
@@ -56,8 +56,12 @@ pub struct SampleView {
     /// The parameter set and its job (flattened into this object).
     #[serde(flatten)]
     pub record: SampleRecord,
-    /// The posterior weight after this iteration, once computed.
+    /// The posterior weight after this iteration, once computed: the
+    /// parameter set's, shared by its jobs of every target.
     pub weight: Option<f64>,
+    /// The target the job ran for (`target` for a campaign's single one).
+    #[serde(default)]
+    pub target: Option<String>,
 }
 
 /// A posterior summary: the filter's, as stored after an iteration.

@@ -67,7 +67,8 @@ pub struct LeasedJob {
     pub campaign_id: i64,
     /// The iteration of the filter (0 for the first).
     pub iteration: i64,
-    /// The position of the parameter set in its iteration.
+    /// The job's position in its iteration: parameter set × targets + target
+    /// (the parameter set's own position for a single target).
     pub index: i64,
     /// What to run.
     pub model: ModelSpec,

@@ -78,6 +78,7 @@ fn a_sample_is_one_flat_object_with_its_weight() {
             worker_name: Some("w0".into()),
         },
         weight: Some(0.25),
+        target: Some("water".into()),
     };
     let json = serde_json::to_value(&view).unwrap();
     let keys: Vec<&str> = json
@@ -96,6 +97,7 @@ fn a_sample_is_one_flat_object_with_its_weight() {
         "parameters",
         "seed",
         "state",
+        "target",
         "weight",
         "worker_id",
         "worker_name",

@@ -1,12 +1,11 @@
 //! The campaign scheduler: the filter's first proposals on submission, and
 //! the advance of each complete iteration through `next_iteration`.
 
-use crate::settings::{filter_settings, parameters, target};
+use crate::settings::{self, filter_settings, parameters, target};
 use crate::{ApiError, AppState, job_seed};
-use smectite_api::{CampaignStatus, CreateCampaign};
+use smectite_api::{CampaignStatus, CreateCampaign, Curve};
 use smectite_calib::{FilterState, Next, SimCurve, StopReason};
 use smectite_store::{Decision, IterationInputs, NewJob};
-use std::collections::BTreeMap;
 use std::time::Duration;
 use tokio::sync::watch;
 
@@ -38,25 +37,35 @@ pub(crate) fn plan_extend(
     ))
 }
 
-/// One job per proposal: free values by parameter order merged with the
-/// fixed ones, and the derived seed.
+/// One job per proposal and target, target fastest (job index = proposal
+/// × targets + target): the free values by parameter order merged with the
+/// fixed ones for that target, and the proposal's derived seed, the same
+/// for each of its targets (one sample, several loadings).
 fn jobs_for(spec: &CreateCampaign, iteration: i64, proposals: &[Vec<f64>]) -> Vec<NewJob> {
+    let targets = spec.target_count();
     proposals
         .iter()
         .enumerate()
-        .map(|(index, values)| {
-            let mut parameters: BTreeMap<String, f64> = spec.fixed.clone();
-            parameters.extend(
-                spec.parameters
-                    .iter()
-                    .map(|p| p.name.clone())
-                    .zip(values.iter().copied()),
-            );
-            NewJob {
-                parameters,
-                seed: job_seed(spec.seed, iteration as u64, index as u64),
-            }
+        .flat_map(|(index, values)| {
+            let seed = job_seed(spec.seed, iteration as u64, index as u64);
+            (0..targets).map(move |k| NewJob {
+                parameters: spec.job_parameters(k, values),
+                seed,
+            })
         })
+        .collect()
+}
+
+/// One result per proposal from the jobs' curves (in job order): a
+/// proposal's runs joined over the targets ([`smectite_calib::joint_curve`]).
+fn proposal_results(spec: &CreateCampaign, curves: Vec<Option<Curve>>) -> Vec<Option<SimCurve>> {
+    let parts = settings::parts(spec);
+    let runs: Vec<Option<SimCurve>> = curves
+        .into_iter()
+        .map(|c| c.map(|c| SimCurve { x: c.x, y: c.y }))
+        .collect();
+    runs.chunks(parts.len())
+        .map(|sims| smectite_calib::joint_curve(&parts, sims))
         .collect()
 }
 
@@ -72,11 +81,7 @@ fn decide(inputs: IterationInputs) -> Decision {
             ));
         }
     };
-    let results: Vec<Option<SimCurve>> = inputs
-        .results
-        .into_iter()
-        .map(|c| c.map(|c| SimCurve { x: c.x, y: c.y }))
-        .collect();
+    let results = proposal_results(&inputs.spec, inputs.results);
     let outcome = match smectite_calib::next_iteration(&state, &results) {
         Ok(o) => o,
         Err(e) => {

@@ -26,10 +26,8 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
     if let Some(noise) = f.relative_noise {
         // The filter's σ is a relative variance; with y_err the noise is in
         // the residuals' scales already (`TargetSpec::residual_scales`).
-        let sigma = match spec.target.y_err {
-            Some(_) => 1.0,
-            None => noise * noise,
-        };
+        let with_err = spec.target_list().iter().any(|t| t.y_err.is_some());
+        let sigma = if with_err { 1.0 } else { noise * noise };
         s.sigma_rule = SigmaRule::Fixed { sigma };
     }
     s
@@ -51,23 +49,36 @@ pub(crate) fn parameters(spec: &CreateCampaign) -> Vec<Parameter> {
         .collect()
 }
 
-/// The observed curve in the filter's terms, the uncertainties as
-/// submitted (for checking them).
-pub(crate) fn observed(spec: &CreateCampaign) -> Target {
-    Target {
-        x: spec.target.x.clone(),
-        y: spec.target.y.clone(),
-        y_err: spec.target.y_err.clone(),
-    }
+/// Each observed curve in the filter's terms, the uncertainties as
+/// submitted (for checking them), in target order.
+pub(crate) fn observed(spec: &CreateCampaign) -> Vec<Target> {
+    spec.target_list()
+        .iter()
+        .map(|t| Target {
+            x: t.x.clone(),
+            y: t.y.clone(),
+            y_err: t.y_err.clone(),
+        })
+        .collect()
 }
 
-/// The observed curve the filter weighs against: the submitted
+/// Each observed curve the filter weighs against: the submitted
 /// uncertainties combined with `filter.relative_noise`.
+pub(crate) fn parts(spec: &CreateCampaign) -> Vec<Target> {
+    spec.target_list()
+        .iter()
+        .zip(observed(spec))
+        .map(|(t, o)| Target {
+            y_err: t.curve().residual_scales(spec.filter.relative_noise),
+            ..o
+        })
+        .collect()
+}
+
+/// The one target the filter sees: the single curve, or every target's
+/// points concatenated ([`smectite_calib::joint_target`]).
 pub(crate) fn target(spec: &CreateCampaign) -> Target {
-    Target {
-        y_err: spec.target.residual_scales(spec.filter.relative_noise),
-        ..observed(spec)
-    }
+    smectite_calib::joint_target(&parts(spec))
 }
 
 #[cfg(test)]
@@ -101,8 +112,9 @@ mod tests {
     #[test]
     fn uncertainties_add_the_known_noise_in_quadrature_at_unit_scale() {
         let mut c = spec(serde_json::json!({"relative_noise": 0.04}));
-        c.target.y = vec![0.75];
-        c.target.y_err = Some(vec![0.04]);
+        let t = c.target.as_mut().unwrap();
+        t.y = vec![0.75];
+        t.y_err = Some(vec![0.04]);
         // sqrt(0.04² + (0.04 × 0.75)²) = 0.04 × 1.25 = 0.05.
         let scale = target(&c).y_err.unwrap()[0];
         assert!((scale - 0.05).abs() < 1e-15, "{scale}");

@@ -4,9 +4,10 @@
 //! (`smectite_api::limits`); lengths and ranges are checked here.
 
 mod spheres;
+mod targets;
 
 use crate::ApiError;
-use crate::settings::{filter_settings, observed, parameters};
+use crate::settings::{filter_settings, parameters};
 use smectite_api::limits::{
     MAX_DEM_PARTICLES, MAX_ERROR_LEN, MAX_ITERATIONS, MAX_KEY_LEN, MAX_NAME_LEN, MAX_TEXT_LEN,
     MAX_TIMEOUT_S, check_len, is_blank,
@@ -14,6 +15,7 @@ use smectite_api::limits::{
 use smectite_api::{
     CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX, RESERVED_PLACEHOLDERS,
     RegisterWorker, Scale, StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template,
+    scoped,
 };
 use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};
@@ -85,26 +87,23 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
             return bad(format!("fixed.{name}: expected a finite number"));
         }
     }
-    let known: BTreeSet<&str> = free
-        .iter()
-        .copied()
-        .chain(spec.fixed.keys().map(String::as_str))
-        .collect();
-    model(spec, &known)?;
-    let t = &spec.target;
-    if t.x.is_empty() {
-        return bad("target.x: expected at least one point".into());
+    targets::check(spec)?;
+    for k in 0..spec.target_count() {
+        // What target k's jobs receive, by bare name (scoped ones resolved).
+        let names = spec.job_parameters(k, &vec![0.0; spec.parameters.len()]);
+        let known: BTreeSet<&str> = names.keys().map(String::as_str).collect();
+        let free_k: BTreeSet<&str> = spec
+            .parameters
+            .iter()
+            .map(|p| scoped(&p.name))
+            .filter(|(_, t)| t.is_none_or(|t| t == spec.target_name(k)))
+            .map(|(bare, _)| bare)
+            .collect();
+        let resolved = spec.model_for(k).map_err(|e| {
+            ApiError::invalid(format!("targets[{k}].model: {e}; expected keys of `model`"))
+        })?;
+        model(&resolved, spec, &known, &free_k).map_err(|e| targets::on_target(spec, k, e))?;
     }
-    if t.x.len() != t.y.len() {
-        return bad(format!(
-            "target: x has {} points and y {}; expected equal lengths",
-            t.x.len(),
-            t.y.len()
-        ));
-    }
-    observed(spec)
-        .validate()
-        .map_err(|e| ApiError::invalid(format!("target: {e}")))?;
     if let Some(noise) = spec.filter.relative_noise
         && !RELATIVE_NOISE.contains(&noise)
     {
@@ -222,9 +221,15 @@ pub(crate) fn failure_text(error: &str) -> Result<(), ApiError> {
     length("error", error, 0, MAX_ERROR_LEN)
 }
 
-/// Checks the model against the parameter names it will receive.
-fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> {
-    match &spec.model {
+/// Checks a target's model against the parameter names it will receive
+/// (`free` the free ones among them).
+fn model(
+    model: &ModelSpec,
+    spec: &CreateCampaign,
+    known: &BTreeSet<&str>,
+    free: &BTreeSet<&str>,
+) -> Result<(), ApiError> {
+    match model {
         ModelSpec::Synthetic {} => {
             let names = smectite_calib::synthetic::NAMES;
             if let Some(u) = known.iter().find(|n| !names.contains(n)) {
@@ -310,7 +315,7 @@ fn model(spec: &CreateCampaign, known: &BTreeSet<&str>) -> Result<(), ApiError> 
                 )));
             }
             timeout("model.timeout_s", *timeout_s)?;
-            stiffness_mode(stiffness, spec)?;
+            stiffness_mode(stiffness, known, free)?;
             observable_fits_protocol(observable, &p.protocol)?;
         }
         ModelSpec::Spheres {
@@ -414,7 +419,7 @@ fn sample(
 /// physical domain (`smectite_dem::sample::parameters::domain`).
 fn domains(spec: &CreateCampaign) -> Result<(), ApiError> {
     for (i, p) in spec.parameters.iter().enumerate() {
-        if let Some(d) = domain(&p.name)
+        if let Some(d) = domain(scoped(&p.name).0)
             && !(d.contains(p.lo) && d.contains(p.hi))
         {
             return Err(ApiError::invalid(format!(
@@ -424,7 +429,7 @@ fn domains(spec: &CreateCampaign) -> Result<(), ApiError> {
         }
     }
     for (name, v) in &spec.fixed {
-        if let Some(d) = domain(name)
+        if let Some(d) = domain(scoped(name).0)
             && !d.contains(*v)
         {
             return Err(ApiError::invalid(format!(
@@ -437,7 +442,11 @@ fn domains(spec: &CreateCampaign) -> Result<(), ApiError> {
 
 /// The stiffness mode against where k1 comes from: anchored chooses k1
 /// itself (a submitted one would be overwritten), rescaled needs one.
-fn stiffness_mode(mode: &StiffnessScaling, spec: &CreateCampaign) -> Result<(), ApiError> {
+fn stiffness_mode(
+    mode: &StiffnessScaling,
+    known: &BTreeSet<&str>,
+    free: &BTreeSet<&str>,
+) -> Result<(), ApiError> {
     let positive = |field: &str, v: f64| {
         if v > 0.0 && v.is_finite() {
             Ok(())
@@ -447,8 +456,8 @@ fn stiffness_mode(mode: &StiffnessScaling, spec: &CreateCampaign) -> Result<(), 
             )))
         }
     };
-    let free_k1 = spec.parameters.iter().any(|p| p.name == "k1");
-    let fixed_k1 = spec.fixed.contains_key("k1");
+    let free_k1 = free.contains("k1");
+    let fixed_k1 = known.contains("k1") && !free_k1;
     match *mode {
         StiffnessScaling::Simulated => Ok(()),
         StiffnessScaling::Rescaled { reference_k1 } => {

@@ -106,7 +106,7 @@ mod tests {
         let stored = default_spec();
         let mut file = stored.clone();
         file.seed += 1;
-        file.target.y[2] = 0.5;
+        file.target.as_mut().unwrap().y[2] = 0.5;
         let found = changes(&stored, &file);
         let paths: Vec<&str> = found.iter().map(|c| c.path.as_str()).collect();
         assert_eq!(paths, ["seed", "target.y[2]"]);

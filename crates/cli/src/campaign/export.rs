@@ -1,6 +1,7 @@
 //! `smectite campaign export`: every sample of a campaign as one table (one
-//! row per job: iteration, index, status, worker, attempts, weight, misfit
-//! and the parameters), as CSV or JSON, with the accepted curves beside it.
+//! row per job: iteration, index, target, status, worker, attempts, weight,
+//! misfit and the parameters), as CSV or JSON, with the accepted curves
+//! beside it.
 
 use super::Client;
 use anyhow::Context;
@@ -10,9 +11,10 @@ use smectite_calib::{SimCurve, Target};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The columns before the parameters, in order (documented in the README).
-pub const FIXED_COLUMNS: [&str; 12] = [
+pub const FIXED_COLUMNS: [&str; 13] = [
     "iteration",
     "index",
+    "target",
     "job_id",
     "status",
     "worker_id",
@@ -30,8 +32,10 @@ pub const FIXED_COLUMNS: [&str; 12] = [
 pub struct Row {
     /// The iteration, from 0.
     pub iteration: i64,
-    /// The sample's position in it.
+    /// The job's position in it (parameter set × targets + target).
     pub index: i64,
+    /// The target the job ran for (`target` for a single one).
+    pub target: String,
     /// The job that ran it.
     pub job_id: i64,
     /// `queued`, `leased`, `done` or `failed`.
@@ -49,7 +53,8 @@ pub struct Row {
     /// Weight in the posterior after its own iteration (none while it runs).
     pub weight: Option<f64>,
     /// The filter's misfit S (sum of squared relative residuals at the
-    /// target points) of the accepted curve.
+    /// points of the job's target) of the accepted curve; a parameter set's
+    /// is the sum over its targets' jobs.
     pub misfit: Option<f64>,
     /// The last simulation error.
     pub last_error: Option<String>,
@@ -67,15 +72,17 @@ pub async fn rows(
     campaign: &CampaignView,
     keep_curves: bool,
 ) -> anyhow::Result<Vec<Row>> {
-    let target = Target {
-        x: campaign.spec.target.x.clone(),
-        y: campaign.spec.target.y.clone(),
-        // The scales the filter weighs with, so the misfits agree with its.
-        y_err: campaign
-            .spec
-            .target
-            .residual_scales(campaign.spec.filter.relative_noise),
-    };
+    let spec = &campaign.spec;
+    // The scales the filter weighs with, so the misfits agree with its.
+    let targets: Vec<Target> = spec
+        .target_list()
+        .iter()
+        .map(|t| Target {
+            x: t.x.clone(),
+            y: t.y.clone(),
+            y_err: t.curve().residual_scales(spec.filter.relative_noise),
+        })
+        .collect();
     let mut out = Vec::new();
     for it in client.iterations(campaign.id).await? {
         for s in client.samples(campaign.id, it.iteration).await? {
@@ -83,24 +90,33 @@ pub async fn rows(
                 "done" => Some(client.curve(s.record.job_id).await?),
                 _ => None,
             };
+            let k = s.record.index as usize % targets.len();
             let misfit = curve.as_ref().and_then(|c| {
                 let sim = SimCurve {
                     x: c.x.clone(),
                     y: c.y.clone(),
                 };
-                smectite_calib::misfit(&target, &sim)
+                smectite_calib::misfit(&targets[k], &sim)
             });
-            out.push(row(it.iteration, s, misfit, curve.filter(|_| keep_curves)));
+            let target = spec.target_name(k).to_string();
+            out.push(row(it.iteration, s, target, misfit, curve.filter(|_| keep_curves)));
         }
     }
     Ok(out)
 }
 
-fn row(iteration: i64, s: SampleView, misfit: Option<f64>, curve: Option<Curve>) -> Row {
+fn row(
+    iteration: i64,
+    s: SampleView,
+    target: String,
+    misfit: Option<f64>,
+    curve: Option<Curve>,
+) -> Row {
     let r = s.record;
     Row {
         iteration,
         index: r.index,
+        target,
         job_id: r.job_id,
         status: r.state,
         worker_id: r.worker_id,
@@ -117,14 +133,18 @@ fn row(iteration: i64, s: SampleView, misfit: Option<f64>, curve: Option<Curve>)
 }
 
 /// Parameter columns: the free parameters in the campaign's order, then the
-/// fixed ones by name.
+/// fixed ones by name, each by the name its jobs receive (`delta0` for
+/// `delta0@nacl`), once.
 pub fn parameter_columns(campaign: &CampaignView) -> Vec<String> {
     let spec = &campaign.spec;
-    spec.parameters
-        .iter()
-        .map(|p| p.name.clone())
-        .chain(spec.fixed.keys().cloned())
-        .collect()
+    let mut out: Vec<String> = Vec::new();
+    for name in spec.parameters.iter().map(|p| &p.name).chain(spec.fixed.keys()) {
+        let bare = smectite_api::scoped(name).0;
+        if !out.iter().any(|n| n == bare) {
+            out.push(bare.to_string());
+        }
+    }
+    out
 }
 
 fn cell<T: ToString>(v: Option<T>) -> String {
@@ -145,6 +165,7 @@ pub fn samples_csv(rows: &[Row], parameters: &[String]) -> anyhow::Result<String
         let mut record = vec![
             r.iteration.to_string(),
             r.index.to_string(),
+            r.target.clone(),
             r.job_id.to_string(),
             r.status.clone(),
             cell(r.worker_id),
@@ -199,6 +220,7 @@ mod tests {
         Row {
             iteration: 0,
             index: job,
+            target: "target".into(),
             job_id: job,
             status: state.into(),
             worker_id: None,
@@ -224,11 +246,11 @@ mod tests {
         let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
         assert_eq!(records.len(), 2);
         assert_eq!(
-            &records[0][5], "node, 1",
+            &records[0][6], "node, 1",
             "a comma in a name stays one cell"
         );
-        assert_eq!(&records[1][9], "", "no weight yet: an empty cell");
-        assert_eq!(&records[1][12], "0.5");
+        assert_eq!(&records[1][10], "", "no weight yet: an empty cell");
+        assert_eq!(&records[1][13], "0.5");
     }
 
     #[test]

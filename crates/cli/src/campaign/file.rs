@@ -6,7 +6,7 @@ use super::target_file::TargetFile;
 use anyhow::{Context, bail};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
-use smectite_api::{CreateCampaign, FilterSpec, ModelSpec, ParameterSpec, TargetSpec};
+use smectite_api::{CreateCampaign, FilterSpec, ModelSpec, NamedTarget, ParameterSpec, TargetSpec};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -80,7 +80,11 @@ struct Raw<M, D> {
     #[serde(default)]
     fixed: BTreeMap<String, f64>,
     /// Inline numbers or a CSV file (`file`), told apart by the key `file`.
-    target: toml::Table,
+    #[serde(default)]
+    target: Option<toml::Table>,
+    /// `[[targets]]`: each a name, its data as `[target]`'s, and `model`.
+    #[serde(default)]
+    targets: Vec<toml::Table>,
     #[serde(default)]
     filter: FilterSpec,
     #[serde(default)]
@@ -107,8 +111,10 @@ pub struct Parts<M, D> {
     pub parameters: Vec<ParameterSpec>,
     /// `[fixed]`.
     pub fixed: BTreeMap<String, f64>,
-    /// `[target]`, stresses in Pa.
-    pub target: TargetSpec,
+    /// `[target]`, stresses in Pa (or `None` with `[[targets]]`).
+    pub target: Option<TargetSpec>,
+    /// `[[targets]]`, stresses in Pa.
+    pub targets: Vec<NamedTarget>,
     /// `[filter]`.
     pub filter: FilterSpec,
     /// `[local]`.
@@ -129,6 +135,7 @@ impl<M, D> Parts<M, D> {
             parameters: self.parameters,
             fixed: self.fixed,
             target: self.target,
+            targets: self.targets,
             filter: self.filter,
             local: self.local,
             discover: self.discover,
@@ -148,11 +155,20 @@ pub fn parse_parts<M: DeserializeOwned, D: DeserializeOwned + Default>(
         Some(table) => table.try_into()?,
         None => toml::from_str(text)?,
     };
-    let target = if raw.target.contains_key("file") {
-        let spec: TargetFile = raw.target.try_into().context("[target]")?;
-        spec.read(Some(dir))?
-    } else {
-        inline_target(raw.target.try_into().context("[target]")?)?
+    let (target, targets) = match (raw.target, raw.targets.is_empty()) {
+        (Some(_), false) => {
+            bail!("targets: given beside [target]; expected one [target] or several [[targets]]")
+        }
+        (None, true) => bail!("target: missing; expected a [target] table or [[targets]] tables"),
+        (Some(t), true) => (Some(target_data(t, "target", dir)?), vec![]),
+        (None, false) => (
+            None,
+            raw.targets
+                .into_iter()
+                .enumerate()
+                .map(|(i, t)| named_target(t, i, dir))
+                .collect::<anyhow::Result<_>>()?,
+        ),
     };
     if let Some(n) = raw.local.workers.filter(|n| *n == 0) {
         bail!("local.workers = {n}: expected at least 1 (or leave it out for one per core)");
@@ -169,6 +185,7 @@ pub fn parse_parts<M: DeserializeOwned, D: DeserializeOwned + Default>(
         parameters: raw.parameters,
         fixed: raw.fixed,
         target,
+        targets,
         filter: raw.filter,
         local: raw.local,
         discover: raw.discover,
@@ -222,6 +239,7 @@ impl CampaignFile {
             parameters: raw.parameters,
             fixed: raw.fixed,
             target: raw.target,
+            targets: raw.targets,
             filter: raw.filter,
             seed: raw.seed,
             // The API's own defaults, taken from a minimal submission.
@@ -264,6 +282,46 @@ fn with_data_inlined(text: &str, dir: &Path) -> anyhow::Result<Option<toml::Tabl
         .with_context(|| format!("model.data_file: reading {}", path.display()))?;
     model.insert("data".into(), toml::Value::String(text));
     Ok(Some(table))
+}
+
+/// A `[target]` table (or a `[[targets]]` one less its own keys): inline
+/// numbers or a CSV file, told apart by the key `file`; `field` names it in errors.
+fn target_data(table: toml::Table, field: &str, dir: &Path) -> anyhow::Result<TargetSpec> {
+    let t = if table.contains_key("file") {
+        let spec: TargetFile = table.try_into().with_context(|| format!("[{field}]"))?;
+        spec.read(Some(dir))
+    } else {
+        inline_target(table.try_into().with_context(|| format!("[{field}]"))?)
+    };
+    t.with_context(|| format!("{field}"))
+}
+
+/// `[[targets]]` number `i`: its `name` and `model` keys, the rest its data.
+fn named_target(mut table: toml::Table, i: usize, dir: &Path) -> anyhow::Result<NamedTarget> {
+    let field = format!("targets[{i}]");
+    let name = match table.remove("name") {
+        Some(toml::Value::String(n)) => n,
+        Some(v) => bail!("{field}.name = {v}: expected a string"),
+        None => bail!("{field}.name: missing; expected a name for this target"),
+    };
+    let model = match table.remove("model") {
+        Some(toml::Value::Table(m)) => Some(
+            serde_json::to_value(m)?
+                .as_object()
+                .cloned()
+                .context("a table")?,
+        ),
+        Some(v) => bail!("{field}.model = {v}: expected a table of model keys"),
+        None => None,
+    };
+    let data = target_data(table, &field, dir)?;
+    Ok(NamedTarget {
+        name,
+        x: data.x,
+        y: data.y,
+        y_err: data.y_err,
+        model,
+    })
 }
 
 /// The inline target, checked and in the API's units (stresses in Pa).

@@ -6,6 +6,7 @@
 use anyhow::{Context, bail};
 use serde::Deserialize;
 use smectite_api::TargetSpec;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The `[target]` keys that describe a CSV file.
@@ -27,6 +28,10 @@ pub(super) struct TargetFile {
     /// Factor on every x (e.g. 1000 for stresses in kPa on a Pa axis).
     #[serde(default = "unit")]
     pub x_factor: f64,
+    /// Only the rows whose columns hold these values (e.g. `{ fluid =
+    /// "nacl_5.5M" }`: one experiment of a file that holds several).
+    #[serde(default)]
+    pub rows: BTreeMap<String, String>,
 }
 
 fn x() -> String {
@@ -84,6 +89,11 @@ impl TargetFile {
             Some(name) => Some((column(name, "target.y_err_column")?, name.as_str())),
             None => find(DEFAULT_Y_ERR).map(|i| (i, DEFAULT_Y_ERR)),
         };
+        let selected = self
+            .rows
+            .iter()
+            .map(|(name, value)| Ok((column(name, &format!("target.rows.{name}"))?, value)))
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let mut points = TargetSpec {
             x: Vec::new(),
             y: Vec::new(),
@@ -91,6 +101,12 @@ impl TargetFile {
         };
         for (row, record) in (1..).zip(reader.records()) {
             let record = record.with_context(|| format!("row {row}"))?;
+            if !selected
+                .iter()
+                .all(|(i, v)| record.get(*i) == Some(v.as_str()))
+            {
+                continue;
+            }
             let number = |i: usize, name: &str| -> anyhow::Result<f64> {
                 let value = record.get(i).unwrap_or_default();
                 match value.parse::<f64>() {
@@ -131,6 +147,9 @@ impl TargetFile {
             }
             points.x.push(x * self.x_factor);
             points.y.push(y);
+        }
+        if points.x.is_empty() && !self.rows.is_empty() {
+            bail!("no points: no row has {:?} (target.rows)", self.rows);
         }
         if points.x.is_empty() {
             bail!("no points: expected at least one row after the header");
@@ -180,6 +199,24 @@ mod tests {
             err.contains("e_sd") && err.contains("target.y_err_column"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn rows_select_one_experiment_of_a_file_that_holds_several() {
+        let t = spec(
+            r#"file = "febex.csv"
+            x_column = "sigma_v_kpa"
+            y_column = "e"
+            x_factor = 1000.0
+            rows = { fluid = "nacl_5.5M" }"#,
+        );
+        let text = include_str!("../../../../config/data/oedometer_febex.csv");
+        let p = t.parse(text).unwrap();
+        assert_eq!((p.x, p.y), (vec![5e5, 1e6, 2e6], vec![0.72, 0.68, 0.60]));
+        let err = error(&t, "fluid,sigma_v_kpa,e\nwater,500,0.96\n");
+        assert!(err.contains("no row has") && err.contains("nacl_5.5M"), "{err}");
+        let err = error(&t, "sigma_v_kpa,e\n500,0.96\n");
+        assert!(err.contains("target.rows.fluid"), "{err}");
     }
 
     #[test]

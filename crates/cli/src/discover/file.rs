@@ -142,7 +142,10 @@ impl DiscoverFile {
         let model = parts.model.clone();
         let d = parts.discover;
         let parameters = parameters(&parts.parameters)?;
-        let target = target(&parts.target)?;
+        let one = parts.target.as_ref().context(
+            "targets: discovery compares models on one observed curve; expected a [target] table",
+        )?;
+        let target = target(one)?;
         let kind = model.kind()?;
         let candidates = select(&catalogue(), &kind, d.candidates.as_deref())?;
         let observation = d

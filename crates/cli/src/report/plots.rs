@@ -178,7 +178,7 @@ fn heaviest(data: &CampaignData, except: i64) -> Vec<(f64, i64, &Curve)> {
 }
 
 fn best_curves(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::Result<()> {
-    let target = &data.campaign.spec.target;
+    let target = &data.campaign.spec.target_list()[0].curve();
     let axes = CurveAxes::of(&data.campaign.spec.model);
     let measured = axes.points(&target.x, &target.y);
     // ±1 standard deviation of each measured point, when the target has them.
@@ -253,7 +253,7 @@ fn void_ratios(data: &CampaignData, summary: &Summary, path: &Path) -> anyhow::R
     let Some(c) = data.curves.get(&summary.best_job) else {
         return Ok(());
     };
-    let target = &data.campaign.spec.target;
+    let target = &data.campaign.spec.target_list()[0].curve();
     let axes = CurveAxes::of(&data.campaign.spec.model);
     // The curve's y and the measured points are void ratios only when the
     // observable's y is e; e_M and e_m always are.

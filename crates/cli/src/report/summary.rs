@@ -148,7 +148,7 @@ pub fn summarise(data: &CampaignData) -> Option<Summary> {
         rows.extend(derived_k1(data, &p.weights, p.most_probable_index));
     }
     let best_job = data.all_samples().get(p.most_probable_index)?.job_id;
-    let target = &data.campaign.spec.target;
+    let target = &data.campaign.spec.target_list()[0].curve();
     let curve = data.curves.get(&best_job);
     let errors = target
         .x

@@ -48,19 +48,22 @@ pub(crate) async fn samples(
     State(s): State<AppState>,
     Path((id, n)): Path<(i64, i64)>,
 ) -> Result<axum::Json<Vec<SampleView>>, ApiError> {
-    load(&s, id).await?;
+    let spec = load(&s, id).await?.spec;
     let its = s.store.iterations(id).await?;
     let Some(it) = its.iter().find(|it| it.iteration == n) else {
         return Err(ApiError::not_found(format!(
             "campaign {id} has no iteration {n}"
         )));
     };
-    // The filter's weights run over every sample so far, iteration by iteration.
+    // The filter's weights run over every parameter set so far, iteration
+    // by iteration; each set ran one job per target, target fastest.
+    let targets = spec.target_count() as i64;
     let offset: i64 = its
         .iter()
         .filter(|i| i.iteration < n)
         .map(|i| total(&i.jobs))
-        .sum();
+        .sum::<i64>()
+        / targets;
     let weights = match &it.posterior_json {
         Some(p) => Some(serde_json::from_str::<PosteriorSummary>(p)?.weights),
         None => None,
@@ -69,9 +72,10 @@ pub(crate) async fn samples(
     Ok(axum::Json(
         rows.into_iter()
             .map(|record| SampleView {
-                weight: weights
-                    .as_ref()
-                    .and_then(|w| w.get((offset + record.index) as usize).copied()),
+                weight: weights.as_ref().and_then(|w| {
+                    w.get((offset + record.index / targets) as usize).copied()
+                }),
+                target: Some(spec.target_name((record.index % targets) as usize).into()),
                 record,
             })
             .collect(),

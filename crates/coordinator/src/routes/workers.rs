@@ -60,22 +60,28 @@ pub(crate) async fn lease(
         .store
         .claim(r.worker_id, r.max_jobs, s.clock.now())
         .await?;
-    let mut models: HashMap<i64, ModelSpec> = HashMap::new();
+    let mut campaigns: HashMap<i64, CreateCampaign> = HashMap::new();
     let mut jobs = Vec::with_capacity(claimed.len());
     for j in claimed {
-        let model = match models.get(&j.campaign_id) {
-            Some(m) => m.clone(),
-            None => {
-                let c = s.store.campaign(j.campaign_id).await?.ok_or_else(|| {
-                    ApiError::not_found(format!(
-                        "campaign {} of job {} vanished",
-                        j.campaign_id, j.job_id
-                    ))
-                })?;
-                models.insert(j.campaign_id, c.spec.model.clone());
-                c.spec.model
-            }
-        };
+        if !campaigns.contains_key(&j.campaign_id) {
+            let c = s.store.campaign(j.campaign_id).await?.ok_or_else(|| {
+                ApiError::not_found(format!(
+                    "campaign {} of job {} vanished",
+                    j.campaign_id, j.job_id
+                ))
+            })?;
+            campaigns.insert(j.campaign_id, c.spec);
+        }
+        let spec = &campaigns[&j.campaign_id];
+        // Jobs run target fastest (`scheduler::jobs_for`); validated at submission.
+        let k = j.index as usize % spec.target_count();
+        let model = spec.model_for(k).map_err(|e| {
+            ApiError::internal(format!(
+                "campaign {}: the model of target {:?}: {e}",
+                j.campaign_id,
+                spec.target_name(k)
+            ))
+        })?;
         jobs.push(LeasedJob {
             job_id: j.job_id,
             attempt: j.attempt,
