@@ -129,11 +129,11 @@ fn calibrate_runs_a_spheres_campaign_on_its_carried_data_file_to_a_posterior() {
         let campaigns = store.campaigns().await.unwrap();
         let c = &campaigns[0];
         assert_eq!(
-            c.spec.target.x,
+            c.spec.target.as_ref().unwrap().x,
             TARGET_STEPS.to_vec(),
             "the target as written"
         );
-        assert_eq!(c.spec.target.y, TARGET_PA.to_vec());
+        assert_eq!(c.spec.target.as_ref().unwrap().y, TARGET_PA.to_vec());
         let smectite_api::ModelSpec::Spheres { data, .. } = &c.spec.model else {
             panic!("not a spheres campaign: {:?}", c.spec.model)
         };

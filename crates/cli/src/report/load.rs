@@ -93,6 +93,26 @@ impl CampaignData {
             .find_map(|it| it.posterior.as_ref())
     }
 
+    /// The campaign as seen by target `k` alone: its jobs (one per parameter
+    /// set, so samples and weights stay aligned), its curve as the single
+    /// `target` and its model; the campaign itself for a single target.
+    pub fn target_view(&self, k: usize) -> Self {
+        let spec = &self.campaign.spec;
+        let n = spec.target_count() as i64;
+        if n == 1 {
+            return self.clone();
+        }
+        let mut view = self.clone();
+        let s = &mut view.campaign.spec;
+        s.model = spec.model_for(k).unwrap_or_else(|_| spec.model.clone());
+        s.target = Some(spec.target_list()[k].curve());
+        s.targets.clear();
+        for it in &mut view.iterations {
+            it.samples.retain(|r| r.index % n == k as i64);
+        }
+        view
+    }
+
     /// Weights of `iteration`'s own samples in the posterior after it.
     pub fn iteration_weights(&self, iteration: usize) -> Option<Vec<f64>> {
         let offset: usize = self.iterations[..iteration]

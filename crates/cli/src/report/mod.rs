@@ -39,9 +39,17 @@ pub struct Written {
     pub files: Vec<PathBuf>,
     /// The axes of the campaign's curves (the error table's columns).
     pub(crate) axes: CurveAxes,
+    /// With several targets: each one's name and most probable run.
+    pub targets: Vec<(String, Summary)>,
 }
 
-fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &Path) -> String {
+fn markdown(
+    data: &CampaignData,
+    summary: &Summary,
+    targets: &[(String, Summary)],
+    figures: &[PathBuf],
+    dir: &Path,
+) -> String {
     let c = &data.campaign;
     let mut md = format!("# Campaign {} `{}`\n\n", c.id, c.spec.name);
     md += &format!(
@@ -82,11 +90,21 @@ fn markdown(data: &CampaignData, summary: &Summary, figures: &[PathBuf], dir: &P
         md += "\nk1 (derived) is not sampled: every run simulates a reference k1 and is scaled to pass \
                through the anchor point (thesis §4.3); its statistics use the final weights.\n";
     }
-    md += &format!(
-        "\n## Most probable run (job {}) against the data\n\n",
-        summary.best_job
-    );
-    md += &summary::markdown_errors(summary, &CurveAxes::of(&c.spec.model));
+    if targets.is_empty() {
+        md += &format!(
+            "\n## Most probable run (job {}) against the data\n\n",
+            summary.best_job
+        );
+        md += &summary::markdown_errors(summary, &CurveAxes::of(&c.spec.model));
+    }
+    for (k, (name, s)) in targets.iter().enumerate() {
+        let model = c.spec.model_for(k).unwrap_or_else(|_| c.spec.model.clone());
+        md += &format!(
+            "\n## Target `{name}`: most probable run (job {}) against its data\n\n",
+            s.best_job
+        );
+        md += &summary::markdown_errors(s, &CurveAxes::of(&model));
+    }
     md += "\n## Figures\n\n";
     for f in figures {
         let rel = f.strip_prefix(dir).unwrap_or(f);
@@ -105,25 +123,43 @@ pub async fn write(db: &Path, dir: &Path, id: Option<i64>) -> anyhow::Result<Wri
     store.close().await;
     let data = data?;
     let axes = CurveAxes::of(&data.campaign.spec.model);
-    let Some(summary) = summary::summarise(&data) else {
+    // The posterior is the parameter sets'; the first target's jobs list them in order.
+    let Some(summary) = summary::summarise(&data.target_view(0)) else {
         return Ok(Written {
             summary: None,
             files: Vec::new(),
             axes,
+            targets: Vec::new(),
         });
     };
-    let mut files = plots::write_all(&data, &summary, &dir.join("plots"))?;
+    // Several targets: each one's figures (its data, its runs) in its own folder.
+    let mut targets = Vec::new();
+    let mut files = Vec::new();
+    if data.campaign.spec.targets.is_empty() {
+        files = plots::write_all(&data, &summary, &dir.join("plots"))?;
+    } else {
+        for k in 0..data.campaign.spec.target_count() {
+            let view = data.target_view(k);
+            let name = data.campaign.spec.target_name(k).to_string();
+            let Some(s) = summary::summarise(&view) else {
+                continue;
+            };
+            files.extend(plots::write_all(&view, &s, &dir.join("plots").join(&name))?);
+            targets.push((name, s));
+        }
+    }
     let csv = dir.join("posterior.csv");
     std::fs::write(&csv, summary::csv(&summary))
         .with_context(|| format!("writing {}", csv.display()))?;
     let md = dir.join("posterior.md");
-    std::fs::write(&md, markdown(&data, &summary, &files, dir))
+    std::fs::write(&md, markdown(&data, &summary, &targets, &files, dir))
         .with_context(|| format!("writing {}", md.display()))?;
     files.splice(0..0, [csv, md]);
     Ok(Written {
         summary: Some(summary),
         files,
         axes,
+        targets,
     })
 }
 
@@ -138,11 +174,20 @@ pub fn print(written: &Written) {
                 summary::markdown_table(s),
                 summary::markdown_quality(s).trim_end()
             );
-            println!(
-                "most probable run (job {}):\n{}",
-                s.best_job,
-                summary::markdown_errors(s, &written.axes)
-            );
+            if written.targets.is_empty() {
+                println!(
+                    "most probable run (job {}):\n{}",
+                    s.best_job,
+                    summary::markdown_errors(s, &written.axes)
+                );
+            }
+            for (name, t) in &written.targets {
+                println!(
+                    "target {name}: most probable run (job {}):\n{}",
+                    t.best_job,
+                    summary::markdown_errors(t, &written.axes)
+                );
+            }
         }
         None => println!("no iteration has closed yet: nothing to report"),
     }

@@ -136,7 +136,8 @@ async fn view(s: &AppState, row: CampaignRow) -> Result<CampaignView, ApiError> 
         let later = settings
             .max_iterations
             .saturating_sub(row.iteration as usize + 1)
-            * settings.samples_per_iteration;
+            * settings.samples_per_iteration
+            * row.spec.target_count();
         let remaining = (jobs.queued + jobs.leased) as f64 + later as f64;
         (recent > 0.0 && window > 0.0).then(|| remaining / (recent / window))
     } else {
