@@ -112,16 +112,26 @@ async fn final_state(db: &std::path::Path, id: i64) -> FilterState {
 async fn each_bad_targets_field_is_refused_naming_it() {
     let (_dir, c) = open_temp(&ManualClock::new(1000.0)).await;
     type Edit = fn(&mut Value);
-    let edits: [(Edit, &[&str]); 8] = [
+    let edits: [(Edit, &[&str]); 9] = [
         (
             |s| s["target"] = json!({"x": [1.0], "y": [1.0]}),
             &["targets", "not both"],
         ),
         (|s| s["targets"][1]["name"] = json!("a"), &["targets[1].name", "twice"]),
         (|s| s["targets"][0]["name"] = json!("a@b"), &["targets[0].name", "@"]),
-        (|s| s["targets"][1]["x"] = json!([2.0, 1.0]), &["targets[1].x"]),
         (
-            |s| s["targets"][1]["y_err"] = json!(vec![0.01; 11]),
+            |s| {
+                let x = s["targets"][1]["x"].as_array_mut().unwrap();
+                x.reverse();
+            },
+            &["targets[1].x", "increasing"],
+        ),
+        (|s| s["targets"][1]["y"] = json!([1.0]), &["targets[1]", "equal lengths"]),
+        (
+            |s| {
+                let n = s["targets"][1]["y"].as_array().unwrap().len();
+                s["targets"][1]["y_err"] = json!(vec![0.01; n]);
+            },
             &["targets[1].y_err", "every target or for none"],
         ),
         (
