@@ -1,11 +1,11 @@
 //! Campaign submission and status.
 
 use crate::ModelSpec;
+use crate::NamedTarget;
 use crate::limits::{
     MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_TARGET_POINTS, MAX_TARGETS, bounded_map,
     bounded_vec, optional_bounded_vec,
 };
-use crate::NamedTarget;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;

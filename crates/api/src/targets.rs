@@ -184,11 +184,19 @@ mod tests {
         let nacl = c.job_parameters(1, &[0.3, 0.25]);
         assert_eq!(
             water,
-            BTreeMap::from([("D_s".into(), 1.3), ("delta0".into(), 0.123), ("mu".into(), 0.3)])
+            BTreeMap::from([
+                ("D_s".into(), 1.3),
+                ("delta0".into(), 0.123),
+                ("mu".into(), 0.3)
+            ])
         );
         assert_eq!(
             nacl,
-            BTreeMap::from([("D_s".into(), 1.2), ("delta0".into(), 0.25), ("mu".into(), 0.3)])
+            BTreeMap::from([
+                ("D_s".into(), 1.2),
+                ("delta0".into(), 0.25),
+                ("mu".into(), 0.3)
+            ])
         );
     }
 
@@ -229,7 +237,10 @@ mod tests {
         .unwrap();
         let list = c.target_list();
         assert_eq!((list.len(), c.target_count()), (1, 1));
-        assert_eq!((list[0].name.as_str(), c.target_name(0)), ("target", "target"));
+        assert_eq!(
+            (list[0].name.as_str(), c.target_name(0)),
+            ("target", "target")
+        );
         assert_eq!(list[0].curve(), c.target.clone().unwrap());
         // Stored as submitted: an old campaign's JSON round-trips unchanged.
         let json = serde_json::to_value(&c).unwrap();

@@ -25,11 +25,11 @@ mod weights;
 pub use curve::{SimCurve, Target, misfit, relative_residuals};
 pub use driver::{Calibration, calibrate, calibrate_batches, run_seed};
 pub use error::CalibError;
-pub use joint::{joint_curve, joint_target};
 pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
     posterior_of, start,
 };
+pub use joint::{joint_curve, joint_target};
 pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
 pub use posterior::{Mode, ParameterModes, PosteriorSummary, weighted_quantile};

@@ -13,7 +13,10 @@ fn campaign_file() -> (String, [Target; 2]) {
     let kpa = target_stresses_kpa();
     let mut b = TRUTH;
     b[4] = 1.5;
-    let curves = [void_ratio_ordered(&kpa, &TRUTH), void_ratio_ordered(&kpa, &b)];
+    let curves = [
+        void_ratio_ordered(&kpa, &TRUTH),
+        void_ratio_ordered(&kpa, &b),
+    ];
     let list = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:?}"))
@@ -86,7 +89,12 @@ fn two_targets_run_one_job_each_per_parameter_set_and_sum_their_misfits() {
     std::fs::write(&file, text).unwrap();
     let dir = tmp.path().join("out");
     let out = Command::new(env!("CARGO_BIN_EXE_smectite"))
-        .args(["calibrate", file.to_str().unwrap(), "--out", dir.to_str().unwrap()])
+        .args([
+            "calibrate",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(
@@ -111,7 +119,11 @@ fn two_targets_run_one_job_each_per_parameter_set_and_sum_their_misfits() {
         let mut jobs = Vec::new();
         for it in store.iterations(id).await.unwrap() {
             for s in store.samples(id, it.iteration).await.unwrap() {
-                let c = store.curve(s.job_id).await.unwrap().expect("every job done");
+                let c = store
+                    .curve(s.job_id)
+                    .await
+                    .unwrap()
+                    .expect("every job done");
                 jobs.push((s, SimCurve { x: c.x, y: c.y }));
             }
         }
@@ -123,7 +135,9 @@ fn two_targets_run_one_job_each_per_parameter_set_and_sum_their_misfits() {
     assert_eq!(jobs.len(), 2 * 10 * 2, "2 iterations × 10 sets × 2 targets");
     assert_eq!(state.samples.len(), 20, "the filter sees parameter sets");
     for (set, pair) in jobs.chunks(2).enumerate() {
-        let [(a, ca), (b, cb)] = pair else { unreachable!() };
+        let [(a, ca), (b, cb)] = pair else {
+            unreachable!()
+        };
         assert_eq!((a.index % 2, b.index % 2), (0, 1), "target fastest");
         assert_eq!(a.seed, b.seed, "one packing seed per set");
         assert_eq!(a.parameters["k1"], b.parameters["k1"]);
@@ -132,7 +146,10 @@ fn two_targets_run_one_job_each_per_parameter_set_and_sum_their_misfits() {
         // log-likelihoods summed.
         let sum = misfit(&targets[0], ca).unwrap() + misfit(&targets[1], cb).unwrap();
         let got = state.samples[set].misfit.unwrap();
-        assert!((got - sum).abs() <= 1e-12 * sum, "set {set}: {got} vs {sum}");
+        assert!(
+            (got - sum).abs() <= 1e-12 * sum,
+            "set {set}: {got} vs {sum}"
+        );
         // A set scored on one target alone would miss the other's misfit.
         assert!(misfit(&targets[1], cb).unwrap() > 0.0);
     }
@@ -150,7 +167,11 @@ fn two_targets_run_one_job_each_per_parameter_set_and_sum_their_misfits() {
 fn a_file_with_both_target_and_targets_is_refused_naming_them() {
     let tmp = tempfile::tempdir().unwrap();
     let (text, _) = campaign_file();
-    let both = text.replacen("[[targets]]", "[target]\nx = [1.0]\ny = [1.0]\n\n[[targets]]", 1);
+    let both = text.replacen(
+        "[[targets]]",
+        "[target]\nx = [1.0]\ny = [1.0]\n\n[[targets]]",
+        1,
+    );
     let file = tmp.path().join("both.toml");
     std::fs::write(&file, both).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_smectite"))
@@ -159,5 +180,8 @@ fn a_file_with_both_target_and_targets_is_refused_naming_them() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("targets") && err.contains("[target]"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("targets") && err.contains("[target]"),
+        "{err}"
+    );
 }

@@ -202,7 +202,10 @@ fn a_report_on_a_csv_target_with_uncertainties_draws_readable_figures() {
         store.close().await;
         c.spec
     });
-    assert_eq!(spec.target.as_ref().unwrap().x, vec![5e5, 7.07e5, 1e6, 1.414e6, 2e6]);
+    assert_eq!(
+        spec.target.as_ref().unwrap().x,
+        vec![5e5, 7.07e5, 1e6, 1.414e6, 2e6]
+    );
     assert_eq!(
         spec.target.as_ref().unwrap().y_err,
         Some(vec![0.0063, 0.0061, 0.0059, 0.0056, 0.0053])

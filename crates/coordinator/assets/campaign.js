@@ -5,7 +5,7 @@ import { get, getOrNull, post } from "./api.js";
 import { h, num, duration, fill, table, svgFigure, downloadButton } from "./dom.js";
 import { CanvasPainter, SvgPainter, chartSvg, cornerSize, drawCorner, fmt, OKABE_ITO } from "./plot.js";
 import { posteriorCsv, samplesCsv, curvesCsv, modesOf, modesText, download } from "./csv.js";
-import { curvesFigure, residualsFigure, voidRatioFigure } from "./curves.js";
+import { curvesFigure, residualsFigure, voidRatioFigure, targetSpecs, jobKey } from "./curves.js";
 
 /// Curves drawn as the posterior predictive: the heaviest samples of the iteration.
 const PREDICTIVE = 12;
@@ -244,34 +244,47 @@ function downloadCorner(c, n, spec) {
   download(`campaign-${c.id}-iteration-${n}-corner.svg`, "image/svg+xml", p.svg());
 }
 
-/// The best run (the posterior's most probable set) and the predictive curves.
+/// Per target: the best run (the posterior's most probable set) and the predictive curves.
 async function renderCurves(el, c, its, p) {
   const names = free(c);
   const finished = its.filter((it) => it.posterior);
-  let best = null;
-  let predictive = [];
+  const many = c.spec.targets && c.spec.targets.length > 0;
+  let all = [];
+  let last = [];
   if (p && finished.length) {
-    const all = (await Promise.all(finished.map((it) => get(`/api/v1/campaigns/${c.id}/iterations/${it.iteration}/samples`)))).flat();
-    const same = (a, b) => Math.abs(a - b) <= 1e-12 * Math.max(Math.abs(a), Math.abs(b), 1e-300);
-    const bestSample = all.find((s) => s.state === "done" && names.every((k, i) => same(s.parameters[k], p.most_probable[i])));
-    const last = await get(`/api/v1/campaigns/${c.id}/iterations/${finished[finished.length - 1].iteration}/samples`);
-    const heavy = last.filter((s) => s.state === "done" && s.weight > 0).sort((a, b) => b.weight - a.weight).slice(0, PREDICTIVE);
-    const curve = (s) => getOrNull(`/api/v1/jobs/${s.job_id}/curve`);
-    if (bestSample) best = { job_id: bestSample.job_id, curve: await curve(bestSample) };
-    predictive = (await Promise.all(heavy.map(async (s) => ({ job_id: s.job_id, weight: s.weight, curve: await curve(s) })))).filter((q) => q.curve);
+    all = (await Promise.all(finished.map((it) => get(`/api/v1/campaigns/${c.id}/iterations/${it.iteration}/samples`)))).flat();
+    last = await get(`/api/v1/campaigns/${c.id}/iterations/${finished[finished.length - 1].iteration}/samples`);
   }
+  const same = (a, b) => Math.abs(a - b) <= 1e-12 * Math.max(Math.abs(a), Math.abs(b), 1e-300);
+  const curve = (s) => getOrNull(`/api/v1/jobs/${s.job_id}/curve`);
   const width = Math.min(900, Math.max(360, el.clientWidth || 800));
-  const main = curvesFigure(best ? `Best run (job ${best.job_id}) and the posterior predictive against the target` : "Target", c.spec, best && best.curve, predictive, width);
-  const resid = residualsFigure("Residuals at the target's points", c.spec, best && best.curve, predictive, width);
-  const voids = best && best.curve ? voidRatioFigure(`e, e_M and e_m along the best run (job ${best.job_id})`, c.spec, best.curve, width) : null;
-  const exported = [...(best ? [{ role: "best", ...best }] : []), ...predictive.map((q) => ({ role: "predictive", ...q }))];
+  const parts = [h("h2", {}, "Curves")];
+  const exported = [];
+  for (const { name, spec } of targetSpecs(c.spec)) {
+    const mine = (s) => !many || s.target === name;
+    const matches = (s) => names.every((k, i) => jobKey(k, name) === undefined || same(s.parameters[jobKey(k, name)], p.most_probable[i]));
+    const bestSample = all.find((s) => s.state === "done" && mine(s) && matches(s));
+    const heavy = last.filter((s) => s.state === "done" && mine(s) && s.weight > 0).sort((a, b) => b.weight - a.weight).slice(0, PREDICTIVE);
+    const best = bestSample ? { job_id: bestSample.job_id, curve: await curve(bestSample) } : null;
+    const predictive = (await Promise.all(heavy.map(async (s) => ({ job_id: s.job_id, weight: s.weight, curve: await curve(s) })))).filter((q) => q.curve);
+    const of = many ? ` (target ${name})` : "";
+    const file = many ? `campaign-${c.id}-${name}` : `campaign-${c.id}`;
+    const id = (base) => (many ? `${base}-${name}` : base);
+    const main = curvesFigure(best ? `Best run (job ${best.job_id}) and the posterior predictive against the target${of}` : `Target${of}`, spec, best && best.curve, predictive, width);
+    const resid = residualsFigure(`Residuals at the target's points${of}`, spec, best && best.curve, predictive, width);
+    const voids = best && best.curve ? voidRatioFigure(`e, e_M and e_m along the best run (job ${best.job_id})${of}`, spec, best.curve, width) : null;
+    exported.push(...(best ? [{ role: "best", target: name, ...best }] : []), ...predictive.map((q) => ({ role: "predictive", target: name, ...q })));
+    parts.push(
+      many ? h("h3", {}, `Target ${name}`) : null,
+      best ? h("p", {}, "Best run: ", h("a", { href: `#/job/${best.job_id}`, class: "job-link", id: id("best-job") }, `job ${best.job_id}`)) : null,
+      svgFigure(id("curves-figure"), `Target points (hollow, with ±1 s.d. bars when given), the best run, and the ${predictive.length} heaviest runs of the last finished iteration (faint, opacity by weight) with their weighted mean.`, main, `${file}-curves.svg`),
+      resid ? svgFigure(id("residuals-figure"), "Simulated minus target at each target point.", resid, `${file}-residuals.svg`) : null,
+      voids ? svgFigure(id("void-ratio-figure"), "Total, macro- and micro-porosity void ratios along the best run.", voids, `${file}-void-ratios.svg`) : null,
+    );
+  }
   fill(
     el,
-    h("h2", {}, "Curves"),
-    best ? h("p", {}, "Best run: ", h("a", { href: `#/job/${best.job_id}`, class: "job-link", id: "best-job" }, `job ${best.job_id}`)) : null,
-    svgFigure("curves-figure", `Target points (hollow), the best run, and the ${predictive.length} heaviest runs of the last finished iteration (faint, opacity by weight) with their weighted mean.`, main, `campaign-${c.id}-curves.svg`),
-    resid ? svgFigure("residuals-figure", "Simulated minus target at each target point.", resid, `campaign-${c.id}-residuals.svg`) : null,
-    voids ? svgFigure("void-ratio-figure", "Total, macro- and micro-porosity void ratios along the best run.", voids, `campaign-${c.id}-void-ratios.svg`) : null,
+    ...parts,
     exported.length
       ? h(
           "p",

@@ -36,7 +36,32 @@ export function interpolate(curve, x, log) {
   return xs.length === 1 && xs[0] === x ? curve.y[0] : null;
 }
 
-const target = (t) => ({ label: "target", kind: "points", x: t.x, y: t.y, colour: OKABE_ITO.black, cls: "target", hollow: true, r: 4 });
+/// The target points, with ±1 s.d. bars (one short line each) when the target has `y_err`.
+const target = (t) => [
+  ...(t.y_err || []).map((e, i) => ({ kind: "line", x: [t.x[i], t.x[i]], y: [t.y[i] - e, t.y[i] + e], colour: OKABE_ITO.black, width: 1, cls: "target-err" })),
+  { label: t.y_err ? "target (± 1 s.d.)" : "target", kind: "points", x: t.x, y: t.y, colour: OKABE_ITO.black, cls: "target", hollow: true, r: 4 },
+];
+
+/// Each target of a campaign as a campaign of its own: `{name, spec}` with the
+/// target's curve as `spec.target` and its model keys merged over `spec.model`.
+/// A single `target` is one, named "target".
+export function targetSpecs(spec) {
+  if (!spec.targets || !spec.targets.length) return [{ name: "target", spec }];
+  const merge = (a, b) => {
+    const out = { ...a };
+    for (const [k, v] of Object.entries(b || {})) out[k] = v && typeof v === "object" && !Array.isArray(v) && a[k] && typeof a[k] === "object" ? merge(a[k], v) : v;
+    return out;
+  };
+  return spec.targets.map((t) => ({ name: t.name, spec: { ...spec, model: merge(spec.model, t.model), target: { x: t.x, y: t.y, y_err: t.y_err } } }));
+}
+
+/// The value of free parameter `name` a job of target `target` receives under its own name
+/// (`delta0@nacl` reaches target nacl's jobs as `delta0`), or undefined for another target's.
+export function jobKey(name, target) {
+  const at = name.indexOf("@");
+  if (at < 0) return name;
+  return name.slice(at + 1) === target ? name.slice(0, at) : undefined;
+}
 
 /// Simulated curves against the target: `best` (or null), and `predictive`
 /// as [{curve, weight}] drawn faint with their weighted mean at the target's x.
@@ -50,7 +75,7 @@ export function curvesFigure(title, spec, best, predictive, width) {
   const mean = predictiveMean(spec.target, predictive, ax.x.log);
   if (mean) series.push({ label: "posterior predictive mean", kind: "line", x: mean.x, y: mean.y, colour: OKABE_ITO.blue, width: 2, dash: "6 3" });
   if (best) series.push({ label: "best run", kind: "line", x: best.x, y: best.y, colour: OKABE_ITO.vermillion, width: 2, cls: "best" });
-  series.push(target(spec.target));
+  series.push(...target(spec.target));
   return chartSvg({ title, width, height: 340, x: ax.x, y: { label: ax.y, log: false }, series });
 }
 
@@ -108,6 +133,6 @@ export function voidRatioFigure(title, spec, curve, width) {
 /// A single job's curve against the target.
 export function jobCurveFigure(title, spec, curve, width) {
   const ax = curveAxes(spec.model);
-  const series = [{ label: "this run", kind: "line", x: curve.x, y: curve.y, colour: OKABE_ITO.vermillion, width: 2 }, target(spec.target)];
+  const series = [{ label: "this run", kind: "line", x: curve.x, y: curve.y, colour: OKABE_ITO.vermillion, width: 2 }, ...target(spec.target)];
   return chartSvg({ title, width, height: 320, x: ax.x, y: { label: ax.y }, series });
 }

@@ -3,7 +3,7 @@
 
 import { get, getOrNull, getText } from "./api.js";
 import { h, num, duration, fill, table, svgFigure, downloadButton } from "./dom.js";
-import { jobCurveFigure, voidRatioFigure } from "./curves.js";
+import { jobCurveFigure, voidRatioFigure, targetSpecs, jobKey } from "./curves.js";
 
 const when = (t) => (t === null || t === undefined ? "–" : new Date(t * 1000).toISOString().replace("T", " ").slice(0, 19) + " UTC");
 
@@ -15,11 +15,14 @@ export function jobView(el, id) {
     if (key === drawn) return;
     drawn = key;
     const [c, curve] = await Promise.all([get(`/api/v1/campaigns/${job.campaign_id}`), job.state === "done" ? getOrNull(`/api/v1/jobs/${id}/curve`) : null]);
-    const free = new Set(c.spec.parameters.map((q) => q.name));
+    // Jobs run target fastest: the job's own target, its curve and model.
+    const targets = targetSpecs(c.spec);
+    const { name: target, spec } = targets[job.index % targets.length];
+    const free = new Set(c.spec.parameters.map((q) => jobKey(q.name, target)).filter((k) => k !== undefined));
     const d = job.diagnostics;
     const worker = job.worker_id === null ? "–" : `${job.worker_name} on ${job.worker_host} (worker ${job.worker_id})`;
     const width = Math.min(900, Math.max(360, el.clientWidth || 800));
-    const voids = curve ? voidRatioFigure(`e, e_M and e_m along job ${id}`, c.spec, curve, width) : null;
+    const voids = curve ? voidRatioFigure(`e, e_M and e_m along job ${id}`, spec, curve, width) : null;
     fill(
       el,
       h("p", {}, h("a", { href: `#/campaign/${c.id}` }, `← campaign ${c.id}: ${c.name}`)),
@@ -40,7 +43,7 @@ export function jobView(el, id) {
       job.last_error ? h("section", { id: "failure" }, h("h2", {}, "Last failure"), h("pre", {}, job.last_error)) : null,
       curve
         ? [
-            svgFigure("job-curve-figure", "This run's curve against the target points (hollow).", jobCurveFigure(`Job ${id} against the target`, c.spec, curve, width), `job-${id}-curve.svg`),
+            svgFigure("job-curve-figure", "This run's curve against the target points (hollow).", jobCurveFigure(targets.length > 1 ? `Job ${id} against target ${target}` : `Job ${id} against the target`, spec, curve, width), `job-${id}-curve.svg`),
             voids ? svgFigure("job-void-ratio-figure", "Total, macro- and micro-porosity void ratios along this run.", voids, `job-${id}-void-ratios.svg`) : null,
             h(
               "p",

@@ -14,8 +14,7 @@ use smectite_api::limits::{
 };
 use smectite_api::{
     CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX, RESERVED_PLACEHOLDERS,
-    RegisterWorker, Scale, StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template,
-    scoped,
+    RegisterWorker, Scale, StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template, scoped,
 };
 use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};

@@ -73,7 +73,11 @@ async fn each_parameter_set_runs_once_per_target_and_scores_the_sum_of_their_mis
     }
     c.schedule_once().await.unwrap();
     let (s, v) = get(&c, &format!("/api/v1/campaigns/{id}")).await;
-    assert_eq!((s, &v["status"]), (StatusCode::OK, &json!("finished")), "{v}");
+    assert_eq!(
+        (s, &v["status"]),
+        (StatusCode::OK, &json!("finished")),
+        "{v}"
+    );
 
     let (_, samples) = get(&c, &format!("/api/v1/campaigns/{id}/iterations/0/samples")).await;
     let samples = samples.as_array().unwrap();
@@ -95,7 +99,10 @@ async fn each_parameter_set_runs_once_per_target_and_scores_the_sum_of_their_mis
             + misfit(&targets[1], &posted[2 * set + 1]).unwrap();
         let got = sample.misfit.unwrap();
         // The joint curve carries each residual through y + r·scale: ulps.
-        assert!((got - sum).abs() <= 1e-12 * sum.max(1e-12), "set {set}: {got} vs {sum}");
+        assert!(
+            (got - sum).abs() <= 1e-12 * sum.max(1e-12),
+            "set {set}: {got} vs {sum}"
+        );
     }
 }
 
@@ -104,7 +111,10 @@ async fn final_state(db: &std::path::Path, id: i64) -> FilterState {
     let store = smectite_store::Store::open(db).await.unwrap();
     let states = store.filter_states(id).await.unwrap();
     store.close().await;
-    let last = states.last().and_then(|s| s.2.clone()).expect("a final state");
+    let last = states
+        .last()
+        .and_then(|s| s.2.clone())
+        .expect("a final state");
     serde_json::from_str(&last).unwrap()
 }
 
@@ -117,8 +127,14 @@ async fn each_bad_targets_field_is_refused_naming_it() {
             |s| s["target"] = json!({"x": [1.0], "y": [1.0]}),
             &["targets", "not both"],
         ),
-        (|s| s["targets"][1]["name"] = json!("a"), &["targets[1].name", "twice"]),
-        (|s| s["targets"][0]["name"] = json!("a@b"), &["targets[0].name", "@"]),
+        (
+            |s| s["targets"][1]["name"] = json!("a"),
+            &["targets[1].name", "twice"],
+        ),
+        (
+            |s| s["targets"][0]["name"] = json!("a@b"),
+            &["targets[0].name", "@"],
+        ),
         (
             |s| {
                 let x = s["targets"][1]["x"].as_array_mut().unwrap();
@@ -126,7 +142,10 @@ async fn each_bad_targets_field_is_refused_naming_it() {
             },
             &["targets[1].x", "increasing"],
         ),
-        (|s| s["targets"][1]["y"] = json!([1.0]), &["targets[1]", "equal lengths"]),
+        (
+            |s| s["targets"][1]["y"] = json!([1.0]),
+            &["targets[1]", "equal lengths"],
+        ),
         (
             |s| {
                 let n = s["targets"][1]["y"].as_array().unwrap().len();
@@ -152,11 +171,18 @@ async fn each_bad_targets_field_is_refused_naming_it() {
     for (edit, needles) in edits {
         let mut spec = two_targets(4);
         edit(&mut spec);
-        assert_refused(submit(&c, spec).await, StatusCode::UNPROCESSABLE_ENTITY, needles);
+        assert_refused(
+            submit(&c, spec).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            needles,
+        );
     }
     let mut many = two_targets(4);
     many["targets"] = json!(vec![many["targets"][0].clone(); 17]);
     let (s, v) = submit(&c, many).await;
-    assert!(s.is_client_error() && error_of(&v).contains("at most 16"), "{s} {v}");
+    assert!(
+        s.is_client_error() && error_of(&v).contains("at most 16"),
+        "{s} {v}"
+    );
     submit_ok(&c, two_targets(4)).await;
 }

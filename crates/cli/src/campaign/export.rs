@@ -99,7 +99,13 @@ pub async fn rows(
                 smectite_calib::misfit(&targets[k], &sim)
             });
             let target = spec.target_name(k).to_string();
-            out.push(row(it.iteration, s, target, misfit, curve.filter(|_| keep_curves)));
+            out.push(row(
+                it.iteration,
+                s,
+                target,
+                misfit,
+                curve.filter(|_| keep_curves),
+            ));
         }
     }
     Ok(out)
@@ -138,7 +144,12 @@ fn row(
 pub fn parameter_columns(campaign: &CampaignView) -> Vec<String> {
     let spec = &campaign.spec;
     let mut out: Vec<String> = Vec::new();
-    for name in spec.parameters.iter().map(|p| &p.name).chain(spec.fixed.keys()) {
+    for name in spec
+        .parameters
+        .iter()
+        .map(|p| &p.name)
+        .chain(spec.fixed.keys())
+    {
         let bare = smectite_api::scoped(name).0;
         if !out.iter().any(|n| n == bare) {
             out.push(bare.to_string());

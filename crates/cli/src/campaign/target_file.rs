@@ -214,7 +214,10 @@ mod tests {
         let p = t.parse(text).unwrap();
         assert_eq!((p.x, p.y), (vec![5e5, 1e6, 2e6], vec![0.72, 0.68, 0.60]));
         let err = error(&t, "fluid,sigma_v_kpa,e\nwater,500,0.96\n");
-        assert!(err.contains("no row has") && err.contains("nacl_5.5M"), "{err}");
+        assert!(
+            err.contains("no row has") && err.contains("nacl_5.5M"),
+            "{err}"
+        );
         let err = error(&t, "sigma_v_kpa,e\n500,0.96\n");
         assert!(err.contains("target.rows.fluid"), "{err}");
     }

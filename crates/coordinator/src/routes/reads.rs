@@ -72,9 +72,9 @@ pub(crate) async fn samples(
     Ok(axum::Json(
         rows.into_iter()
             .map(|record| SampleView {
-                weight: weights.as_ref().and_then(|w| {
-                    w.get((offset + record.index / targets) as usize).copied()
-                }),
+                weight: weights
+                    .as_ref()
+                    .and_then(|w| w.get((offset + record.index / targets) as usize).copied()),
                 target: Some(spec.target_name((record.index % targets) as usize).into()),
                 record,
             })

@@ -82,7 +82,11 @@ pub(super) fn check(spec: &CreateCampaign) -> Result<(), ApiError> {
         .iter()
         .enumerate()
         .map(|(i, p)| (format!("parameters[{i}].name"), p.name.as_str()))
-        .chain(spec.fixed.keys().map(|n| (format!("fixed.{n}"), n.as_str())));
+        .chain(
+            spec.fixed
+                .keys()
+                .map(|n| (format!("fixed.{n}"), n.as_str())),
+        );
     for (field, name) in scopes {
         if let (bare, Some(target)) = scoped(name)
             && (bare.is_empty() || !(0..spec.target_count()).any(|k| spec.target_name(k) == target))
