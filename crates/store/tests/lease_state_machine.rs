@@ -17,11 +17,12 @@ fn spec(max_attempts: u32, max_lease_expiries: u32) -> CreateCampaign {
             scale: Scale::Linear,
         }],
         fixed: BTreeMap::new(),
-        target: TargetSpec {
+        target: Some(TargetSpec {
             x: vec![1.0],
             y: vec![1.0],
             y_err: None,
-        },
+        }),
+        targets: vec![],
         filter: FilterSpec::default(),
         seed: 1,
         max_attempts,

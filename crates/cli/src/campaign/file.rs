@@ -293,7 +293,7 @@ fn target_data(table: toml::Table, field: &str, dir: &Path) -> anyhow::Result<Ta
     } else {
         inline_target(table.try_into().with_context(|| format!("[{field}]"))?)
     };
-    t.with_context(|| format!("{field}"))
+    t.with_context(|| field.to_string())
 }
 
 /// `[[targets]]` number `i`: its `name` and `model` keys, the rest its data.
@@ -388,8 +388,8 @@ mod tests {
         let c = CampaignFile::load(None).unwrap();
         assert!(matches!(c.spec.model, ModelSpec::DemOedometer { .. }));
         // Thesis table 4.1, distilled water: 500/1000/2000 kPa → 0.96/0.93/0.85.
-        assert_eq!(c.spec.target.x, vec![5e5, 1e6, 2e6]);
-        assert_eq!(c.spec.target.y, vec![0.96, 0.93, 0.85]);
+        assert_eq!(c.spec.target.as_ref().unwrap().x, vec![5e5, 1e6, 2e6]);
+        assert_eq!(c.spec.target.as_ref().unwrap().y, vec![0.96, 0.93, 0.85]);
     }
 
     #[test]
@@ -400,8 +400,8 @@ mod tests {
             panic!("not a DEM campaign")
         };
         assert_eq!(observable.stages, vec!["chemical".to_string()]);
-        assert_eq!(c.spec.target.x.len(), 6);
-        assert_eq!(c.spec.target.x[0], 2.32e-5);
+        assert_eq!(c.spec.target.as_ref().unwrap().x.len(), 6);
+        assert_eq!(c.spec.target.as_ref().unwrap().x[0], 2.32e-5);
         let both = text.replace(
             "[target]",
             "[target]\nstress_kpa = [1.0]\nvoid_ratio = [1.0]",
@@ -489,9 +489,18 @@ mod tests {
         let c = CampaignFile::load(Some(&path)).unwrap();
         let inline = CampaignFile::load(None).unwrap();
         // The same three points as the embedded default's, in Pa, with their uncertainties.
-        assert_eq!(c.spec.target.x, inline.spec.target.x);
-        assert_eq!(c.spec.target.y, inline.spec.target.y);
-        assert_eq!(c.spec.target.y_err, Some(vec![0.01, 0.01, 0.02]));
+        assert_eq!(
+            c.spec.target.as_ref().unwrap().x,
+            inline.spec.target.as_ref().unwrap().x
+        );
+        assert_eq!(
+            c.spec.target.as_ref().unwrap().y,
+            inline.spec.target.as_ref().unwrap().y
+        );
+        assert_eq!(
+            c.spec.target.as_ref().unwrap().y_err,
+            Some(vec![0.01, 0.01, 0.02])
+        );
         let json = serde_json::to_string(&c.spec).unwrap();
         assert!(!json.contains("febex.csv"), "the path stays here: {json}");
         // A key of neither form is refused by name.
@@ -518,6 +527,9 @@ mod tests {
         );
         let ok = text.replace("[0.01, 0.02]", "[0.01, 0.02, 0.03]");
         let c = CampaignFile::parse(&ok, Path::new(".")).unwrap();
-        assert_eq!(c.spec.target.y_err, Some(vec![0.01, 0.02, 0.03]));
+        assert_eq!(
+            c.spec.target.as_ref().unwrap().y_err,
+            Some(vec![0.01, 0.02, 0.03])
+        );
     }
 }

@@ -9,6 +9,7 @@ use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use smectite_api::*;
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::sync::atomic::Ordering;
 
 /// How long an idle worker should wait before asking again.
@@ -63,16 +64,18 @@ pub(crate) async fn lease(
     let mut campaigns: HashMap<i64, CreateCampaign> = HashMap::new();
     let mut jobs = Vec::with_capacity(claimed.len());
     for j in claimed {
-        if !campaigns.contains_key(&j.campaign_id) {
-            let c = s.store.campaign(j.campaign_id).await?.ok_or_else(|| {
-                ApiError::not_found(format!(
-                    "campaign {} of job {} vanished",
-                    j.campaign_id, j.job_id
-                ))
-            })?;
-            campaigns.insert(j.campaign_id, c.spec);
-        }
-        let spec = &campaigns[&j.campaign_id];
+        let spec = match campaigns.entry(j.campaign_id) {
+            Entry::Occupied(e) => e.into_mut(),
+            Entry::Vacant(e) => {
+                let c = s.store.campaign(j.campaign_id).await?.ok_or_else(|| {
+                    ApiError::not_found(format!(
+                        "campaign {} of job {} vanished",
+                        j.campaign_id, j.job_id
+                    ))
+                })?;
+                e.insert(c.spec)
+            }
+        };
         // Jobs run target fastest (`scheduler::jobs_for`); validated at submission.
         let k = j.index as usize % spec.target_count();
         let model = spec.model_for(k).map_err(|e| {
