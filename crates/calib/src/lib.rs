@@ -10,6 +10,7 @@ mod emulator;
 mod error;
 mod evidence;
 mod filter;
+mod joint;
 mod linearise;
 mod mixture;
 mod noise;
@@ -29,6 +30,7 @@ pub use filter::{
     FilterState, IterationOutcome, Next, Pending, Sample, StopReason, extend, next_iteration,
     posterior_of, start,
 };
+pub use joint::{joint_curve, joint_target};
 pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
 pub use posterior::{Mode, ParameterModes, PosteriorSummary, weighted_quantile};
