@@ -30,6 +30,9 @@ LOAD_UNLOAD = [
     ("unload", "z", 1e-5, "zz", "<=", 1e6),
     ("reload", "z", -1e-5, "zz", ">=", 4e6),
 ]
+# The same cycle at the shared benchmark's quasi-static rate (1e-6 per step),
+# where the two peers agree to 0.4 % (shared/bench/dem-peers/RESULTS.md).
+LOAD_UNLOAD_SLOW = [(n, a, r / 10, m, op, pa) for n, a, r, m, op, pa in LOAD_UNLOAD]
 ISO_OEDO = [
     ("isotropic", "xyz", -1e-5, "mean", ">=", 1e5),
     ("oedometric", "z", -1e-6, "zz", ">=", 1e6),
@@ -39,6 +42,7 @@ MAX_STEPS = 200000
 CASES = [
     # name, start, stages, law, effects, peers
     ("base load-unload", "dense_N1000.data", LOAD_UNLOAD, HOOKE, {}, ["lammps", "liggghts"]),
+    ("base load-unload slow", "dense_N1000.data", LOAD_UNLOAD_SLOW, HOOKE, {}, ["lammps", "liggghts"]),
     ("base iso-oedometric", "gas_N1000.data", ISO_OEDO, HOOKE, {}, ["lammps", "liggghts"]),
     ("rolling cdt", "dense_N1000.data", LOAD_UNLOAD, HOOKE, {"rolling_cdt": MU_R}, ["liggghts"]),
     ("cohesion sjkr", "dense_N1000.data", LOAD_UNLOAD, HOOKE, {"cohesion_sjkr": K_COH}, ["liggghts"]),
