@@ -9,9 +9,11 @@
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
-//! not depend on; it compiles the command's own simulator file (`src/discover/spheres.rs`)
+//! not depend on; it compiles the command's own simulator files (`src/discover/spheres.rs`, `run.rs`)
 //! so that the targets come from exactly the model the discovery runs.
 
+#[path = "../src/discover/run.rs"]
+mod run;
 #[path = "../src/discover/spheres.rs"]
 mod spheres;
 

@@ -8,6 +8,7 @@ mod figures;
 pub mod file;
 mod journal;
 mod models;
+mod run;
 mod runner;
 mod spheres;
 

@@ -7,6 +7,7 @@
 //! job through `smectite_worker::model` (the code path a worker runs a DEM job on), and
 //! the criterion library stays free of the engine, the API types and the worker.
 
+use super::run::run_curve;
 use super::spheres::{PLAIN_SPHERE, Spheres};
 use anyhow::{Context, bail};
 use smectite_api::ModelSpec;
@@ -16,9 +17,8 @@ use smectite_dem::sample::parameters::ModelParameters;
 use smectite_discover::candidate::ANALYTIC;
 use smectite_discover::testbed::AnalyticBed;
 use smectite_discover::{Candidate, Point, Simulator, Variant};
-use smectite_worker::model::{Model, Policy, RunContext, RunInput, build as build_model};
+use smectite_worker::model::{Model, Policy, RunInput, build as build_model};
 use std::collections::BTreeMap;
-use tokio_util::sync::CancellationToken;
 
 /// The model table of a discovery file.
 #[derive(Debug, Clone, PartialEq)]
@@ -188,19 +188,11 @@ impl Simulator for Dem {
                 .cloned()
                 .zip(point.values.iter().copied()),
         );
-        let ctx = RunContext {
-            cancel: CancellationToken::new(),
-            threads: self.threads,
-        };
-        match model.run(&RunInput { parameters, seed }, &ctx) {
-            Ok(out) => Some(SimCurve {
-                x: out.curve.x,
-                y: out.curve.y,
-            }),
-            Err(e) => {
-                eprintln!("run of `{}` (seed {seed}) failed: {e}", variant.label());
-                None
-            }
-        }
+        run_curve(
+            model.as_ref(),
+            &RunInput { parameters, seed },
+            self.threads,
+            variant,
+        )
     }
 }

@@ -17,6 +17,7 @@
 //!   the seed-to-seed scatter of these runs is that of one gas's thermal history, not of
 //!   independent gases.
 
+use super::run::run_curve;
 use anyhow::{Context, bail};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -29,11 +30,10 @@ use smectite_calib::SimCurve;
 use smectite_dem::io::lammps_data::{DataFile, parse_data_file};
 use smectite_dem::spheres::SphereModel;
 use smectite_discover::{Candidate, Point, Simulator, Variant};
-use smectite_worker::model::{Model, RunContext, RunInput, SpheresModel};
+use smectite_worker::model::{RunInput, SpheresModel};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::time::Duration;
-use tokio_util::sync::CancellationToken;
 
 /// The model kind the candidates name for the `spheres` campaign kind.
 pub const PLAIN_SPHERE: &str = "plain_sphere";
@@ -193,20 +193,7 @@ impl Simulator for Spheres {
             parameters: self.parameters(variant.effect, point),
             seed,
         };
-        let ctx = RunContext {
-            cancel: CancellationToken::new(),
-            threads: self.threads,
-        };
-        match model.run(&input, &ctx) {
-            Ok(out) => Some(SimCurve {
-                x: out.curve.x,
-                y: out.curve.y,
-            }),
-            Err(e) => {
-                eprintln!("run of `{}` (seed {seed}) failed: {e}", variant.label());
-                None
-            }
-        }
+        run_curve(&model, &input, self.threads, variant)
     }
 }
 
