@@ -10,4 +10,6 @@ if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; the
     apt-get update
     apt-get install -y chromium chromium-driver
 fi
-cargo test --release -p smectite --test dashboard_browser -- --ignored --nocapture
+# --workspace, as the README's test command: the same features, so the test
+# binary that command built is reused (`-p smectite` would rebuild the crate).
+cargo test --workspace --release --test dashboard_browser -- --ignored --nocapture
