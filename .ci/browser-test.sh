@@ -12,4 +12,4 @@ if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; the
 fi
 # --workspace, as the README's test command: the same features, so the test
 # binary that command built is reused (`-p smectite` would rebuild the crate).
-cargo test --workspace --release --test dashboard_browser -- --ignored --nocapture
+cargo test --workspace --release --test cli dashboard_browser -- --ignored --nocapture

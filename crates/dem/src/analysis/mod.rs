@@ -16,7 +16,7 @@
 //! - Δe, Δe_m, Δe_M of a step: last record of the step minus the record just
 //!   before it; the total runs from before the first step to the end of the last.
 //!   Δe_m and Δe_M are reported from the aggregates' gyration volumes
-//!   (`e_micro_gyration`), the measure `tests/protocol_chemical.rs` trusts:
+//!   (`e_micro_gyration`), the measure `tests/dem/protocol_chemical.rs` trusts:
 //!   eq. 3.1's spheres follow a cluster's outermost particles, so within a
 //!   control run whose δ0 never changes they drift by more than the fluid's
 //!   effect, and on a small desalinised sample they give the wrong sign.

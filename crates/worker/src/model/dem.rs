@@ -7,7 +7,7 @@
 //! Stiffness scaling (thesis §4.3): under strain-per-step control with a
 //! time step proportional to sqrt(m/k), multiplying every stiffness by c
 //! leaves the trajectory unchanged and multiplies every stress by c
-//! (`crates/dem/tests/stiffness_scaling.rs` checks it), so a run at a
+//! (`crates/dem/tests/dem/stiffness_scaling.rs` checks it), so a run at a
 //! reference k1 serves every k1.
 
 use smectite_api::{Curve, Observable, StiffnessScaling};
