@@ -6,6 +6,12 @@
 //!
 //!   cargo build --release -p smectite --bin smectite
 //!   cargo run --release -p smectite --example plain_sphere_suite -- [--generate-only] [--cases a,b]
+//!       [--base config/discover-spheres.toml --out config/discover-suite]
+//!
+//! `--base` is the discovery file the cases are made from (its model, protocol, candidates
+//! and settings), `--out` the folder the case files go to, beside the base file; both are
+//! relative to the repository's root. `config/discover-spheres-1000.toml` is the same test
+//! on 1000 spheres with two candidates (`--out config/discover-suite-1000`).
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
@@ -95,14 +101,27 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .position(|a| a == "--cases")
         .map(|i| args[i + 1].split(',').map(String::from).collect());
+    let option = |name: &str, default: &str| -> String {
+        args.iter()
+            .position(|a| a == name)
+            .map_or(default.into(), |i| args[i + 1].clone())
+    };
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let base_file = root.join("config/discover-spheres.toml");
+    let base_file = root.join(option("--base", "config/discover-spheres.toml"));
+    let out_name = option("--out", "config/discover-suite");
+    let out_dir = root.join(&out_name);
+    anyhow::ensure!(
+        out_dir.parent() == base_file.parent(),
+        "--out {out_name}: expected a folder beside the base file (its data path is rewritten one level up)"
+    );
     let template = std::fs::read_to_string(&base_file)?;
-    let spec = model_spec(&template, &root.join("config"))?;
+    let spec = model_spec(&template, base_file.parent().expect("a file's folder"))?;
     let all = select(&catalogue(), spheres::PLAIN_SPHERE, None)?;
     let sim = spheres::Spheres::new(&spec, &BTreeMap::new(), &[], &all, 1)?;
-    let out_dir = root.join("config/discover-suite");
     std::fs::create_dir_all(&out_dir)?;
+    let runs = root
+        .join("runs")
+        .join(out_dir.file_name().expect("a folder name"));
     let (mut detected, mut discriminative, mut false_claims, mut no_claim) = (0, 0, 0, 0);
     for case in cases() {
         if only
@@ -118,7 +137,7 @@ fn main() -> anyhow::Result<()> {
         if generate_only {
             continue;
         }
-        let report = discover(&root, &file, case.label)?;
+        let report = discover(&root, &runs, &file, case.label)?;
         let verdict = report["verdict"].as_str().unwrap_or("?").to_string();
         let effect = report["effect"].as_str().map(String::from);
         let claim = verdict == "effect" || verdict == "ambiguous";
@@ -249,10 +268,15 @@ fn with_target(template: &str, case: &Case, y: &[f64]) -> String {
     header + &body
 }
 
-/// Runs `smectite discover` on `file` into `runs/plain-sphere-suite/<label>` and reads its report.
-fn discover(root: &Path, file: &Path, label: &str) -> anyhow::Result<serde_json::Value> {
+/// Runs `smectite discover` on `file` into `runs/<label>` and reads its report.
+fn discover(
+    root: &Path,
+    runs: &Path,
+    file: &Path,
+    label: &str,
+) -> anyhow::Result<serde_json::Value> {
     let bin: PathBuf = root.join("target/release/smectite");
-    let out = root.join("runs/plain-sphere-suite").join(label);
+    let out = runs.join(label);
     let status = Command::new(&bin)
         .arg("discover")
         .arg(file)
