@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod cluster;
 pub mod contact;
+mod cpu;
 pub mod domain;
 pub mod error;
 mod forces;
@@ -11,6 +12,7 @@ pub mod io;
 pub mod law;
 pub mod measures;
 pub mod neighbour;
+mod pair_loop;
 mod parallel;
 pub mod particles;
 pub mod peers;

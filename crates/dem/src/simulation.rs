@@ -3,14 +3,15 @@
 
 use crate::Vec3;
 use crate::contact::ContactLaws;
+use crate::cpu::with_best_features;
 use crate::domain::{AxisControl, Domain};
 use crate::error::{DemError, require};
 use crate::forces::{
     Incidence, PairConstants, PairInputs, PairOutput, PairTorques, image_offsets, pair_constants,
-    pair_force,
 };
 use crate::law::ContactModel;
 use crate::neighbour::{NeighbourList, Scratch, carry_over};
+use crate::pair_loop::{self, PairSlices};
 use crate::parallel::{PAIR_CHUNK, PARTICLE_CHUNK, map_chunks};
 use crate::particles::Particles;
 use crate::settings::Settings;
@@ -133,6 +134,8 @@ impl<'a> FirstPass<'a> {
     /// The pass over the particles from index `start` (positions, velocities
     /// and angular velocities; their forces, torques, inverse masses and
     /// inertias); returns the largest squared displacement, 0 if not measured.
+    /// Inlined, so that it is compiled with its caller's instruction set.
+    #[inline(always)]
     fn chunk(
         &self,
         start: usize,
@@ -501,7 +504,10 @@ impl<L: ContactModel> Simulation<L> {
             let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + x.len();
             let (f, t) = (&force[range.clone()], &torque[range.clone()]);
             let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
-            first.chunk(range.start, (x, v, w), (f, t), inverses)
+            with_best_features!(
+                advance_avx2,
+                first.chunk(range.start, (x, v, w), (f, t), inverses)
+            )
         });
         partial.into_iter().fold(0.0, max_or_nan)
     }
@@ -520,33 +526,13 @@ impl<L: ContactModel> Simulation<L> {
         let laws = &self.laws;
         match self.pool.as_deref() {
             None => {
-                contact_force.iter_mut().for_each(|f| *f = Vec3::zeros());
-                contact_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-                // Row by row (pairs sorted by P): P's share is summed apart and
-                // added at the row's end, as `Incidence::gather` does.
-                let (mut row, mut row_force, mut row_torque) = (0, Vec3::zeros(), Vec3::zeros());
-                let per_pair = pairs.iter().zip(constants).zip(history).zip(outputs);
-                for (((pair, constants), history), output) in per_pair {
-                    let a = pair.p as usize;
-                    if a != row {
-                        contact_force[row] += row_force;
-                        contact_torque[row] += row_torque;
-                        (row, row_force, row_torque) = (a, Vec3::zeros(), Vec3::zeros());
-                    }
-                    if let Some([tp, ti]) =
-                        pair_force(laws, &input, pair, constants, history, output)
-                    {
-                        let b = pair.i as usize;
-                        row_force += output.force;
-                        row_torque += tp;
-                        contact_force[b] -= output.force;
-                        contact_torque[b] += ti;
-                    }
-                }
-                if !pairs.is_empty() {
-                    contact_force[row] += row_force;
-                    contact_torque[row] += row_torque;
-                }
+                let data = PairSlices {
+                    pairs,
+                    constants,
+                    history,
+                    outputs,
+                };
+                pair_loop::summed(laws, &input, data, &mut contact_force, &mut contact_torque);
             }
             Some(pool) => {
                 self.torques.resize(pairs.len(), [Vec3::zeros(); 2]);
@@ -561,16 +547,13 @@ impl<L: ContactModel> Simulation<L> {
                     Some(pool),
                     chunks,
                     |((((pairs, constants), history), outputs), torques)| {
-                        let per_pair = pairs.iter().zip(constants).zip(history).zip(outputs);
-                        for ((((pair, constants), history), output), torque) in
-                            per_pair.zip(torques)
-                        {
-                            if let Some(t) =
-                                pair_force(laws, &input, pair, constants, history, output)
-                            {
-                                *torque = t;
-                            }
-                        }
+                        let data = PairSlices {
+                            pairs,
+                            constants,
+                            history,
+                            outputs,
+                        };
+                        pair_loop::slotted(laws, &input, data, torques);
                     },
                 );
             }
@@ -612,7 +595,7 @@ impl<L: ContactModel> Simulation<L> {
         let partial = map_chunks(
             self.pool.as_deref(),
             chunks,
-            |(c, ((((f, t), v), w), x))| {
+            |(c, ((((f, t), v), w), x))| with_best_features!(particle_pass_avx2, {
                 let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
                 if let Some((incidence, outputs, torques)) = gather {
                     for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
@@ -643,7 +626,7 @@ impl<L: ContactModel> Simulation<L> {
                     let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
                     first.chunk(range.start, (x, v, w), (f, t), inverses)
                 })
-            },
+            }),
         );
         first.map(|_| partial.into_iter().flatten().fold(0.0, max_or_nan))
     }

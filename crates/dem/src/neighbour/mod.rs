@@ -7,6 +7,7 @@ mod grid;
 
 use crate::Vec3;
 use crate::contact::ContactHistory;
+use crate::cpu::with_best_features;
 use crate::domain::Domain;
 use crate::error::DemError;
 use crate::parallel::{PARTICLE_CHUNK, map_chunks};
@@ -140,9 +141,11 @@ impl NeighbourList {
             let blocks: Vec<usize> = (0..n).step_by(PARTICLE_CHUNK).collect();
             let lists = map_chunks(pool, blocks, |start| {
                 let mut found = Vec::new();
-                for i in start..(start + PARTICLE_CHUNK).min(n) {
-                    search_partners(i, position, radius, skin, &grid, lengths, &mut found);
-                }
+                with_best_features!(search_avx2, {
+                    for i in start..(start + PARTICLE_CHUNK).min(n) {
+                        search_partners(i, position, radius, skin, &grid, lengths, &mut found);
+                    }
+                });
                 found
             });
             lists.iter().for_each(|l| new_pairs.extend_from_slice(l));
@@ -168,6 +171,8 @@ impl NeighbourList {
 
 /// Appends the pairs particle i owns: partners j ordered below it by (radius,
 /// index) within r_i + r_j + skin, as (P, I) with the image that makes them nearest.
+/// Inlined, so that it is compiled with its caller's instruction set.
+#[inline(always)]
 fn search_partners(
     i: usize,
     position: &[Vec3],
