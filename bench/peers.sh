@@ -10,11 +10,13 @@
 # largest rank's). The last line is `ratio_1core=<median> ratio_2core=<median>`,
 # the medians over every pair of the 1-thread (1-rank) and 2-thread (2-rank) cases.
 #
-# usage: bench/peers.sh [--pairs K] [--cases N:T,...] [--steps N:S,...] [--work DIR]
+# usage: bench/peers.sh [--pairs K] [--cases N:T,...] [--steps N:S,...] [--work DIR] [--ours BINARY]
 #   --pairs   pairs per case (default 3)
 #   --cases   spheres:threads (LAMMPS: MPI ranks), default 1000:1,15000:1,1000:2,15000:2
 #   --steps   steps per run by sphere count, default 1000:40000,15000:4000
 #   --work    folder for logs (default runs/peers)
+#   --ours    a dense_bench binary to run instead of building this checkout's
+#             (e.g. a copy from an older commit, to compare builds)
 # Needs ../shared/bench/dem-peers beside the repository (SHARED=... to move it).
 set -euo pipefail
 source "$(dirname "$0")/peers-lib.sh"
@@ -23,13 +25,15 @@ PAIRS=3
 CASES="1000:1,15000:1,1000:2,15000:2"
 STEPS="1000:40000,15000:4000"
 WORK="$ROOT/runs/peers"
+OURS=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --pairs) PAIRS="$2"; shift 2 ;;
         --cases) CASES="$2"; shift 2 ;;
         --steps) STEPS="$2"; shift 2 ;;
         --work) WORK="$2"; shift 2 ;;
-        *) echo "peers.sh: unknown argument '$1' (expected --pairs, --cases, --steps or --work)" >&2; exit 2 ;;
+        --ours) OURS="$2"; shift 2 ;;
+        *) echo "peers.sh: unknown argument '$1' (expected --pairs, --cases, --steps, --work or --ours)" >&2; exit 2 ;;
     esac
 done
 [[ "$PAIRS" =~ ^[1-9][0-9]*$ ]] || { echo "peers.sh: --pairs must be a positive integer, got '$PAIRS'" >&2; exit 2; }
@@ -44,8 +48,11 @@ steps_for() {
 }
 
 peers_install lmp:lammps mpirun:openmpi-bin
-cargo build --release -p smectite-dem --example dense_bench --manifest-path "$ROOT/Cargo.toml"
-OURS="$ROOT/target/release/examples/dense_bench"
+if [ -z "$OURS" ]; then
+    cargo build --release -p smectite-dem --example dense_bench --manifest-path "$ROOT/Cargo.toml"
+    OURS="$ROOT/target/release/examples/dense_bench"
+fi
+[ -x "$OURS" ] || { echo "peers.sh: --ours must name an executable dense_bench, got '$OURS'" >&2; exit 2; }
 mkdir -p "$WORK/logs"
 # LAMMPS's deck reads data/dense_N*.data from its working folder.
 ln -sfn "$SHARED/data" "$WORK/data"

@@ -15,7 +15,7 @@ macro_rules! with_best_features {
             f()
         }
         #[cfg(target_arch = "x86_64")]
-        let result = if std::arch::is_x86_feature_detected!("avx2") {
+        let result = if $crate::cpu::avx2_available() {
             // SAFETY: the CPU was just found to support AVX2.
             unsafe { $avx2(#[inline(always)] || $body) }
         } else {
@@ -28,3 +28,20 @@ macro_rules! with_best_features {
 }
 
 pub(crate) use with_best_features;
+
+#[cfg(test)]
+thread_local! {
+    /// Set in tests to run the baseline code on this thread.
+    pub(crate) static BASELINE_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True if the CPU has AVX2 (the check is cached by the standard library).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn avx2_available() -> bool {
+    #[cfg(test)]
+    if BASELINE_ONLY.with(std::cell::Cell::get) {
+        return false;
+    }
+    std::arch::is_x86_feature_detected!("avx2")
+}

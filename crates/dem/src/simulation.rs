@@ -816,6 +816,23 @@ mod tests {
             .collect()
     }
 
+    /// The AVX2 and the baseline compilation of the hot loops give the same
+    /// bits (bonds, friction, linear contacts, list rebuilds under a
+    /// shrinking box). On a CPU without AVX2 both runs take the baseline.
+    #[test]
+    fn the_avx2_and_baseline_loops_give_the_same_bits() {
+        let fast = clustered(1);
+        crate::cpu::BASELINE_ONLY.with(|b| b.set(true));
+        let baseline = clustered(1);
+        crate::cpu::BASELINE_ONLY.with(|b| b.set(false));
+        assert!(baseline.neighbours().builds() > 1, "the list was rebuilt");
+        let (p1, p2) = (fast.particles(), baseline.particles());
+        assert_eq!(bits(&p1.position), bits(&p2.position));
+        assert_eq!(bits(&p1.velocity), bits(&p2.velocity));
+        assert_eq!(bits(&p1.angular_velocity), bits(&p2.angular_velocity));
+        assert_eq!(fast.neighbours(), baseline.neighbours());
+    }
+
     /// Bonds, friction and linear contacts give the same bits on one and two
     /// threads, and the lazily computed elastic energy is the contacts' sum.
     #[test]
