@@ -823,6 +823,8 @@ mod tests {
     fn the_avx2_and_baseline_loops_give_the_same_bits() {
         let fast = clustered(1);
         crate::cpu::BASELINE_ONLY.with(|b| b.set(true));
+        #[cfg(target_arch = "x86_64")]
+        assert!(!crate::cpu::avx2_available(), "the baseline is forced");
         let baseline = clustered(1);
         crate::cpu::BASELINE_ONLY.with(|b| b.set(false));
         assert!(baseline.neighbours().builds() > 1, "the list was rebuilt");
