@@ -17,7 +17,12 @@ macro_rules! with_best_features {
         #[cfg(target_arch = "x86_64")]
         let result = if $crate::cpu::avx2_available() {
             // SAFETY: the CPU was just found to support AVX2.
-            unsafe { $avx2(#[inline(always)] || $body) }
+            unsafe {
+                $avx2(
+                    #[inline(always)]
+                    || $body,
+                )
+            }
         } else {
             $body
         };

@@ -595,38 +595,40 @@ impl<L: ContactModel> Simulation<L> {
         let partial = map_chunks(
             self.pool.as_deref(),
             chunks,
-            |(c, ((((f, t), v), w), x))| with_best_features!(particle_pass_avx2, {
-                let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
-                if let Some((incidence, outputs, torques)) = gather {
-                    for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
-                        (*f, *t) = incidence.gather(g, outputs, torques);
-                    }
-                }
-                let per_particle = f
-                    .iter_mut()
-                    .zip(t.iter())
-                    .zip(v.iter_mut())
-                    .zip(w.iter_mut());
-                let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
-                let inputs = external[range.clone()]
-                    .iter()
-                    .zip(masses.zip(&inv_inertia[range.clone()]));
-                for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
-                    let free = im != 0.0;
-                    *f = if free { *f + e + gravity * m } else { *f + e };
-                    if kick && free {
-                        if damping != 1.0 {
-                            *v *= damping;
+            |(c, ((((f, t), v), w), x))| {
+                with_best_features!(particle_pass_avx2, {
+                    let range = c * PARTICLE_CHUNK..c * PARTICLE_CHUNK + f.len();
+                    if let Some((incidence, outputs, torques)) = gather {
+                        for ((f, t), g) in f.iter_mut().zip(t.iter_mut()).zip(range.clone()) {
+                            (*f, *t) = incidence.gather(g, outputs, torques);
                         }
-                        *v += *f * (im * half);
-                        *w += t * (ii * half);
                     }
-                }
-                first.as_ref().map(|first| {
-                    let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
-                    first.chunk(range.start, (x, v, w), (f, t), inverses)
+                    let per_particle = f
+                        .iter_mut()
+                        .zip(t.iter())
+                        .zip(v.iter_mut())
+                        .zip(w.iter_mut());
+                    let masses = mass[range.clone()].iter().zip(&inv_mass[range.clone()]);
+                    let inputs = external[range.clone()]
+                        .iter()
+                        .zip(masses.zip(&inv_inertia[range.clone()]));
+                    for ((((f, t), v), w), (e, ((&m, &im), &ii))) in per_particle.zip(inputs) {
+                        let free = im != 0.0;
+                        *f = if free { *f + e + gravity * m } else { *f + e };
+                        if kick && free {
+                            if damping != 1.0 {
+                                *v *= damping;
+                            }
+                            *v += *f * (im * half);
+                            *w += t * (ii * half);
+                        }
+                    }
+                    first.as_ref().map(|first| {
+                        let inverses = (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+                        first.chunk(range.start, (x, v, w), (f, t), inverses)
+                    })
                 })
-            }),
+            },
         );
         first.map(|_| partial.into_iter().flatten().fold(0.0, max_or_nan))
     }
