@@ -113,6 +113,19 @@ pub struct FilterSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0.000001, maximum = 10)]
     pub relative_noise: Option<f64>,
+    /// Share of each proposal drawn from the posterior of a quadratic
+    /// emulator of the residuals, fitted to every run so far (0 turns it off:
+    /// the filter before the emulator). Between 0 and 1 (filter default 0.5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0, maximum = 1)]
+    pub emulator_weight: Option<f64>,
+    /// Fraction of the first design that repeats earlier points of it, each
+    /// run with its own seed, to measure the simulator's seed noise (0: no
+    /// repeats, the noise taken as none). Between 0 and 0.5 (filter default
+    /// 0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0, maximum = 0.5)]
+    pub replicate_fraction: Option<f64>,
 }
 
 /// `POST /api/v1/campaigns`.

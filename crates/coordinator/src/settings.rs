@@ -23,6 +23,12 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
     if let Some(v) = f.tolerance {
         s.tolerance = v;
     }
+    if let Some(v) = f.emulator_weight {
+        s.emulator_weight = v;
+    }
+    if let Some(v) = f.replicate_fraction {
+        s.replicate_fraction = v;
+    }
     if let Some(noise) = f.relative_noise {
         // The filter's σ is a relative variance; with y_err the noise is in
         // the residuals' scales already (`TargetSpec::residual_scales`).
@@ -107,6 +113,21 @@ mod tests {
         assert!((sigma - 4e-4).abs() < 1e-18, "{sigma}");
         let inferred = filter_settings(&spec(serde_json::json!({})));
         assert_eq!(inferred.sigma_rule, FilterSettings::default().sigma_rule);
+    }
+
+    #[test]
+    fn the_emulator_and_replicate_switches_reach_the_filter_and_default_when_absent() {
+        let s = filter_settings(&spec(
+            serde_json::json!({"emulator_weight": 0.0, "replicate_fraction": 0.0}),
+        ));
+        assert_eq!((s.emulator_weight, s.replicate_fraction), (0.0, 0.0));
+        // A campaign stored before the keys existed has neither: the filter's defaults.
+        let d = FilterSettings::default();
+        let s = filter_settings(&spec(serde_json::json!({})));
+        assert_eq!(
+            (s.emulator_weight, s.replicate_fraction),
+            (d.emulator_weight, d.replicate_fraction)
+        );
     }
 
     #[test]

@@ -112,6 +112,24 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
             RELATIVE_NOISE.end()
         ));
     }
+    for (field, value, range) in [
+        ("emulator_weight", spec.filter.emulator_weight, 0.0..=1.0),
+        (
+            "replicate_fraction",
+            spec.filter.replicate_fraction,
+            0.0..=0.5,
+        ),
+    ] {
+        if let Some(v) = value
+            && !range.contains(&v)
+        {
+            return bad(format!(
+                "filter.{field}: {v}; expected a fraction from {} to {}",
+                range.start(),
+                range.end()
+            ));
+        }
+    }
     let s = filter_settings(spec);
     if !(2..=MAX_SAMPLES_PER_ITERATION).contains(&s.samples_per_iteration) {
         return bad(format!(

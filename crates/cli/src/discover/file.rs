@@ -316,6 +316,12 @@ fn filter_calibrator(spec: &FilterSpec) -> anyhow::Result<FilterCalibrator> {
     if let Some(v) = spec.tolerance {
         s.tolerance = v;
     }
+    if let Some(v) = spec.emulator_weight {
+        s.emulator_weight = v;
+    }
+    if let Some(v) = spec.replicate_fraction {
+        s.replicate_fraction = v;
+    }
     s.validate().context("filter")?;
     Ok(c)
 }
