@@ -5,6 +5,7 @@
 //! stores them. Every error response has the body [`ErrorBody`].
 
 mod campaigns;
+mod discoveries;
 pub mod limits;
 mod model;
 mod monitor;
@@ -16,6 +17,7 @@ mod whole;
 mod workers;
 
 pub use campaigns::*;
+pub use discoveries::*;
 pub use model::*;
 pub use monitor::*;
 pub use reads::*;

@@ -103,7 +103,35 @@ pub enum ModelSpec {
         #[serde(default = "default_dem_timeout_s")]
         #[schema(minimum = 1, maximum = 604800)]
         timeout_s: u64,
+        /// The std (m/s) of Gaussian velocity components every sphere starts
+        /// with, drawn from the job's seed (no spin): a data file is one
+        /// sample, and this makes each seed another thermal history of it.
+        /// The data file must then carry no velocities. Left out, the data's.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[schema(exclusive_minimum = 0)]
+        seed_velocity_std: Option<f64>,
     },
+    /// The analytic test-bed of the discovery criterion
+    /// (`smectite_discover::testbed`): e(σ) = 1.2 − λ ln(1 + σ/p_c) at 12
+    /// stresses from 10 kPa to 3 MPa (x in Pa), each seed another sample of
+    /// it. Parameters `lambda`, `p_c` (kPa) and the effect's (`h`, `m`, `b`,
+    /// `c`, `a`). Runs in microseconds: discovery's tests run it on workers.
+    Analytic {
+        /// The effect switched on (`hardening`, `second_porosity`,
+        /// `bond_stress`, `creep`, `bump`), or none.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[schema(min_length = 1, max_length = 64)]
+        effect: Option<String>,
+        /// Wall time added to each run, milliseconds (stands in for a costly
+        /// simulator).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        #[schema(minimum = 0, maximum = 60000)]
+        delay_ms: u64,
+    },
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 /// The path of a DEM run that a campaign compares with its target: the

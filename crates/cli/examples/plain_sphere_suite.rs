@@ -9,13 +9,13 @@
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
-//! not depend on; it compiles the command's own simulator files (`src/discover/spheres.rs`, `run.rs`)
+//! not depend on; it compiles the command's own simulator files (`src/discover/jobs.rs`, `run.rs`)
 //! so that the targets come from exactly the model the discovery runs.
 
+#[path = "../src/discover/jobs.rs"]
+mod jobs;
 #[path = "../src/discover/run.rs"]
 mod run;
-#[path = "../src/discover/spheres.rs"]
-mod spheres;
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -99,8 +99,8 @@ fn main() -> anyhow::Result<()> {
     let base_file = root.join("config/discover-spheres.toml");
     let template = std::fs::read_to_string(&base_file)?;
     let spec = model_spec(&template, &root.join("config"))?;
-    let all = select(&catalogue(), spheres::PLAIN_SPHERE, None)?;
-    let sim = spheres::Spheres::new(&spec, &BTreeMap::new(), &[], &all, 1)?;
+    let all = select(&catalogue(), jobs::PLAIN_SPHERE, None)?;
+    let sim = jobs::Jobs::new(&spec, &BTreeMap::new(), &[], &all, "", 1)?;
     let out_dir = root.join("config/discover-suite");
     std::fs::create_dir_all(&out_dir)?;
     let (mut detected, mut discriminative, mut false_claims, mut no_claim) = (0, 0, 0, 0);
@@ -173,7 +173,7 @@ fn model_spec(template: &str, dir: &Path) -> anyhow::Result<ModelSpec> {
 }
 
 /// The case's run at the truth, read at the stresses (linear in ln σ) with noise added.
-fn target(sim: &spheres::Spheres, case: &Case) -> anyhow::Result<Vec<f64>> {
+fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
     let mut names: Vec<String> = TRUTH.iter().map(|(n, _)| (*n).into()).collect();
     let mut values: Vec<f64> = TRUTH.iter().map(|(_, v)| *v).collect();
     if let Some((n, v)) = case.extra {
@@ -181,7 +181,7 @@ fn target(sim: &spheres::Spheres, case: &Case) -> anyhow::Result<Vec<f64>> {
         values.push(v);
     }
     let variant = Variant {
-        kind: spheres::PLAIN_SPHERE,
+        kind: jobs::PLAIN_SPHERE,
         effect: case.effect,
     };
     let point = Point {

@@ -9,6 +9,7 @@ mod clock;
 mod config;
 mod csv_out;
 mod dashboard;
+pub mod discovery;
 mod error;
 mod extract;
 mod metrics;
@@ -29,7 +30,7 @@ pub use tls::{TlsFiles, TlsListener};
 
 use smectite_store::Store;
 use std::sync::Arc;
-use std::sync::atomic::AtomicU64;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use tokio::sync::{Notify, watch};
 
 /// Shared by every handler and the scheduler.
@@ -44,6 +45,8 @@ pub(crate) struct AppState {
     refused_results: Arc<AtomicU64>,
     /// Campaigns of the `command` model kind are refused at submission.
     refuse_command_models: bool,
+    /// Set when the coordinator closes: discovery workflows stop waiting for jobs.
+    closing: Arc<AtomicBool>,
 }
 
 /// An opened coordinator: the database, the tokens and the clock.
@@ -72,6 +75,7 @@ impl Coordinator {
                 wake: Arc::new(Notify::new()),
                 refused_results: Arc::new(AtomicU64::new(0)),
                 refuse_command_models: config.refuse_command_models,
+                closing: Arc::new(AtomicBool::new(false)),
             },
             body_limit_bytes: config.body_limit_bytes,
             tick: config.tick,
@@ -95,8 +99,15 @@ impl Coordinator {
         scheduler::pass(&self.state).await
     }
 
-    /// Closes the database.
+    /// Starts the workflow of every running discovery (after a restart, it finds the
+    /// runs already done in the jobs table). Returns how many started.
+    pub async fn resume_discoveries(&self) -> Result<usize, ApiError> {
+        Ok(discovery::resume_all(&self.state).await?)
+    }
+
+    /// Stops the discovery workflows and closes the database.
     pub async fn close(&self) {
+        self.state.closing.store(true, Ordering::SeqCst);
         self.state.store.close().await;
     }
 }
@@ -111,6 +122,9 @@ where
     L::Addr: std::fmt::Debug,
     F: Future<Output = ()> + Send + 'static,
 {
+    if let Err(e) = coordinator.resume_discoveries().await {
+        tracing::error!("could not restart the running discoveries: {e}");
+    }
     let (stop_tx, stop_rx) = watch::channel(false);
     let scheduler = tokio::spawn(scheduler::run(
         coordinator.state.clone(),

@@ -13,8 +13,9 @@ use smectite_api::limits::{
     MAX_TIMEOUT_S, check_len, is_blank,
 };
 use smectite_api::{
-    CreateCampaign, Curve, Diagnostics, ModelSpec, Observable, ObservableX, RESERVED_PLACEHOLDERS,
-    RegisterWorker, Scale, StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template, scoped,
+    CreateCampaign, CreateDiscovery, Curve, Diagnostics, MAX_DISCOVERY_RUNS, ModelSpec, Observable,
+    ObservableX, RESERVED_PLACEHOLDERS, RegisterWorker, Scale, SimulatorNoiseSpec,
+    StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template, scoped,
 };
 use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};
@@ -38,6 +39,59 @@ fn length(field: &str, value: &str, min: usize, max: usize) -> Result<(), ApiErr
 }
 
 /// Validates `spec` (the filter re-checks its own domain at start).
+/// A discovery: its base model, parameters and target as a campaign's, and its
+/// `micro_porosity_preset`'s length (the rest is [`crate::discovery::plan::Plan::new`]'s).
+pub(crate) fn discovery(req: &CreateDiscovery) -> Result<(), ApiError> {
+    let d = &req.discover;
+    if let Some(p) = &d.micro_porosity_preset {
+        length("discover.micro_porosity_preset", p, 1, MAX_KEY_LEN)?;
+    }
+    // The schema's upper bounds (the lower ones are the plan's, with its reasons).
+    for (field, value, most) in [
+        ("discover.scatter_runs", d.scatter_runs, 1000),
+        ("discover.replicates", d.replicates, 10_000),
+        ("discover.max_runs", d.max_runs, MAX_DISCOVERY_RUNS),
+        ("discover.absorb_evaluations", d.absorb_evaluations, 10_000),
+        ("discover.absorb_seeds", d.absorb_seeds, 100),
+    ] {
+        if let Some(v) = value.filter(|v| *v > most) {
+            return Err(ApiError::invalid(format!(
+                "{field}: {v}; expected at most {most}"
+            )));
+        }
+    }
+    let noise = [
+        ("discover.observation", d.observation),
+        (
+            "discover.simulator",
+            match d.simulator {
+                Some(SimulatorNoiseSpec::Given(v)) => Some(v),
+                _ => None,
+            },
+        ),
+    ];
+    for (field, value) in noise {
+        if let Some(v) = value.filter(|v| !(0.0..=10.0).contains(v)) {
+            return Err(ApiError::invalid(format!(
+                "{field}: {v}; expected a relative std from 0 to 10"
+            )));
+        }
+    }
+    campaign(&CreateCampaign {
+        name: req.name.clone(),
+        model: req.model.clone(),
+        parameters: req.parameters.clone(),
+        fixed: req.fixed.clone(),
+        target: Some(req.target.clone()),
+        targets: Vec::new(),
+        filter: req.filter.clone(),
+        seed: req.seed,
+        max_attempts: 1,
+        max_lease_expiries: 1,
+        lease_seconds: 300.0,
+    })
+}
+
 pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
     let bad = |m: String| Err(ApiError::invalid(m));
     length("name", &spec.name, 1, MAX_NAME_LEN)?;
@@ -323,7 +377,13 @@ fn model(
             protocol,
             observable,
             timeout_s,
+            seed_velocity_std,
         } => {
+            if let Some(v) = seed_velocity_std.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(ApiError::invalid(format!(
+                    "model.seed_velocity_std: {v}; expected a positive speed in m/s"
+                )));
+            }
             let protocol = spheres::check(data, law, protocol, known)?;
             domains(spec)?;
             timeout("model.timeout_s", *timeout_s)?;
@@ -333,6 +393,26 @@ fn model(
                 ));
             }
             observable_fits_protocol(observable, &protocol)?;
+        }
+        ModelSpec::Analytic { effect, delay_ms } => {
+            let mut names = vec!["lambda", "p_c"];
+            if let Some(e) = effect {
+                names.push(smectite_discover::testbed::effect_parameter(e).ok_or_else(|| {
+                    ApiError::invalid(format!(
+                        "model.effect: {e:?} is not an effect of the analytic test-bed; expected hardening, second_porosity, bond_stress, creep or bump"
+                    ))
+                })?);
+            }
+            if let Some(u) = known.iter().find(|n| !names.contains(n)) {
+                return Err(ApiError::invalid(format!(
+                    "parameters: {u:?} is not a parameter of the analytic model; expected {names:?}"
+                )));
+            }
+            if *delay_ms > 60_000 {
+                return Err(ApiError::invalid(format!(
+                    "model.delay_ms: {delay_ms}; expected at most 60000"
+                )));
+            }
         }
     }
     Ok(())

@@ -22,6 +22,11 @@ const CONTRACT: &[(&str, &str)] = &[
     ("get", "/api/v1/campaigns/{id}/iterations"),
     ("get", "/api/v1/campaigns/{id}/iterations/{n}/samples"),
     ("get", "/api/v1/campaigns/{id}/posterior"),
+    ("post", "/api/v1/discoveries"),
+    ("get", "/api/v1/discoveries"),
+    ("get", "/api/v1/discoveries/{id}"),
+    ("get", "/api/v1/discoveries/{id}/report"),
+    ("post", "/api/v1/discoveries/{id}/cancel"),
     ("get", "/api/v1/jobs/{job_id}/curve"),
     ("get", "/api/v1/jobs/{job_id}"),
     ("get", "/api/v1/workers"),
@@ -76,6 +81,9 @@ async fn the_document_lists_every_route_and_every_listed_route_is_served() {
         "JobResult",
         "PosteriorView",
         "ErrorBody",
+        "CreateDiscovery",
+        "DiscoveryView",
+        "DiscoveryReportView",
     ] {
         assert!(
             doc["components"]["schemas"][schema].is_object(),
@@ -108,6 +116,16 @@ async fn the_document_states_the_bounds_the_server_enforces_and_its_error_answer
     assert_eq!(curve["series"]["maxProperties"], MAX_CURVE_SERIES);
     let failure = &schemas["JobFailure"]["properties"]["error"];
     assert_eq!(failure["maxLength"], MAX_ERROR_LEN);
+    let discovery = &schemas["CreateDiscovery"]["properties"];
+    assert_eq!(discovery["name"]["maxLength"], MAX_NAME_LEN);
+    assert_eq!(discovery["parameters"]["maxItems"], MAX_FREE_PARAMETERS);
+    let discover = &schemas["DiscoverSpec"]["properties"];
+    assert_eq!(
+        discover["max_runs"]["maximum"],
+        smectite_api::MAX_DISCOVERY_RUNS
+    );
+    assert_eq!(discover["candidates"]["maxItems"], MAX_LIST_ITEMS);
+    assert_eq!(discover["micro_porosity_preset"]["maxLength"], MAX_KEY_LEN);
     let extend = &schemas["ExtendCampaign"]["properties"]["iterations"];
     assert_eq!(extend["maximum"], MAX_ITERATIONS);
     let text = doc.to_string();

@@ -77,7 +77,7 @@ impl Store {
     pub async fn campaigns(&self) -> Result<Vec<CampaignRow>, StoreError> {
         let rows = sqlx::query(
             "SELECT id, spec_json, status, iteration, stop_reason, created_at
-             FROM campaigns ORDER BY id",
+             FROM campaigns WHERE discovery_id IS NULL ORDER BY id",
         )
         .fetch_all(&self.reader)
         .await?;
@@ -87,7 +87,7 @@ impl Store {
     /// Ids of the campaigns still running (the scheduler's work list).
     pub async fn running_campaigns(&self) -> Result<Vec<i64>, StoreError> {
         Ok(
-            sqlx::query_scalar("SELECT id FROM campaigns WHERE status = 'running' ORDER BY id")
+            sqlx::query_scalar("SELECT id FROM campaigns WHERE status = 'running' AND discovery_id IS NULL ORDER BY id")
                 .fetch_all(&self.reader)
                 .await?,
         )

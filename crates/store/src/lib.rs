@@ -11,6 +11,7 @@
 //! database is copied aside ([`backup`]) before any of them is applied.
 
 mod campaigns;
+mod discoveries;
 mod error;
 mod iterations;
 mod jobs;
@@ -22,6 +23,7 @@ mod workers;
 mod full_disk_tests;
 
 pub use campaigns::{CampaignRow, NewJob};
+pub use discoveries::{DiscoveryRow, RunState};
 pub use error::StoreError;
 pub use iterations::{Decision, IterationInputs, IterationRow};
 pub use jobs::{ClaimedJob, ExpiredLease};

@@ -3,8 +3,8 @@
 use anyhow::{Context, bail};
 use serde::de::DeserializeOwned;
 use smectite_api::{
-    API_PREFIX, CampaignView, CreateCampaign, Curve, ErrorBody, ExtendCampaign, IterationView,
-    PosteriorView, SampleView,
+    API_PREFIX, CampaignView, CreateCampaign, CreateDiscovery, Curve, DiscoveryReportView,
+    DiscoveryView, ErrorBody, ExtendCampaign, IterationView, PosteriorView, SampleView,
 };
 use std::path::Path;
 
@@ -65,6 +65,34 @@ impl Client {
         self.send(
             self.http.post(self.url("/campaigns")).json(spec),
             "submitting the campaign",
+        )
+        .await
+    }
+
+    /// Submits a discovery.
+    pub async fn submit_discovery(&self, spec: &CreateDiscovery) -> anyhow::Result<DiscoveryView> {
+        self.send(
+            self.http.post(self.url("/discoveries")).json(spec),
+            "submitting the discovery",
+        )
+        .await
+    }
+
+    /// One discovery.
+    pub async fn discovery(&self, id: i64) -> anyhow::Result<DiscoveryView> {
+        self.send(
+            self.http.get(self.url(&format!("/discoveries/{id}"))),
+            &format!("reading discovery {id}"),
+        )
+        .await
+    }
+
+    /// A finished discovery's report.
+    pub async fn discovery_report(&self, id: i64) -> anyhow::Result<DiscoveryReportView> {
+        self.send(
+            self.http
+                .get(self.url(&format!("/discoveries/{id}/report"))),
+            &format!("reading the report of discovery {id}"),
         )
         .await
     }

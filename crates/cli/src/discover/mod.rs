@@ -6,30 +6,22 @@
 
 mod figures;
 pub mod file;
+mod jobs;
 mod journal;
 mod models;
+mod remote;
 mod run;
 mod runner;
-mod spheres;
 
 use crate::report::axis::CurveAxes;
 use anyhow::{Context, bail};
 use clap::Args;
-use file::{DiscoverFile, SimulatorNoise};
+use file::DiscoverFile;
 use journal::{JOURNAL, Journal};
-use models::DiscoverModel;
 use runner::Runner;
-use smectite_api::ModelSpec;
-use smectite_discover::noise::simulator_scatter;
-use smectite_discover::seeds::derive;
-use smectite_discover::{
-    DiscoveryReport, Point, Problem, Progress, Variant, discover_with_progress, expected_runs,
-    validate,
-};
+use smectite_coordinator::discovery::plan::{Plan, execute};
+use smectite_discover::DiscoveryReport;
 use std::path::{Path, PathBuf};
-
-/// The seed stage of the simulator-scatter runs (the workflow's own stages are below 100).
-const SCATTER_STAGE: u64 = 100;
 
 /// Options of `smectite discover`.
 #[derive(Debug, Args)]
@@ -45,6 +37,13 @@ pub struct DiscoverArgs {
     /// Engine threads per run [default: the file's local.threads_per_job].
     #[arg(long)]
     threads: Option<usize>,
+    /// Submit to this coordinator instead (e.g. http://host:8080), watch until the report
+    /// and write it into the output folder; its workers run the jobs.
+    #[arg(long)]
+    coordinator: Option<String>,
+    /// The coordinator's user token (prefer the environment variable: argv is visible in ps).
+    #[arg(long, env = "SMECTITE_USER_TOKEN", hide_env_values = true)]
+    token: Option<String>,
 }
 
 /// Runs `smectite discover`.
@@ -65,6 +64,9 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
     if jobs == 0 {
         bail!("--jobs 0: expected at least 1");
     }
+    if let Some(url) = &args.coordinator {
+        return remote::run(&file, url, args.token.as_deref(), &dir, started);
+    }
     let names: Vec<String> = file.parameters.iter().map(|p| p.name.clone()).collect();
     let sim = models::build(
         &file.model,
@@ -74,33 +76,9 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
         &file.micro_porosity_preset,
         threads,
     )?;
-    let problem = Problem {
-        kind: file.model.kind()?,
-        base: file.parameters.clone(),
-        target: file.target.clone(),
-        candidates: file.candidates.clone(),
-    };
-    // The checks before any run; a scatter still to measure counts as positive noise.
-    let mut checked = file.settings.clone();
-    if let SimulatorNoise::Measure { .. } = file.simulator {
-        checked.noise.simulator = f64::MIN_POSITIVE;
-    }
-    validate(&problem, &checked)?;
-    let calibrator = file.calibrator.get();
-    let scatter_runs = match file.simulator {
-        SimulatorNoise::Measure { runs } => runs,
-        SimulatorNoise::Given(_) => 0,
-    };
-    let most = expected_runs(calibrator, &problem, &file.settings) + scatter_runs;
-    if let Some(max) = file.max_runs.filter(|max| most > *max) {
-        bail!(
-            "discover.max_runs = {max}: this discovery may spend up to {most} runs \
-             (calibrator budget and {} replicates per model, {} candidate(s)); expected a limit of at least {most}, \
-             or a smaller [filter] budget, fewer replicates or candidates",
-            file.settings.replicates,
-            problem.candidates.len()
-        );
-    }
+    // The file's checks (Plan::new, as the coordinator's) ran when it was read.
+    let plan = Plan::new(&file.request).map_err(anyhow::Error::msg)?;
+    let most = plan.most_runs();
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
     let identity = models::identity(&file.model, &file.fixed, &file.micro_porosity_preset);
@@ -114,29 +92,16 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
     }
     eprintln!(
         "discovery on `{}`: {} candidate(s), up to {most} runs, {jobs} at once, {threads} thread(s) each",
-        problem.kind,
-        problem.candidates.len()
+        plan.problem.kind,
+        plan.problem.candidates.len()
     );
     let runner = Runner::new(sim.as_ref(), &journal, jobs);
-    let mut settings = file.settings.clone();
-    if scatter_runs > 0 {
-        settings.noise.simulator = measure_scatter(&runner, &problem, settings.seed, scatter_runs)?;
-        eprintln!(
-            "  simulator scatter: relative std {:.5}",
-            settings.noise.simulator
-        );
-    }
-    let report = discover_with_progress(&runner, calibrator, &problem, &settings, &runner)?;
+    let report = execute(&plan, &runner, &runner).map_err(anyhow::Error::msg)?;
     runner.finish();
     if let Some(e) = runner.take_failure() {
         return Err(e.context("a run could not be recorded: the discovery would not resume"));
     }
-    let axes = match &file.model {
-        DiscoverModel::Campaign(spec) => CurveAxes::of(spec),
-        // The test-bed's curves are σ (Pa) → e, as the synthetic model's.
-        DiscoverModel::Analytic { .. } => CurveAxes::of(&ModelSpec::Synthetic {}),
-    };
-    write(&report, &axes, &dir)?;
+    write(&report, &CurveAxes::of(&file.model.spec()), &dir)?;
     let (new, replayed) = runner.counts();
     println!("{}", summary(&report));
     eprintln!(
@@ -147,32 +112,8 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The simulator's seed-to-seed scatter at the centre of the base's prior.
-fn measure_scatter(
-    runner: &Runner<'_>,
-    problem: &Problem,
-    seed: u64,
-    runs: usize,
-) -> anyhow::Result<f64> {
-    runner.stage("simulator scatter", runs);
-    let names: Vec<String> = problem.base.iter().map(|p| p.name.clone()).collect();
-    let centre: Vec<f64> = problem.base.iter().map(|p| p.from_unit(0.5)).collect();
-    let variant = Variant {
-        kind: &problem.kind,
-        effect: None,
-    };
-    let point = Point {
-        names: &names,
-        values: &centre,
-    };
-    let seeds = (0..runs as u64).map(|k| derive(seed, SCATTER_STAGE, k));
-    simulator_scatter(runner, variant, point, &problem.target, seeds).context(
-        "discover.simulator = \"measure\": fewer than 2 runs at the prior's centre succeeded; expected a scatter to measure",
-    )
-}
-
 /// `report.json`, `report.md` (with the figures) and the figures.
-fn write(report: &DiscoveryReport, axes: &CurveAxes, dir: &Path) -> anyhow::Result<()> {
+pub(crate) fn write(report: &DiscoveryReport, axes: &CurveAxes, dir: &Path) -> anyhow::Result<()> {
     let write = |name: &str, text: String| {
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
@@ -190,7 +131,7 @@ fn write(report: &DiscoveryReport, axes: &CurveAxes, dir: &Path) -> anyhow::Resu
 }
 
 /// One line: the verdict, the effect and the gaps.
-fn summary(report: &DiscoveryReport) -> String {
+pub(crate) fn summary(report: &DiscoveryReport) -> String {
     let verdict = serde_json::to_value(report.verdict)
         .ok()
         .and_then(|v| v.as_str().map(String::from))

@@ -2,6 +2,7 @@
 //! handler registered once for both routing and the OpenAPI document.
 
 mod campaigns;
+mod discoveries;
 mod monitor;
 mod ops;
 mod reads;
@@ -29,6 +30,10 @@ pub(crate) fn split(state: AppState) -> (Router, OpenApi) {
         .routes(routes!(campaigns::cancel))
         .routes(routes!(campaigns::resume))
         .routes(routes!(campaigns::extend))
+        .routes(routes!(discoveries::create, discoveries::list))
+        .routes(routes!(discoveries::get))
+        .routes(routes!(discoveries::report))
+        .routes(routes!(discoveries::cancel))
         .routes(routes!(reads::iterations))
         .routes(routes!(reads::samples))
         .routes(routes!(reads::posterior))

@@ -3,6 +3,7 @@
 //! whose program the worker was not started with. A new kind (the DEM
 //! oedometer protocol, plain spheres) is one more module and one more arm in [`build`].
 
+mod analytic;
 mod command;
 mod dem;
 mod observed;
@@ -17,6 +18,7 @@ use tokio_util::sync::CancellationToken;
 
 use crate::secrets::Secrets;
 
+pub use analytic::AnalyticModel;
 pub use command::{CommandModel, INHERITED_ENV};
 pub use dem::DemOedometerModel;
 pub use spheres::SpheresModel;
@@ -139,12 +141,18 @@ pub fn build(spec: &ModelSpec, policy: &Policy) -> Result<Box<dyn Model>, NotAll
             protocol,
             observable,
             timeout_s,
+            seed_velocity_std,
         } => Box::new(SpheresModel {
             data: data.clone(),
             law: *law,
             protocol: protocol.clone(),
             observable: observable.clone(),
             timeout: std::time::Duration::from_secs(*timeout_s),
+            seed_velocity_std: *seed_velocity_std,
+        }),
+        ModelSpec::Analytic { effect, delay_ms } => Box::new(AnalyticModel {
+            effect: effect.clone(),
+            delay: std::time::Duration::from_millis(*delay_ms),
         }),
     })
 }

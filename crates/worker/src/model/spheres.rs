@@ -1,9 +1,16 @@
 //! The `spheres` model kind: plain spheres from the data file the campaign
 //! carries, the law with the job's parameters, the protocol's stages
 //! (`smectite_dem::spheres`), reported as the campaign's observable with the
-//! coordination number as a series.
+//! coordination number as a series. With `seed_velocity_std`, the job's seed
+//! gives every sphere Gaussian velocity components (no spin): each seed is
+//! another thermal history of the one sample a data file holds.
 
+use std::fmt::Write;
 use std::time::{Duration, Instant};
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64;
 
 use smectite_api::{Observable, SphereLaw, SphereProtocol, same_shape};
 use smectite_dem::io::lammps_data::parse_data_file;
@@ -33,6 +40,22 @@ pub struct SpheresModel {
     pub observable: Observable,
     /// Wall-clock limit of one run.
     pub timeout: Duration,
+    /// The std (m/s) of the seed's velocity components, if the seed sets them.
+    pub seed_velocity_std: Option<f64>,
+}
+
+/// `data` with a `Velocities` section drawn from `seed`: Gaussian components of
+/// std `std` for each atom of `ids`, in that order, no spin.
+fn seeded_velocities(data: &str, ids: &[u64], std: f64, seed: u64) -> String {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let normal = Normal::new(0.0, std).expect("a finite std");
+    let mut text = data.to_string();
+    text.push_str("\nVelocities\n\n");
+    for id in ids {
+        let [vx, vy, vz] = [(); 3].map(|_| normal.sample(&mut rng));
+        writeln!(text, "{id} {vx:.12e} {vy:.12e} {vz:.12e} 0 0 0").expect("a String");
+    }
+    text
 }
 
 impl SpheresModel {
@@ -53,8 +76,15 @@ impl Model for SpheresModel {
     fn run(&self, input: &RunInput, ctx: &RunContext) -> Result<RunOutput, ModelError> {
         let started = Instant::now();
         let (law, protocol) = self.job(input)?;
-        let data = parse_data_file(&self.data, "model.data")
-            .map_err(|e| ModelError::Failed(format!("{KIND}: {e}")))?;
+        let parse = |text: &str| {
+            parse_data_file(text, "model.data")
+                .map_err(|e| ModelError::Failed(format!("{KIND}: {e}")))
+        };
+        let mut data = parse(&self.data)?;
+        if let Some(std) = self.seed_velocity_std {
+            let ids: Vec<u64> = data.atoms.iter().map(|a| a.id).collect();
+            data = parse(&seeded_velocities(&self.data, &ids, std, input.seed))?;
+        }
         let options = RunOptions {
             threads: ctx.threads.max(1),
             output_dir: None,
@@ -92,6 +122,7 @@ mod tests {
             protocol: serde_json::from_value(protocol).unwrap(),
             observable,
             timeout: Duration::from_secs(600),
+            seed_velocity_std: None,
         }
     }
 

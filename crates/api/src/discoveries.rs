@@ -1,0 +1,242 @@
+//! Discovery submission and status (`/api/v1/discoveries`): a campaign's base
+//! model, free parameters and target with the `[discover]` table of
+//! `smectite discover` (`config/README.md`), run by the coordinator as jobs.
+
+use crate::limits::{
+    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_LIST_ITEMS, bounded_map, bounded_vec,
+};
+use crate::{FilterSpec, ModelSpec, ParameterSpec, TargetSpec};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use utoipa::ToSchema;
+
+/// The most runs one discovery may plan (every stage at its budget).
+pub const MAX_DISCOVERY_RUNS: usize = 1_000_000;
+
+/// The simulator's seed-to-seed scatter: a relative std, or `"measure"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum SimulatorNoiseSpec {
+    /// A relative std (finite, ≥ 0).
+    Given(f64),
+    /// Measured before the discovery by `scatter_runs` runs at the prior's centre.
+    Measure(MeasureWord),
+}
+
+/// The word `measure`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasureWord {
+    /// Measure the scatter.
+    Measure,
+}
+
+impl<'de> Deserialize<'de> for SimulatorNoiseSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl serde::de::Visitor<'_> for Visit {
+            type Value = SimulatorNoiseSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a relative std (e.g. 0.005) or \"measure\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(SimulatorNoiseSpec::Given(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(SimulatorNoiseSpec::Given(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(SimulatorNoiseSpec::Given(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                match v {
+                    "measure" => Ok(SimulatorNoiseSpec::Measure(MeasureWord::Measure)),
+                    other => Err(E::custom(format!(
+                        "discover.simulator = {other:?}: expected a relative std (e.g. 0.005) or \"measure\""
+                    ))),
+                }
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+/// Which calibrator each model of a discovery is calibrated with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CalibratorKind {
+    /// The iterative Bayesian filter with the `[filter]` budget.
+    #[default]
+    Filter,
+    /// Importance sampling from a Laplace approximation (cheap simulators).
+    Laplace,
+}
+
+/// The `[discover]` table; each key left out takes its default.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DiscoverSpec {
+    /// Candidate names [default: every candidate the model kind supports].
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_names"
+    )]
+    #[schema(max_items = 64)]
+    pub candidates: Option<Vec<String>>,
+    /// Relative std of the measurement noise (required).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0, maximum = 10)]
+    pub observation: Option<f64>,
+    /// Relative std of the simulator's scatter, or `"measure"` [default].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulator: Option<SimulatorNoiseSpec>,
+    /// Runs of the scatter measurement [default 8; at least 2].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 2, maximum = 1000)]
+    pub scatter_runs: Option<usize>,
+    /// `filter` [default] or `laplace`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibrator: Option<CalibratorKind>,
+    /// The discovery's seed [default: the campaign's].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Replicate runs of each predictive check [default 100; at least 20].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 20, maximum = 10000)]
+    pub replicates: Option<usize>,
+    /// The most runs the discovery may spend.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1, maximum = 1000000)]
+    pub max_runs: Option<usize>,
+    /// The dual-porosity preset `micro_porosity` runs [default `febex-water-nc`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_length = 1, max_length = 64)]
+    pub micro_porosity_preset: Option<String>,
+    /// Objective evaluations of each absorbability re-fit [default 80; at least 10].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 10, maximum = 10000)]
+    pub absorb_evaluations: Option<usize>,
+    /// Seeds each absorbability curve is averaged over [default 2; at least 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1, maximum = 100)]
+    pub absorb_seeds: Option<usize>,
+}
+
+fn optional_names<'de, D>(d: D) -> Result<Option<Vec<String>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    bounded_vec::<_, String, MAX_LIST_ITEMS>(d).map(Some)
+}
+
+/// `POST /api/v1/discoveries`: what `smectite discover` reads from a
+/// discovery file, as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateDiscovery {
+    /// A human-readable name (not blank).
+    #[schema(min_length = 1, max_length = 200, pattern = "[^ \t\r\n]")]
+    pub name: String,
+    /// The base model: `dem_oedometer`, `spheres` or `analytic`.
+    pub model: ModelSpec,
+    /// The base model's free parameters (at least one, distinct names).
+    #[serde(deserialize_with = "bounded_vec::<_, _, MAX_FREE_PARAMETERS>")]
+    #[schema(min_items = 1, max_items = 32)]
+    pub parameters: Vec<ParameterSpec>,
+    /// Fixed parameters by name (disjoint from the free ones), in every variant.
+    #[serde(
+        default,
+        deserialize_with = "bounded_map::<_, _, MAX_FIXED_PARAMETERS>"
+    )]
+    #[schema(schema_with = crate::limits::fixed_schema)]
+    pub fixed: BTreeMap<String, f64>,
+    /// The observed curve (no `y_err`: the noise model is `discover`'s).
+    pub target: TargetSpec,
+    /// The filter's budget per calibration (with `calibrator = "filter"`).
+    #[serde(default)]
+    pub filter: FilterSpec,
+    /// The campaign seed.
+    pub seed: u64,
+    /// The `[discover]` table.
+    pub discover: DiscoverSpec,
+}
+
+/// Where a discovery stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscoveryStatus {
+    /// Its workflow runs (or will run again after a restart).
+    Running,
+    /// The report is written.
+    Done,
+    /// Stopped by a user.
+    Cancelled,
+    /// The workflow stopped on an error (see `error`).
+    Failed,
+}
+
+impl DiscoveryStatus {
+    /// The name used in JSON and in the database.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Done => "done",
+            Self::Cancelled => "cancelled",
+            Self::Failed => "failed",
+        }
+    }
+
+    /// The inverse of [`DiscoveryStatus::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        [Self::Running, Self::Done, Self::Cancelled, Self::Failed]
+            .into_iter()
+            .find(|v| v.as_str() == s)
+    }
+}
+
+/// The runs of one model variant (`base` or a candidate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct VariantRuns {
+    /// `base` or the candidate's name.
+    pub model: String,
+    /// Runs with a result (or out of attempts).
+    pub done: i64,
+    /// Runs asked for so far (queued, leased or done).
+    pub planned: i64,
+}
+
+/// `GET /api/v1/discoveries` items and `GET /api/v1/discoveries/{id}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct DiscoveryView {
+    /// The discovery id.
+    pub id: i64,
+    /// Its name.
+    pub name: String,
+    /// Where it stands.
+    pub status: DiscoveryStatus,
+    /// The workflow's current stage (`base calibration`, `<candidate> check`, ...).
+    pub stage: Option<String>,
+    /// The most runs the discovery may spend.
+    pub runs_most: i64,
+    /// Runs per model variant.
+    pub runs: Vec<VariantRuns>,
+    /// The verdict once done (`effect`, `none`, `ambiguous`, `unexplained`).
+    pub verdict: Option<String>,
+    /// The effect named, once done.
+    pub effect: Option<String>,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Created (Unix seconds).
+    pub created_at: f64,
+}
+
+/// `GET /api/v1/discoveries/{id}/report`: `report.json` and `report.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct DiscoveryReportView {
+    /// `report.json` (the shape of `smectite_discover::DiscoveryReport`).
+    #[schema(value_type = Object)]
+    pub report: serde_json::Value,
+    /// `report.md` (without the figures).
+    pub markdown: String,
+}

@@ -1,0 +1,89 @@
+//! `smectite discover FILE --coordinator URL`: the discovery file submitted to a running
+//! `smectite serve`, its jobs run by a `smectite worker`, and the report written into the
+//! output folder equal to the in-process command's on the same file and seed.
+
+mod support;
+
+use serde_json::Value;
+use std::path::Path;
+use std::time::Duration;
+use support::*;
+
+/// The analytic example (`hardening` hidden, seed 0) at a small budget with the filter
+/// calibrator (few sequential batches, each a round trip through the worker's poll):
+/// filter 4 × 16, 20 replicates, 10 absorbability evaluations of one seed, and
+/// `bond_stress` (exactly a larger p_c) beside `hardening`.
+fn file() -> String {
+    let example = include_str!("../../../config/discover-analytic.toml");
+    let start = example.find("[discover]").unwrap();
+    format!(
+        "{}[filter]\nsamples_per_iteration = 16\nmax_iterations = 4\n\n[discover]\n\
+         candidates = [\"hardening\", \"bond_stress\"]\nobservation = 0.003\nsimulator = 0.0017\n\
+         replicates = 20\nabsorb_evaluations = 10\nabsorb_seeds = 1\n",
+        &example[..start]
+    )
+}
+
+fn report(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_discovery_through_the_coordinator_reports_what_the_local_command_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("discover.toml");
+    std::fs::write(&path, file()).unwrap();
+    let server = Server::start(dir.path(), free_port());
+    let mut worker = Worker::start(&server.url(), dir.path(), "w1", &WorkerOpts::default());
+    let remote = smectite()
+        .arg("discover")
+        .arg(&path)
+        .args(["--coordinator", &server.url(), "--out"])
+        .arg(dir.path().join("remote"))
+        .env("SMECTITE_USER_TOKEN", USER_TOKEN)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&remote.stderr);
+    assert!(
+        remote.status.success(),
+        "{err}\nserver:\n{}",
+        server.proc.log_text()
+    );
+    assert!(err.contains("done: runs base "), "{err}");
+    let local = smectite()
+        .arg("discover")
+        .arg(&path)
+        .arg("--out")
+        .arg(dir.path().join("local"))
+        .output()
+        .unwrap();
+    assert!(
+        local.status.success(),
+        "{}",
+        String::from_utf8_lossy(&local.stderr)
+    );
+    let (r, l) = (
+        report(&dir.path().join("remote")),
+        report(&dir.path().join("local")),
+    );
+    assert_eq!(r, l, "the coordinator's report is the in-process one");
+    assert_eq!(r["verdict"], "effect", "{}", r["reason"]);
+    assert_eq!(r["effect"], "hardening");
+    for name in ["report.md", "fit.svg", "residuals.svg"] {
+        assert!(dir.path().join("remote").join(name).exists(), "{name}");
+    }
+    // The same stdout line as the local command.
+    assert_eq!(remote.stdout, local.stdout);
+    // A worker token cannot submit one.
+    let refused = smectite()
+        .arg("discover")
+        .arg(&path)
+        .args(["--coordinator", &server.url(), "--out"])
+        .arg(dir.path().join("refused"))
+        .env("SMECTITE_USER_TOKEN", WORKER_TOKEN)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success() && err.contains("403"), "{err}");
+    worker.terminate(Duration::from_secs(30));
+}

@@ -1,0 +1,346 @@
+//! A discovery's plan, from its request: the criterion's problem and settings, the
+//! calibrator, the simulator noise, every check `smectite discover` makes before a run
+//! (each error names its field), and [`execute`], which measures the scatter if asked and
+//! runs the workflow over any [`Simulator`]: the same code in-process and on the
+//! coordinator.
+
+use super::variants::{DEFAULT_MICRO_POROSITY_PRESET, Variants, kind};
+use smectite_api::{
+    CalibratorKind, CreateDiscovery, DiscoverSpec, FilterSpec, MAX_DISCOVERY_RUNS, ParameterSpec,
+    Scale, SimulatorNoiseSpec, TargetSpec,
+};
+use smectite_calib::{FilterSettings, Parameter, Target};
+use smectite_discover::candidate::{catalogue, select};
+use smectite_discover::noise::simulator_scatter;
+use smectite_discover::seeds::derive;
+use smectite_discover::{
+    Calibrator, DiscoveryReport, DiscoverySettings, FilterCalibrator, LaplaceImportance,
+    NoiseModel, Point, Problem, Progress, Simulator, Variant, discover_with_progress,
+    expected_runs, validate,
+};
+
+/// The seed stage of the simulator-scatter runs (the workflow's own stages are below 100).
+const SCATTER_STAGE: u64 = 100;
+
+/// The simulator part of the noise model: given, or measured before the discovery.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SimulatorNoise {
+    /// A relative std.
+    Given(f64),
+    /// Measured by this many runs of the base model at its prior's centre.
+    Measure {
+        /// Runs of the measurement.
+        runs: usize,
+    },
+}
+
+/// Which calibrator each model is calibrated with.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CalibratorChoice {
+    /// The iterative Bayesian filter with the `[filter]` budget.
+    Filter(FilterCalibrator),
+    /// Importance sampling from a Laplace approximation (cheap simulators).
+    Laplace(LaplaceImportance),
+}
+
+impl CalibratorChoice {
+    /// The calibrator.
+    pub fn get(&self) -> &dyn Calibrator {
+        match self {
+            Self::Filter(c) => c,
+            Self::Laplace(c) => c,
+        }
+    }
+}
+
+/// A checked discovery.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The criterion's problem.
+    pub problem: Problem,
+    /// The job of every variant.
+    pub variants: Variants,
+    /// The simulator noise.
+    pub simulator: SimulatorNoise,
+    /// The calibrator.
+    pub calibrator: CalibratorChoice,
+    /// Settings of the criterion (noise filled in once the simulator's is known).
+    pub settings: DiscoverySettings,
+    /// The most runs the discovery may spend.
+    pub max_runs: Option<usize>,
+    /// The dual-porosity preset of `micro_porosity`.
+    pub micro_porosity_preset: String,
+}
+
+impl Plan {
+    /// Checks `req` as `smectite discover` checks its file; the error names the field.
+    pub fn new(req: &CreateDiscovery) -> Result<Self, String> {
+        let parameters = parameters(&req.parameters)?;
+        let target = target(&req.target)?;
+        let kind = kind(&req.model)?;
+        let d = &req.discover;
+        let candidates =
+            select(&catalogue(), &kind, d.candidates.as_deref()).map_err(|e| e.to_string())?;
+        let observation = d.observation.ok_or(
+            "discover.observation: missing; expected the data's relative measurement std, e.g. 0.01",
+        )?;
+        let simulator = match d.simulator {
+            None | Some(SimulatorNoiseSpec::Measure(_)) => SimulatorNoise::Measure {
+                runs: scatter_runs(d.scatter_runs)?,
+            },
+            Some(SimulatorNoiseSpec::Given(v)) => SimulatorNoise::Given(v),
+        };
+        for (field, v) in [
+            ("discover.observation", Some(observation)),
+            (
+                "discover.simulator",
+                match simulator {
+                    SimulatorNoise::Given(v) => Some(v),
+                    SimulatorNoise::Measure { .. } => None,
+                },
+            ),
+        ] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(format!("{field} = {v}: expected a finite relative std ≥ 0"));
+            }
+        }
+        if d.scatter_runs.is_some() && matches!(simulator, SimulatorNoise::Given(_)) {
+            return Err(
+                "discover.scatter_runs: given with a fixed discover.simulator; expected it only with simulator = \"measure\"".into(),
+            );
+        }
+        let calibrator = calibrator(d, &req.filter)?;
+        let mut settings = DiscoverySettings::new(NoiseModel {
+            observation,
+            simulator: match simulator {
+                SimulatorNoise::Given(v) => v,
+                SimulatorNoise::Measure { .. } => 0.0,
+            },
+        });
+        settings.seed = d.seed.unwrap_or(req.seed);
+        if let Some(r) = d.replicates {
+            settings.replicates = r;
+        }
+        for (field, value, least, slot) in [
+            (
+                "discover.absorb_evaluations",
+                d.absorb_evaluations,
+                10,
+                &mut settings.absorb.budget,
+            ),
+            (
+                "discover.absorb_seeds",
+                d.absorb_seeds,
+                1,
+                &mut settings.absorb.seeds,
+            ),
+        ] {
+            match value {
+                Some(v) if v < least => {
+                    return Err(format!("{field} = {v}: expected at least {least}"));
+                }
+                Some(v) => *slot = v,
+                None => {}
+            }
+        }
+        if d.max_runs == Some(0) {
+            return Err(
+                "discover.max_runs = 0: expected at least 1 (or leave it out for no limit)".into(),
+            );
+        }
+        let micro_porosity_preset = d
+            .micro_porosity_preset
+            .clone()
+            .unwrap_or_else(|| DEFAULT_MICRO_POROSITY_PRESET.into());
+        let names: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
+        let variants = Variants::new(
+            &req.model,
+            &req.fixed,
+            &names,
+            &candidates,
+            &micro_porosity_preset,
+        )?;
+        let plan = Self {
+            problem: Problem {
+                kind,
+                base: parameters,
+                target,
+                candidates,
+            },
+            variants,
+            simulator,
+            calibrator,
+            settings,
+            max_runs: d.max_runs,
+            micro_porosity_preset,
+        };
+        plan.check()?;
+        Ok(plan)
+    }
+
+    /// Runs of the scatter measurement.
+    pub fn scatter_runs(&self) -> usize {
+        match self.simulator {
+            SimulatorNoise::Measure { runs } => runs,
+            SimulatorNoise::Given(_) => 0,
+        }
+    }
+
+    /// The most runs the discovery spends (every candidate calibrated and checked).
+    pub fn most_runs(&self) -> usize {
+        expected_runs(self.calibrator.get(), &self.problem, &self.settings) + self.scatter_runs()
+    }
+
+    /// The criterion's input checks (a scatter still to measure counts as positive
+    /// noise) and the run budget.
+    fn check(&self) -> Result<(), String> {
+        let mut checked = self.settings.clone();
+        if let SimulatorNoise::Measure { .. } = self.simulator {
+            checked.noise.simulator = f64::MIN_POSITIVE;
+        }
+        validate(&self.problem, &checked).map_err(|e| e.to_string())?;
+        let most = self.most_runs();
+        let limit = self
+            .max_runs
+            .unwrap_or(MAX_DISCOVERY_RUNS)
+            .min(MAX_DISCOVERY_RUNS);
+        if most > limit {
+            return Err(format!(
+                "discover.max_runs = {limit}: this discovery may spend up to {most} runs \
+                 (calibrator budget and {} replicates per model, {} candidate(s)); expected a limit of at least {most}, \
+                 or a smaller [filter] budget, fewer replicates or candidates",
+                self.settings.replicates,
+                self.problem.candidates.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Measures the scatter if the plan asks for it, then runs the workflow on `sim`,
+/// announcing each stage (the scatter's as `simulator scatter`) to `progress`.
+pub fn execute(
+    plan: &Plan,
+    sim: &dyn Simulator,
+    progress: &dyn Progress,
+) -> Result<DiscoveryReport, String> {
+    let mut settings = plan.settings.clone();
+    if let SimulatorNoise::Measure { runs } = plan.simulator {
+        settings.noise.simulator =
+            measure_scatter(sim, progress, &plan.problem, settings.seed, runs)?;
+    }
+    discover_with_progress(
+        sim,
+        plan.calibrator.get(),
+        &plan.problem,
+        &settings,
+        progress,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// The simulator's seed-to-seed scatter at the centre of the base's prior.
+fn measure_scatter(
+    sim: &dyn Simulator,
+    progress: &dyn Progress,
+    problem: &Problem,
+    seed: u64,
+    runs: usize,
+) -> Result<f64, String> {
+    progress.stage("simulator scatter", runs);
+    let names: Vec<String> = problem.base.iter().map(|p| p.name.clone()).collect();
+    let centre: Vec<f64> = problem.base.iter().map(|p| p.from_unit(0.5)).collect();
+    let variant = Variant {
+        kind: &problem.kind,
+        effect: None,
+    };
+    let point = Point {
+        names: &names,
+        values: &centre,
+    };
+    let seeds = (0..runs as u64).map(|k| derive(seed, SCATTER_STAGE, k));
+    simulator_scatter(sim, variant, point, &problem.target, seeds).ok_or_else(|| {
+        "discover.simulator = \"measure\": fewer than 2 runs at the prior's centre succeeded; expected a scatter to measure".into()
+    })
+}
+
+fn scatter_runs(runs: Option<usize>) -> Result<usize, String> {
+    match runs.unwrap_or(8) {
+        n if n < 2 => Err(format!(
+            "discover.scatter_runs = {n}: expected at least 2 runs to measure a scatter"
+        )),
+        n => Ok(n),
+    }
+}
+
+/// The free parameters as the criterion takes them (each checked, naming its index).
+fn parameters(specs: &[ParameterSpec]) -> Result<Vec<Parameter>, String> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let param = match p.scale {
+                Scale::Linear => Parameter::linear(&p.name, p.lo, p.hi),
+                Scale::Log => Parameter::log(&p.name, p.lo, p.hi),
+            };
+            param
+                .validate()
+                .map_err(|e| format!("parameters[{i}] (`{}`): {e}", p.name))?;
+            Ok(param)
+        })
+        .collect()
+}
+
+fn target(t: &TargetSpec) -> Result<Target, String> {
+    if t.y_err.is_some() {
+        return Err(
+            "target.y_err: not read by discover; expected the noise model in discover.observation and discover.simulator".into(),
+        );
+    }
+    let target = Target {
+        x: t.x.clone(),
+        y: t.y.clone(),
+        y_err: None,
+    };
+    target.validate().map_err(|e| e.to_string())?;
+    Ok(target)
+}
+
+fn calibrator(d: &DiscoverSpec, filter: &FilterSpec) -> Result<CalibratorChoice, String> {
+    Ok(match d.calibrator.unwrap_or_default() {
+        CalibratorKind::Filter => CalibratorChoice::Filter(filter_calibrator(filter)?),
+        CalibratorKind::Laplace => {
+            if *filter != FilterSpec::default() {
+                return Err(
+                    "filter: given with discover.calibrator = \"laplace\"; expected no [filter] table (it sets the filter's budget)".into(),
+                );
+            }
+            CalibratorChoice::Laplace(LaplaceImportance::default())
+        }
+    })
+}
+
+/// The filter calibrator with the `[filter]` budget (the discovery fixes σ itself).
+fn filter_calibrator(spec: &FilterSpec) -> Result<FilterCalibrator, String> {
+    if spec.relative_noise.is_some() {
+        return Err(
+            "filter.relative_noise: not read by discover; expected the noise model in discover.observation and discover.simulator".into(),
+        );
+    }
+    let mut c = FilterCalibrator::default();
+    let s: &mut FilterSettings = &mut c.settings;
+    if let Some(v) = spec.samples_per_iteration {
+        s.samples_per_iteration = v;
+    }
+    if let Some(v) = spec.max_iterations {
+        s.max_iterations = v;
+    }
+    if let Some(v) = spec.ess_target {
+        s.ess_target = v;
+    }
+    if let Some(v) = spec.tolerance {
+        s.tolerance = v;
+    }
+    s.validate().map_err(|e| format!("filter: {e}"))?;
+    Ok(c)
+}

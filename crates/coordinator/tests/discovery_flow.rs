@@ -1,0 +1,278 @@
+//! Discoveries through the REST API: submitted, their runs leased and run by a worker
+//! loop (the worker's own model code), the report the same as the in-process workflow's
+//! on the same request and seed; a coordinator closed mid-discovery and opened again
+//! finishes it without running a finished job twice; refusals.
+
+mod common;
+
+use axum::http::StatusCode;
+use common::*;
+use serde_json::{Value, json};
+use smectite_api::{CreateDiscovery, ModelSpec};
+use smectite_calib::SimCurve;
+use smectite_coordinator::Coordinator;
+use smectite_coordinator::discovery::plan::{Plan, execute};
+use smectite_discover::{Point, Silent, Simulator, Variant};
+use smectite_worker::model::{Policy, RunContext, RunInput, build};
+use tokio_util::sync::CancellationToken;
+
+/// The analytic test-bed's data with `hardening` (h = 0.01) on, seed 0 (x in Pa), and a
+/// small budget: the filter at 4 × 16 per calibration, 20 replicates, 10 absorbability
+/// evaluations; `bond_stress` (exactly a larger p_c) as the second candidate.
+fn request() -> Value {
+    let t = smectite_discover::testbed::target(Some(("hardening", 0.01)), 0);
+    json!({
+        "name": "hardening",
+        "model": {"kind": "analytic"},
+        "parameters": [{"name": "lambda", "lo": 0.05, "hi": 0.25},
+                       {"name": "p_c", "lo": 5.0, "hi": 200.0, "scale": "log"}],
+        "target": {"x": t.x.iter().map(|s| s * 1e3).collect::<Vec<_>>(), "y": t.y},
+        "filter": {"samples_per_iteration": 16, "max_iterations": 4},
+        "seed": 0,
+        "discover": {"candidates": ["hardening", "bond_stress"], "observation": 0.003,
+                     "simulator": 0.0017, "replicates": 20, "absorb_evaluations": 10,
+                     "absorb_seeds": 1}
+    })
+}
+
+/// The job of a variant and point, run in-process by the worker's model code: what
+/// `smectite discover` does without a coordinator.
+struct InProcess<'a>(&'a Plan);
+
+impl Simulator for InProcess<'_> {
+    fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
+        let (model, parameters) = self.0.variants.job(variant, point)?;
+        run(model, parameters, seed).map(|c| SimCurve { x: c.x, y: c.y })
+    }
+}
+
+fn run(
+    model: &ModelSpec,
+    parameters: std::collections::BTreeMap<String, f64>,
+    seed: u64,
+) -> Option<smectite_api::Curve> {
+    let ctx = RunContext {
+        cancel: CancellationToken::new(),
+        threads: 1,
+    };
+    let out = build(model, &Policy::default())
+        .ok()?
+        .run(&RunInput { parameters, seed }, &ctx)
+        .ok()?;
+    Some(out.curve)
+}
+
+/// Leases and runs jobs until the discovery ends or `limit` jobs ran; returns how many ran.
+async fn work(c: &Coordinator, worker: &Registered, id: i64, limit: usize) -> usize {
+    let mut ran = 0;
+    while ran < limit {
+        let jobs = lease(c, worker, (limit - ran).min(50) as u32).await;
+        if jobs.is_empty() {
+            let (_, v) = get(c, &format!("/api/v1/discoveries/{id}")).await;
+            if v["status"] != "running" {
+                return ran;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+            continue;
+        }
+        for job in &jobs {
+            let model: ModelSpec = serde_json::from_value(job["model"].clone()).unwrap();
+            let parameters = serde_json::from_value(job["parameters"].clone()).unwrap();
+            let seed = job["seed"].as_u64().unwrap();
+            let curve = run(&model, parameters, seed).expect("the test-bed runs");
+            let (s, v) = post_result(c, worker, job, serde_json::to_value(curve).unwrap()).await;
+            assert_eq!(s, StatusCode::OK, "{v}");
+            ran += 1;
+        }
+    }
+    ran
+}
+
+async fn submit_discovery(c: &Coordinator, body: Value) -> (StatusCode, Value) {
+    post_as_user(c, "/api/v1/discoveries", Some(body)).await
+}
+
+/// Runs planned over every variant of a discovery.
+fn planned(view: &Value) -> i64 {
+    view["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["planned"].as_i64().unwrap())
+        .sum()
+}
+
+fn local_report() -> Value {
+    let req: CreateDiscovery = serde_json::from_value(request()).unwrap();
+    let plan = Plan::new(&req).unwrap();
+    serde_json::to_value(execute(&plan, &InProcess(&plan), &Silent).unwrap()).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_discovery_run_by_workers_reports_what_the_in_process_workflow_reports() {
+    let clock = ManualClock::new(1000.0);
+    let (_dir, c) = open_temp(&clock).await;
+    let (s, v) = submit_discovery(&c, request()).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let id = v["id"].as_i64().unwrap();
+    assert_eq!(v["status"], "running");
+    let worker = register(&c).await;
+    let ran = work(&c, &worker, id, usize::MAX).await;
+    let (_, view) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+    assert_eq!(view["status"], "done", "{view}");
+    // Every job ran once: the runs asked for are the runs made.
+    assert_eq!(planned(&view) as usize, ran, "{view}");
+    assert!(ran as i64 <= view["runs_most"].as_i64().unwrap(), "{view}");
+    let (s, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
+    assert_eq!(s, StatusCode::OK, "{r}");
+    let local = local_report();
+    assert_eq!(
+        r["report"], local,
+        "the coordinator's report is the in-process one"
+    );
+    assert_eq!(view["verdict"], local["verdict"]);
+    assert_eq!(view["effect"], local["effect"]);
+    assert_eq!((&local["verdict"], &local["effect"]), (&json!("effect"), &json!("hardening")), "{}", local["reason"]);
+    assert!(r["markdown"].as_str().unwrap().contains("hardening"));
+    // The variants' campaigns are not campaigns of the filter's listing.
+    let (_, campaigns) = get(&c, "/api/v1/campaigns").await;
+    assert_eq!(campaigns, json!([]));
+    // A finished discovery cannot be cancelled.
+    let (s, _) = post_as_user(&c, &format!("/api/v1/discoveries/{id}/cancel"), None).await;
+    assert_eq!(s, StatusCode::CONFLICT);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_coordinator_opened_again_finishes_the_discovery_without_rerunning_finished_jobs() {
+    let clock = ManualClock::new(1000.0);
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("c.sqlite");
+    let c = open(&db, &clock).await;
+    let (s, v) = submit_discovery(&c, request()).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let id = v["id"].as_i64().unwrap();
+    let worker = register(&c).await;
+    let before = work(&c, &worker, id, 40).await;
+    let (_, view) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+    assert_eq!(before, 40, "{view}");
+    c.close().await;
+    // The old workflow stops on the closed store; a new coordinator runs it again.
+    tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+    let c = open(&db, &clock).await;
+    assert_eq!(c.resume_discoveries().await.unwrap(), 1);
+    let (_, view) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+    assert_eq!(view["status"], "running", "{view}");
+    let worker = register(&c).await;
+    let after = work(&c, &worker, id, usize::MAX).await;
+    let (_, view) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+    assert_eq!(view["status"], "done", "{view}");
+    // No job ran twice: the runs made before and after are the jobs asked for.
+    assert_eq!((before + after) as i64, planned(&view), "{view}");
+    let (_, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
+    assert_eq!(r["report"], local_report());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_discoveries_are_refused_naming_the_field_and_workers_and_unknown_ids_too() {
+    let clock = ManualClock::new(1000.0);
+    let (_dir, c) = open_temp(&clock).await;
+    let with = |path: &[&str], value: Value| {
+        let mut r = request();
+        let (last, parents) = path.split_last().unwrap();
+        let mut at = &mut r;
+        for p in parents {
+            at = &mut at[*p];
+        }
+        at[*last] = value;
+        r
+    };
+    let cases = [
+        (
+            with(&["discover", "candidates"], json!(["hardening", "gravity"])),
+            "discover.candidates[1]",
+        ),
+        (
+            with(&["discover", "candidates"], json!(["micro_porosity"])),
+            "cannot extend model kind",
+        ),
+        (
+            with(&["discover", "observation"], Value::Null),
+            "discover.observation",
+        ),
+        (
+            with(&["discover", "replicates"], json!(5)),
+            "discover.replicates",
+        ),
+        (
+            with(&["discover", "max_runs"], json!(10)),
+            "discover.max_runs = 10",
+        ),
+        (
+            with(
+                &["target"],
+                json!({"x": [1e4, 2e4, 3e4], "y": [1.0, 0.9, 0.8]}),
+            ),
+            "target: 3 points",
+        ),
+        (
+            with(
+                &["parameters"],
+                json!([{"name": "kappa", "lo": 0.05, "hi": 0.25},
+                       {"name": "p_c", "lo": 5.0, "hi": 200.0, "scale": "log"}]),
+            ),
+            "parameters",
+        ),
+    ];
+    for (body, needle) in cases {
+        assert_refused(
+            submit_discovery(&c, body).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            &[needle],
+        );
+    }
+    let (s, _) = call(
+        &c,
+        "POST",
+        "/api/v1/discoveries",
+        Some(WORKER),
+        Some(request()),
+    )
+    .await;
+    assert_eq!(s, StatusCode::FORBIDDEN, "a worker token cannot submit");
+    let (s, _) = call(&c, "GET", "/api/v1/discoveries", Some(WORKER), None).await;
+    assert_eq!(s, StatusCode::FORBIDDEN, "nor read");
+    for uri in ["/api/v1/discoveries/99", "/api/v1/discoveries/99/report"] {
+        assert_refused(get(&c, uri).await, StatusCode::NOT_FOUND, &["discovery 99"]);
+    }
+    assert_refused(
+        post_as_user(&c, "/api/v1/discoveries/99/cancel", None).await,
+        StatusCode::NOT_FOUND,
+        &["discovery 99"],
+    );
+    // A running discovery has no report yet, and cancelling it stops its jobs.
+    let (_, v) = submit_discovery(&c, request()).await;
+    let id = v["id"].as_i64().unwrap();
+    loop {
+        let (_, v) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+        if planned(&v) > 0 {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    assert_refused(
+        get(&c, &format!("/api/v1/discoveries/{id}/report")).await,
+        StatusCode::CONFLICT,
+        &["running"],
+    );
+    let (s, v) = post_as_user(&c, &format!("/api/v1/discoveries/{id}/cancel"), None).await;
+    assert_eq!(
+        (s, &v["status"]),
+        (StatusCode::OK, &json!("cancelled")),
+        "{v}"
+    );
+    let worker = register(&c).await;
+    assert!(
+        lease(&c, &worker, 10).await.is_empty(),
+        "no job of a cancelled discovery"
+    );
+}
