@@ -21,6 +21,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use smectite_api::ModelSpec;
+use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
 use smectite_discover::candidate::{catalogue, select};
 use smectite_discover::{Point, Simulator, Variant};
 use std::collections::BTreeMap;
@@ -99,7 +100,7 @@ fn main() -> anyhow::Result<()> {
     let base_file = root.join("config/discover-spheres.toml");
     let template = std::fs::read_to_string(&base_file)?;
     let spec = model_spec(&template, &root.join("config"))?;
-    let all = select(&catalogue(), jobs::PLAIN_SPHERE, None)?;
+    let all = select(&catalogue(), PLAIN_SPHERE, None)?;
     let sim = jobs::Jobs::new(&spec, &BTreeMap::new(), &[], &all, "", 1)?;
     let out_dir = root.join("config/discover-suite");
     std::fs::create_dir_all(&out_dir)?;
@@ -181,7 +182,7 @@ fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
         values.push(v);
     }
     let variant = Variant {
-        kind: jobs::PLAIN_SPHERE,
+        kind: PLAIN_SPHERE,
         effect: case.effect,
     };
     let point = Point {

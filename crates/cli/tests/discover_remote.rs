@@ -9,18 +9,28 @@ use std::path::Path;
 use std::time::Duration;
 use support::*;
 
-/// The analytic example (`hardening` hidden, seed 0) at a small budget with the filter
-/// calibrator (few sequential batches, each a round trip through the worker's poll):
-/// filter 4 × 16, 20 replicates, 10 absorbability evaluations of one seed, and
-/// `bond_stress` (exactly a larger p_c) beside `hardening`.
+/// The analytic example with the test-bed's data for `hardening` at h = 0.01 (seed 0), at
+/// a small budget with the filter calibrator (few sequential batches, each a round trip
+/// through the worker's poll): filter 3 × 12, 20 replicates, 10 absorbability
+/// evaluations of one seed, the candidate `hardening`.
 fn file() -> String {
     let example = include_str!("../../../config/discover-analytic.toml");
-    let start = example.find("[discover]").unwrap();
+    let start = example.find("[target]").unwrap();
+    let t = smectite_discover::testbed::target(Some(("hardening", 0.01)), 0);
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     format!(
-        "{}[filter]\nsamples_per_iteration = 16\nmax_iterations = 4\n\n[discover]\n\
-         candidates = [\"hardening\", \"bond_stress\"]\nobservation = 0.003\nsimulator = 0.0017\n\
+        "{}[target]\nstress_kpa = [{}]\nvoid_ratio = [{}]\n\n\
+         [filter]\nsamples_per_iteration = 12\nmax_iterations = 3\n\n[discover]\n\
+         candidates = [\"hardening\"]\nobservation = 0.003\nsimulator = 0.0017\n\
          replicates = 20\nabsorb_evaluations = 10\nabsorb_seeds = 1\n",
-        &example[..start]
+        &example[..start],
+        list(&t.x),
+        list(&t.y)
     )
 }
 

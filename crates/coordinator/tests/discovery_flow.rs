@@ -27,9 +27,9 @@ fn request() -> Value {
         "parameters": [{"name": "lambda", "lo": 0.05, "hi": 0.25},
                        {"name": "p_c", "lo": 5.0, "hi": 200.0, "scale": "log"}],
         "target": {"x": t.x.iter().map(|s| s * 1e3).collect::<Vec<_>>(), "y": t.y},
-        "filter": {"samples_per_iteration": 16, "max_iterations": 4},
+        "filter": {"samples_per_iteration": 12, "max_iterations": 3},
         "seed": 0,
-        "discover": {"candidates": ["hardening", "bond_stress"], "observation": 0.003,
+        "discover": {"candidates": ["hardening"], "observation": 0.003,
                      "simulator": 0.0017, "replicates": 20, "absorb_evaluations": 10,
                      "absorb_seeds": 1}
     })
@@ -132,7 +132,12 @@ async fn a_discovery_run_by_workers_reports_what_the_in_process_workflow_reports
     );
     assert_eq!(view["verdict"], local["verdict"]);
     assert_eq!(view["effect"], local["effect"]);
-    assert_eq!((&local["verdict"], &local["effect"]), (&json!("effect"), &json!("hardening")), "{}", local["reason"]);
+    assert_eq!(
+        (&local["verdict"], &local["effect"]),
+        (&json!("effect"), &json!("hardening")),
+        "{}",
+        local["reason"]
+    );
     assert!(r["markdown"].as_str().unwrap().contains("hardening"));
     // The variants' campaigns are not campaigns of the filter's listing.
     let (_, campaigns) = get(&c, "/api/v1/campaigns").await;

@@ -7,13 +7,11 @@ use crate::campaign::file::{Local, Parts, check_model, parse_parts};
 use anyhow::Context;
 use serde::Deserialize;
 use smectite_api::{CreateDiscovery, DiscoverSpec, ModelSpec};
-use smectite_calib::{Parameter, Target};
+use smectite_calib::Parameter;
 use smectite_coordinator::discovery::plan::Plan;
-use smectite_discover::{Candidate, DiscoverySettings};
+use smectite_discover::Candidate;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-pub use smectite_coordinator::discovery::plan::{CalibratorChoice, SimulatorNoise};
 
 /// A parsed, checked discovery file.
 #[derive(Debug, Clone)]
@@ -26,18 +24,8 @@ pub struct DiscoverFile {
     pub parameters: Vec<Parameter>,
     /// Parameters held fixed in every variant.
     pub fixed: BTreeMap<String, f64>,
-    /// The data.
-    pub target: Target,
     /// The candidates to try.
     pub candidates: Vec<Candidate>,
-    /// The simulator noise.
-    pub simulator: SimulatorNoise,
-    /// The calibrator.
-    pub calibrator: CalibratorChoice,
-    /// Settings of the criterion (noise filled in once the simulator's is known).
-    pub settings: DiscoverySettings,
-    /// The most runs the discovery may spend.
-    pub max_runs: Option<usize>,
     /// The dual-porosity preset of `micro_porosity`.
     pub micro_porosity_preset: String,
     /// Local execution settings.
@@ -111,12 +99,7 @@ impl DiscoverFile {
             model,
             parameters: plan.problem.base,
             fixed: parts.fixed,
-            target: plan.problem.target,
             candidates: plan.problem.candidates,
-            simulator: plan.simulator,
-            calibrator: plan.calibrator,
-            settings: plan.settings,
-            max_runs: plan.max_runs,
             micro_porosity_preset: plan.micro_porosity_preset,
             local: parts.local,
             request,

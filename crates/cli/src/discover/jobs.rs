@@ -10,8 +10,6 @@ use smectite_discover::{Candidate, Point, Simulator, Variant};
 use smectite_worker::model::{Model, Policy, RunInput, build};
 use std::collections::BTreeMap;
 
-pub use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
-
 /// Every variant's job model, built once.
 pub struct Jobs {
     variants: Variants,
@@ -65,6 +63,7 @@ impl Simulator for Jobs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
 
     /// The 200-sphere gas of `config/discover-spheres.toml`.
     const GAS: &str = include_str!("../../../../config/data/gas_N200.data");

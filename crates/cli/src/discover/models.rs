@@ -6,7 +6,6 @@
 
 use super::jobs::Jobs;
 use smectite_api::ModelSpec;
-use smectite_coordinator::discovery::variants::kind;
 use smectite_discover::candidate::ANALYTIC;
 use smectite_discover::{Candidate, Simulator};
 use std::collections::BTreeMap;
@@ -34,11 +33,6 @@ impl DiscoverModel {
             },
             Self::Campaign(spec) => spec.clone(),
         }
-    }
-
-    /// The model kind the candidates name (`analytic`, `single_porosity`, ...).
-    pub fn kind(&self) -> anyhow::Result<String> {
-        kind(&self.spec()).map_err(anyhow::Error::msg)
     }
 }
 
