@@ -20,7 +20,8 @@ CREATE TABLE discoveries (
     updated_at  REAL    NOT NULL
 );
 
-ALTER TABLE campaigns ADD COLUMN discovery_id INTEGER REFERENCES discoveries(id);
+-- discoveries(id); no foreign key, so that the column can be dropped again.
+ALTER TABLE campaigns ADD COLUMN discovery_id INTEGER;
 ALTER TABLE campaigns ADD COLUMN variant TEXT;
 
 CREATE UNIQUE INDEX campaigns_discovery_variant ON campaigns(discovery_id, variant)

@@ -108,7 +108,16 @@ async fn an_existing_database_is_copied_aside_before_a_pending_migration_and_onl
             .fetch_one(&mut conn)
             .await
             .unwrap();
-        conn.execute("DROP TABLE health_probe").await.unwrap();
+        // Migration 0005: the discoveries and the columns tying campaigns to them.
+        for undo in [
+            "DROP INDEX campaigns_discovery_variant",
+            "DROP INDEX jobs_campaign_seed",
+            "ALTER TABLE campaigns DROP COLUMN variant",
+            "ALTER TABLE campaigns DROP COLUMN discovery_id",
+            "DROP TABLE discoveries",
+        ] {
+            conn.execute(undo).await.unwrap();
+        }
         sqlx::query("DELETE FROM _sqlx_migrations WHERE version = ?")
             .bind(last)
             .execute(&mut conn)
