@@ -15,18 +15,19 @@
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
-//! not depend on; it compiles the command's own simulator files (`src/discover/spheres.rs`, `run.rs`)
+//! not depend on; it compiles the command's own simulator files (`src/discover/jobs.rs`, `run.rs`)
 //! so that the targets come from exactly the model the discovery runs.
 
+#[path = "../src/discover/jobs.rs"]
+mod jobs;
 #[path = "../src/discover/run.rs"]
 mod run;
-#[path = "../src/discover/spheres.rs"]
-mod spheres;
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use smectite_api::ModelSpec;
+use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
 use smectite_discover::candidate::{catalogue, select};
 use smectite_discover::{Point, Simulator, Variant};
 use std::collections::BTreeMap;
@@ -116,8 +117,8 @@ fn main() -> anyhow::Result<()> {
     );
     let template = std::fs::read_to_string(&base_file)?;
     let spec = model_spec(&template, base_file.parent().expect("a file's folder"))?;
-    let all = select(&catalogue(), spheres::PLAIN_SPHERE, None)?;
-    let sim = spheres::Spheres::new(&spec, &BTreeMap::new(), &[], &all, 1)?;
+    let all = select(&catalogue(), PLAIN_SPHERE, None)?;
+    let sim = jobs::Jobs::new(&spec, &BTreeMap::new(), &[], &all, "", 1)?;
     std::fs::create_dir_all(&out_dir)?;
     let runs = root
         .join("runs")
@@ -192,7 +193,7 @@ fn model_spec(template: &str, dir: &Path) -> anyhow::Result<ModelSpec> {
 }
 
 /// The case's run at the truth, read at the stresses (linear in ln σ) with noise added.
-fn target(sim: &spheres::Spheres, case: &Case) -> anyhow::Result<Vec<f64>> {
+fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
     let mut names: Vec<String> = TRUTH.iter().map(|(n, _)| (*n).into()).collect();
     let mut values: Vec<f64> = TRUTH.iter().map(|(_, v)| *v).collect();
     if let Some((n, v)) = case.extra {
@@ -200,7 +201,7 @@ fn target(sim: &spheres::Spheres, case: &Case) -> anyhow::Result<Vec<f64>> {
         values.push(v);
     }
     let variant = Variant {
-        kind: spheres::PLAIN_SPHERE,
+        kind: PLAIN_SPHERE,
         effect: case.effect,
     };
     let point = Point {
