@@ -76,7 +76,8 @@ pub fn analytic_catalogue() -> Vec<Candidate> {
 }
 
 /// The DEM effects. `micro_porosity` takes the dual-porosity model's names from the engine
-/// (`delta0`, `rk_c` in `smectite_dem::ModelParameters::set`); `mu_r` and
+/// (`delta0`, `rk_c` in `smectite_dem::ModelParameters::set`), and so do the
+/// dual-porosity model's inter-aggregate effects (`mu_r`, `cohesion_energy_density`); `mu_r` and
 /// `cohesion_energy_density` are the plain-sphere model's calibration names
 /// (`SphereModel::set`, LIGGGHTS `rolling_friction cdt` and `cohesion sjkr`); `hertz` is
 /// that model's `normal = hertz` switch, which has no continuous parameter (and its k_n
@@ -106,6 +107,21 @@ pub fn dem_catalogue() -> Vec<Candidate> {
                 0.0,
             )],
             &["plain_sphere"],
+        ),
+        candidate(
+            "inter_aggregate_rolling",
+            "rolling resistance between particles of different aggregates: a rolling spring whose torque is limited to 2 R_eff μ_r |f_n|",
+            vec![extra(Parameter::linear("mu_r", 0.0, 0.5), 0.0)],
+            &["dual_porosity"],
+        ),
+        candidate(
+            "inter_aggregate_cohesion",
+            "an attractive force k_coh·A (contact area) between particles of different aggregates; at 1e8 J/m³ it halves the inter-aggregate spring's net force",
+            vec![extra(
+                Parameter::log("cohesion_energy_density", 1e6, 1e8),
+                0.0,
+            )],
+            &["dual_porosity"],
         ),
         candidate(
             "hertz",
@@ -221,6 +237,15 @@ mod tests {
             .map(|c| c.name)
             .collect();
         assert_eq!(names, ["rolling_resistance", "cohesion", "hertz"]);
+        let dual: Vec<String> = select(&catalogue(), "dual_porosity", None)
+            .unwrap()
+            .into_iter()
+            .map(|c| c.name)
+            .collect();
+        assert_eq!(
+            dual,
+            ["inter_aggregate_rolling", "inter_aggregate_cohesion"]
+        );
     }
 
     #[test]
@@ -240,9 +265,9 @@ mod tests {
         let e = ask(&["hertz", "hertz"], "plain_sphere");
         assert!(e.contains("twice"), "{e}");
         assert!(ask(&[], "plain_sphere").starts_with("discover.candidates:"));
-        let e = select(&all, "dual_porosity", None).unwrap_err().to_string();
+        let e = select(&all, "single_sphere", None).unwrap_err().to_string();
         assert!(
-            e.starts_with("model.kind: no candidate effect extends `dual_porosity`"),
+            e.starts_with("model.kind: no candidate effect extends `single_sphere`"),
             "{e}"
         );
     }

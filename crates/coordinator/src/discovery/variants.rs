@@ -125,21 +125,28 @@ impl Variants {
                 preset_names(preset, "parameters", free)?;
                 preset_names(preset, "fixed", &fixed_names)?;
                 for c in candidates {
-                    if c.name != "micro_porosity" {
-                        return Err(format!(
-                            "discover.candidates: `{}` has no DEM model",
-                            c.name
-                        ));
-                    }
-                    if dem_kind(micro_porosity_preset)? != "dual_porosity" {
-                        return Err(format!(
-                            "discover.micro_porosity_preset = {micro_porosity_preset:?}: expected a dual-porosity preset (febex-water-nc, febex-water, ...)"
-                        ));
-                    }
-                    let mut extended = model.clone();
-                    if let ModelSpec::DemOedometer { preset, .. } = &mut extended {
-                        *preset = micro_porosity_preset.into();
-                    }
+                    let extended = match c.name.as_str() {
+                        "micro_porosity" => {
+                            if dem_kind(micro_porosity_preset)? != "dual_porosity" {
+                                return Err(format!(
+                                    "discover.micro_porosity_preset = {micro_porosity_preset:?}: expected a dual-porosity preset (febex-water-nc, febex-water, ...)"
+                                ));
+                            }
+                            let mut extended = model.clone();
+                            if let ModelSpec::DemOedometer { preset, .. } = &mut extended {
+                                *preset = micro_porosity_preset.into();
+                            }
+                            extended
+                        }
+                        // Parameters of the base's own model, off at 0 (`mu_r`,
+                        // `cohesion_energy_density`): the job carries them.
+                        "inter_aggregate_rolling" | "inter_aggregate_cohesion" => model.clone(),
+                        other => {
+                            return Err(format!(
+                                "discover.candidates: `{other}` has no DEM model"
+                            ));
+                        }
+                    };
                     effects.insert(c.name.clone(), extended);
                 }
                 model.clone()

@@ -3,9 +3,15 @@
 use super::parameters::{DualPorosityParameters, ModelParameters, SinglePorosityParameters};
 use crate::cluster::geometry::sphere_volume;
 use crate::contact::{
-    ContactLaw, ContactLaws, Damping, HystereticNormal, HystereticParams, LawError, LinearNormal,
-    SlidingFriction, damping_for_restitution,
+    AreaCohesion, ContactLaw, ContactLaws, Damping, HystereticNormal, HystereticParams, LawError,
+    LinearNormal, RollingResistance, SlidingFriction, damping_for_restitution,
 };
+
+/// Rolling stiffness of the inter-cluster law over its normal stiffness. For two equal
+/// spheres (R_eff = r/2, I = 2/5 m r²) the rolling spring then turns their relative
+/// angle at the normal spring's frequency (ω² = 5 k_r/m = 2 k/m), so the time step
+/// t_c/50 of the normal spring resolves it too.
+pub const ROLLING_STIFFNESS_OVER_K_INTER: f64 = 0.4;
 
 /// Effective mass of two particles of the mean radius [kg]: the damping is
 /// set for it, so the restitution is exact for a mean pair.
@@ -45,12 +51,26 @@ pub fn intra_cluster_law(p: &DualPorosityParameters) -> Result<ContactLaw, LawEr
     })
 }
 
-/// The inter-cluster law: linear k1 = k2 = 5 k2_intra, no cohesion, plasticity or friction.
+/// The inter-cluster law: linear k1 = k2 = 5 k2_intra, no cohesion, plasticity or
+/// friction (thesis §4.3); with the candidate effects of discovery when their parameters
+/// are not 0: rolling resistance (spring k_r = 0.4 k, no damping, torque limit
+/// 2 R_eff μ_r |f_n|) and area cohesion (energy density k_coh, LIGGGHTS `cohesion sjkr`).
 pub fn inter_cluster_law(p: &DualPorosityParameters) -> Result<ContactLaw, LawError> {
     let k = p.stiffness().k_inter;
     let m = mean_pair_mass(p.particle_radius_m, p.density_kg_per_m3);
     let damping = Damping::Absolute(damping_for_restitution(k, p.restitution, m)?);
-    Ok(ContactLaw::new(LinearNormal::new(k, damping)?))
+    let mut law = ContactLaw::new(LinearNormal::new(k, damping)?);
+    if p.mu_r_inter != 0.0 {
+        law = law.with_rolling(RollingResistance::new(
+            ROLLING_STIFFNESS_OVER_K_INTER * k,
+            Damping::NONE,
+            p.mu_r_inter,
+        )?);
+    }
+    if p.cohesion_inter != 0.0 {
+        law = law.with_cohesion(AreaCohesion::new(p.cohesion_inter)?);
+    }
+    Ok(law)
 }
 
 /// The single-porosity law: linear k1, sliding friction kt = rk_t k1 and μ.

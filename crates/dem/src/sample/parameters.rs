@@ -24,6 +24,19 @@ pub struct DualPorosityParameters {
     pub density_kg_per_m3: f64,
     /// Normal restitution coefficient used to set the contact damping.
     pub restitution: f64,
+    /// Rolling friction coefficient μ_r between particles of different clusters
+    /// (calibration name `mu_r`; 0, the thesis's model, is none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub mu_r_inter: f64,
+    /// Cohesion energy density between particles of different clusters [J/m³]
+    /// (calibration name `cohesion_energy_density`; 0, the thesis's model, is none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cohesion_inter: f64,
+}
+
+/// Whether an effect's parameter is off: files of the thesis's model keep their form.
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Calibration parameters of the single-porosity model (thesis §4.2): plain spheres, one per aggregate.
@@ -234,7 +247,8 @@ impl ModelParameters {
     }
 
     /// Sets one parameter by its calibration name: `k1`, `rk_t`, `mu`, `D_s`,
-    /// `r` [m], `density`, `restitution`, and for dual porosity `rk_c`, `delta0`.
+    /// `r` [m], `density`, `restitution`, and for dual porosity `rk_c`, `delta0`
+    /// and the inter-cluster effects `mu_r`, `cohesion_energy_density`.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
         let (model, slots) = self.slots();
         let expected = slots.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
@@ -267,6 +281,8 @@ impl ModelParameters {
                 slots.extend([
                     ("rk_c", &mut p.rk_c),
                     ("delta0", &mut p.penetration_depth_max),
+                    ("mu_r", &mut p.mu_r_inter),
+                    ("cohesion_energy_density", &mut p.cohesion_inter),
                 ]);
                 ("dual_porosity", slots)
             }
@@ -322,6 +338,8 @@ impl DualPorosityParameters {
             particle_radius_m: 13.4e-6,
             density_kg_per_m3: CLAY_DENSITY,
             restitution: DEFAULT_RESTITUTION,
+            mu_r_inter: 0.0,
+            cohesion_inter: 0.0,
         }
     }
 
@@ -405,6 +423,8 @@ mod tests {
             "r",
             "density",
             "restitution",
+            "mu_r",
+            "cohesion_energy_density",
         ];
         let mut dual = ModelParameters::DualPorosity(DualPorosityParameters::thesis_water());
         set_in_order(&mut dual, &dual_names);
@@ -418,6 +438,8 @@ mod tests {
             particle_radius_m: 6.5,
             density_kg_per_m3: 7.5,
             restitution: 8.5,
+            mu_r_inter: 9.5,
+            cohesion_inter: 10.5,
         };
         assert_eq!(dual, ModelParameters::DualPorosity(expected));
 

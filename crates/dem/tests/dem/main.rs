@@ -14,6 +14,7 @@ mod contact_collision;
 mod contact_effects;
 mod contact_friction;
 mod contact_hysteretic;
+mod contact_inter_aggregate;
 mod contact_linear;
 mod contact_table;
 mod engine_agreement;
