@@ -15,6 +15,7 @@ mod command_line;
 mod compare;
 mod dashboard_browser;
 mod discover;
+mod discover_remote;
 mod discover_spheres;
 mod figures;
 mod limits;

@@ -3,7 +3,7 @@
 //! on the same request and seed; a coordinator closed mid-discovery and opened again
 //! finishes it without running a finished job twice; refusals.
 
-mod common;
+use crate::common;
 
 use axum::http::StatusCode;
 use common::*;

@@ -2,7 +2,7 @@
 //! fraction are fractions; a value outside their range is refused naming the
 //! field, and the filter's own range is the one the API states.
 
-mod common;
+use crate::common;
 
 use axum::http::StatusCode;
 use common::*;

@@ -2,7 +2,7 @@
 //! `smectite serve`, its jobs run by a `smectite worker`, and the report written into the
 //! output folder equal to the in-process command's on the same file and seed.
 
-mod support;
+use crate::support;
 
 use serde_json::Value;
 use std::path::Path;
@@ -14,7 +14,7 @@ use support::*;
 /// through the worker's poll): filter 3 × 12, 20 replicates, 10 absorbability
 /// evaluations of one seed, the candidate `hardening`.
 fn file() -> String {
-    let example = include_str!("../../../config/discover-analytic.toml");
+    let example = include_str!("../../../../config/discover-analytic.toml");
     let start = example.find("[target]").unwrap();
     let t = smectite_discover::testbed::target(Some(("hardening", 0.01)), 0);
     let list = |v: &[f64]| {
