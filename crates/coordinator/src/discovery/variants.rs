@@ -142,9 +142,7 @@ impl Variants {
                         // `cohesion_energy_density`): the job carries them.
                         "inter_aggregate_rolling" | "inter_aggregate_cohesion" => model.clone(),
                         other => {
-                            return Err(format!(
-                                "discover.candidates: `{other}` has no DEM model"
-                            ));
+                            return Err(format!("discover.candidates: `{other}` has no DEM model"));
                         }
                     };
                     effects.insert(c.name.clone(), extended);
