@@ -47,6 +47,16 @@ pub(crate) struct AppState {
     refuse_command_models: bool,
     /// Set when the coordinator closes: discovery workflows stop waiting for jobs.
     closing: Arc<AtomicBool>,
+    /// Bumped when a job ends (result, failure) or a discovery is cancelled or the
+    /// coordinator closes, so a waiting discovery batch reads its jobs' states only then.
+    jobs_changed: Arc<watch::Sender<u64>>,
+}
+
+impl AppState {
+    /// Wakes every discovery batch waiting on its jobs.
+    fn bump_jobs_changed(&self) {
+        self.jobs_changed.send_modify(|n| *n = n.wrapping_add(1));
+    }
 }
 
 /// An opened coordinator: the database, the tokens and the clock.
@@ -76,6 +86,7 @@ impl Coordinator {
                 refused_results: Arc::new(AtomicU64::new(0)),
                 refuse_command_models: config.refuse_command_models,
                 closing: Arc::new(AtomicBool::new(false)),
+                jobs_changed: Arc::new(watch::channel(0).0),
             },
             body_limit_bytes: config.body_limit_bytes,
             tick: config.tick,
@@ -108,6 +119,7 @@ impl Coordinator {
     /// Stops the discovery workflows and closes the database.
     pub async fn close(&self) {
         self.state.closing.store(true, Ordering::SeqCst);
+        self.state.bump_jobs_changed();
         self.state.store.close().await;
     }
 }

@@ -155,6 +155,8 @@ pub(crate) async fn pass(state: &AppState) -> Result<usize, ApiError> {
     let now = state.clock.now();
     let expired = state.store.expire_leases(now).await?;
     if !expired.is_empty() {
+        // An expiry past a job's limit fails it: a waiting discovery batch must look.
+        state.bump_jobs_changed();
         tracing::info!("{} expired lease(s) returned to the queue", expired.len());
     }
     let mut advanced = 0;

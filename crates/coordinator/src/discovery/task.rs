@@ -16,8 +16,9 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 use tokio::runtime::Handle;
 
-/// How often a waiting batch reads its jobs' states.
-const POLL: Duration = Duration::from_millis(20);
+/// The longest a waiting batch sleeps between reads of its jobs' states when nothing
+/// wakes it (every result, failure, expiry, cancel and close does).
+const IDLE_CHECK: Duration = Duration::from_secs(2);
 
 /// The campaign that carries each variant's jobs: its model, the discovery's
 /// parameters and target; one attempt per job (a run that fails once fails again).
@@ -190,12 +191,22 @@ impl Jobs<'_> {
                 })
             })
             .collect::<Result<_, StoreError>>()?;
+        // Subscribed before queueing, so no result of these jobs can be missed.
+        let mut changed = self.state.jobs_changed.subscribe();
         let ids = self
             .handle
             .block_on(self.state.store.queue_runs(campaign, &jobs))?;
-        while self.handle.block_on(self.state.store.pending_runs(&ids))? > 0 {
+        loop {
+            // Seen before the read: a job ending after it wakes the wait below.
+            changed.borrow_and_update();
+            if self.handle.block_on(self.state.store.pending_runs(&ids))? == 0 {
+                break;
+            }
             self.still_running()?;
-            std::thread::sleep(POLL);
+            // Elapsed or changed alike: read the states again.
+            let _ = self
+                .handle
+                .block_on(tokio::time::timeout(IDLE_CHECK, changed.changed()));
         }
         let states = self.handle.block_on(self.state.store.run_states(&ids))?;
         Ok(states

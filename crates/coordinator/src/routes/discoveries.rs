@@ -93,6 +93,7 @@ pub(crate) async fn cancel(
     s.store
         .end_discovery(id, DiscoveryStatus::Cancelled, None, None, s.clock.now())
         .await?;
+    s.bump_jobs_changed();
     Ok(axum::Json(view(&s, load(&s, id).await?).await?))
 }
 

@@ -161,6 +161,7 @@ pub(crate) async fn result(
         })?;
     if status == ResultStatus::Accepted {
         s.wake.notify_one();
+        s.bump_jobs_changed();
     }
     Ok(axum::Json(ResultResponse { status }))
 }
@@ -191,6 +192,7 @@ pub(crate) async fn failure(
         .await?;
     if status == FailureStatus::Failed {
         s.wake.notify_one();
+        s.bump_jobs_changed();
     }
     Ok(axum::Json(FailureResponse {
         status,
