@@ -8,10 +8,13 @@
 //!   cargo run --release -p smectite --example plain_sphere_suite -- [--generate-only] [--cases a,b]
 //!       [--base config/discover-spheres.toml --out config/discover-suite]
 //!
-//! `--base` is the discovery file the cases are made from (its model, protocol, candidates
-//! and settings), `--out` the folder the case files go to, beside the base file; both are
-//! relative to the repository's root. `config/discover-spheres-1000.toml` is the same test
-//! on 1000 spheres with two candidates (`--out config/discover-suite-1000`).
+//! `--base` is the discovery file the cases are made from (its model, protocol, candidates,
+//! settings and the target's abscissae: `stress_kpa` or `x`, written back in the same
+//! form), `--out` the folder the case files go to, beside the base file; both are relative
+//! to the repository's root. `config/discover-spheres-1000.toml` is the same test on 1000
+//! spheres with two candidates (`--out config/discover-suite-1000`),
+//! `config/discover-spheres-unload.toml` the unloading branch of a load–unload path
+//! (`--out config/discover-suite-unload`).
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
@@ -27,15 +30,15 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use smectite_api::ModelSpec;
+use smectite_calib::Target;
 use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
 use smectite_discover::candidate::{catalogue, select};
+use smectite_discover::noise::at_target;
 use smectite_discover::{Point, Simulator, Variant};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The stresses of every target, kPa (inside the oedometric stage's 50 kPa – 1 MPa).
-const STRESS_KPA: [f64; 8] = [80.0, 110.0, 150.0, 210.0, 290.0, 400.0, 560.0, 780.0];
 /// The relative measurement noise added (the file's `discover.observation`).
 const NOISE: f64 = 0.003;
 /// The truth of the base parameters.
@@ -117,6 +120,7 @@ fn main() -> anyhow::Result<()> {
     );
     let template = std::fs::read_to_string(&base_file)?;
     let spec = model_spec(&template, base_file.parent().expect("a file's folder"))?;
+    let abscissae = Abscissae::of(&template)?;
     let all = select(&catalogue(), PLAIN_SPHERE, None)?;
     let sim = jobs::Jobs::new(&spec, &BTreeMap::new(), &[], &all, "", 1)?;
     std::fs::create_dir_all(&out_dir)?;
@@ -132,8 +136,8 @@ fn main() -> anyhow::Result<()> {
             continue;
         }
         let file = out_dir.join(format!("{}.toml", case.label));
-        let y = target(&sim, &case)?;
-        std::fs::write(&file, with_target(&template, &case, &y))?;
+        let y = target(&sim, &case, &abscissae.x)?;
+        std::fs::write(&file, with_target(&template, &case, &abscissae, &y))?;
         eprintln!("{}: target written to {}", case.label, file.display());
         if generate_only {
             continue;
@@ -192,8 +196,45 @@ fn model_spec(template: &str, dir: &Path) -> anyhow::Result<ModelSpec> {
     Ok(serde_json::from_value(serde_json::to_value(model)?)?)
 }
 
-/// The case's run at the truth, read at the stresses (linear in ln σ) with noise added.
-fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
+/// The base file's target abscissae: `stress_kpa` (kPa) or `x` (the observable's units).
+struct Abscissae {
+    /// In the observable's units (stresses in Pa).
+    x: Vec<f64>,
+    /// As the file writes them, with their key and the ordinate's key.
+    written: Vec<f64>,
+    keys: (&'static str, &'static str),
+}
+
+impl Abscissae {
+    fn of(template: &str) -> anyhow::Result<Self> {
+        let doc: toml::Table = toml::from_str(template)?;
+        let target = doc["target"].as_table().expect("a [target] table");
+        let numbers = |key: &str| -> Option<Vec<f64>> {
+            let list = target.get(key)?.as_array()?;
+            list.iter()
+                .map(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+                .collect()
+        };
+        Ok(match (numbers("stress_kpa"), numbers("x")) {
+            (Some(kpa), None) => Self {
+                x: kpa.iter().map(|s| s * 1e3).collect(),
+                written: kpa,
+                keys: ("stress_kpa", "void_ratio"),
+            },
+            (None, Some(x)) => Self {
+                x: x.clone(),
+                written: x,
+                keys: ("x", "y"),
+            },
+            _ => anyhow::bail!("target: expected numbers under stress_kpa or x"),
+        })
+    }
+}
+
+/// The case's run at the truth, read at `x` as the criterion reads a run (linear in ln x
+/// over the records sorted by x, so a falling branch reads as well as a rising one), with
+/// noise added. Refuses an abscissa outside the run.
+fn target(sim: &jobs::Jobs, case: &Case, x: &[f64]) -> anyhow::Result<Vec<f64>> {
     let mut names: Vec<String> = TRUTH.iter().map(|(n, _)| (*n).into()).collect();
     let mut values: Vec<f64> = TRUTH.iter().map(|(_, v)| *v).collect();
     if let Some((n, v)) = case.extra {
@@ -211,34 +252,31 @@ fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
     let curve = sim
         .simulate(variant, point, case.seed)
         .ok_or_else(|| anyhow::anyhow!("{}: the run failed", case.label))?;
+    let (lo, hi) = curve
+        .x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    if let Some(v) = x.iter().find(|v| !(lo..=hi).contains(*v)) {
+        anyhow::bail!("{}: x = {v} outside the run's [{lo}, {hi}]", case.label);
+    }
+    let at = Target {
+        x: x.to_vec(),
+        y: vec![1.0; x.len()],
+        y_err: None,
+    };
+    let y = at_target(&at, &curve)
+        .ok_or_else(|| anyhow::anyhow!("{}: the run's curve is not finite", case.label))?;
     let mut rng = Pcg64::seed_from_u64(case.seed ^ 0x5eed);
     let noise = Normal::new(0.0, NOISE)?;
-    STRESS_KPA
-        .iter()
-        .map(|s| {
-            let e = at(&curve.x, &curve.y, s * 1e3)
-                .ok_or_else(|| anyhow::anyhow!("{}: {s} kPa outside the run", case.label))?;
-            Ok(e * (1.0 + noise.sample(&mut rng)))
-        })
-        .collect()
-}
-
-/// y at x, linear in ln x between the first bracketing records.
-fn at(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
-    let k = xs
-        .windows(2)
-        .position(|w| w[0] <= x && x <= w[1] && w[0] > 0.0)?;
-    let (x0, x1) = (xs[k].ln(), xs[k + 1].ln());
-    let t = if x1 > x0 {
-        (x.ln() - x0) / (x1 - x0)
-    } else {
-        0.0
-    };
-    Some(ys[k] + t * (ys[k + 1] - ys[k]))
+    Ok(y.iter()
+        .map(|e| e * (1.0 + noise.sample(&mut rng)))
+        .collect())
 }
 
 /// The base file with its `[target]` table replaced by the case's target.
-fn with_target(template: &str, case: &Case, y: &[f64]) -> String {
+fn with_target(template: &str, case: &Case, abscissae: &Abscissae, y: &[f64]) -> String {
     let start = template.find("[target]").expect("a [target] table");
     let end = template.find("[filter]").expect("a [filter] table");
     let list = |v: &[f64]| {
@@ -259,9 +297,11 @@ fn with_target(template: &str, case: &Case, y: &[f64]) -> String {
         NOISE * 100.0
     );
     let body = format!(
-        "{}[target]\nstress_kpa = [{}]\nvoid_ratio = [{}]\n\n{}",
+        "{}[target]\n{} = [{}]\n{} = [{}]\n\n{}",
         &template[..start],
-        list(&STRESS_KPA),
+        abscissae.keys.0,
+        list(&abscissae.written),
+        abscissae.keys.1,
         list(y),
         &template[end..]
     )
