@@ -4,9 +4,14 @@
 //!
 //! `cargo run --release -p smectite-calib --example synthetic_benchmark -- --seeds 10 --budget 140`
 //!
+//! `--seeds N` runs seeds 0..N−1, `--seeds A..B` seeds A to B inclusive. Besides the moments,
+//! it prints per parameter how the runs cover the box's faces (the bands within 5 % of a
+//! bound): the exact posterior's mass there, the final weights' share and the share of the
+//! runs that lie there (medians over seeds).
+//!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
-//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--emulator F`, `--replicates F`, `--gl`
+//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical|logit`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--emulator F`, `--replicates F`, `--gl`
 //! (GrainLearning-like preset), `--fail F` / `--short F` (fractions of runs that fail or
 //! stop at 70 % of the load steps), `--data DIR` (default the crate's `data/synthetic`).
 //! An unknown value of `--weighting`, `--space` or `--sigma` is refused.
@@ -46,6 +51,17 @@ struct RunResult {
     calls: usize,
     ess: f64,
     sigma: f64,
+    /// Per parameter: the final weights' share, and the share of successful runs, in the
+    /// face bands.
+    face_weight: Vec<f64>,
+    face_runs: Vec<f64>,
+}
+
+/// Half-width of a face band, as a fraction of the box (unit cube).
+const FACE_BAND: f64 = 0.05;
+
+fn in_face_band(u: f64) -> bool {
+    !(FACE_BAND..=1.0 - FACE_BAND).contains(&u)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -57,7 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .cloned()
     };
     let flag = |name: &str| args.iter().any(|a| a == name);
-    let seeds: u64 = opt("--seeds").map_or(Ok(10), |v| v.parse())?;
+    let seeds = parse_seeds(&opt("--seeds").unwrap_or_else(|| "10".into()))?;
     let budget: usize = opt("--budget").map_or(Ok(140), |v| v.parse())?;
     let mut settings = if flag("--gl") {
         FilterSettings::grainlearning_like()
@@ -104,7 +120,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.mixture_space = match v.as_str() {
             "physical" => MixtureSpace::Physical,
             "scaled" => MixtureSpace::Scaled,
-            other => return Err(format!("--space {other}: expected scaled or physical").into()),
+            "logit" => MixtureSpace::Logit,
+            other => {
+                return Err(format!("--space {other}: expected scaled, physical or logit").into());
+            }
         };
     }
     if let Some(v) = opt("--ess") {
@@ -129,7 +148,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let reference = read_reference(&dir.join("reference.json"))?;
 
     println!(
-        "settings: {} x {} samples, sigma {:?}, weighting {:?}, components <= {} (bic {}), inflation {}, temper {}, defensive {}",
+        "settings: {} x {} samples, sigma {:?}, weighting {:?}, components <= {} (bic {}), inflation {}, temper {}, defensive {}, space {:?}",
         settings.max_iterations,
         settings.samples_per_iteration,
         settings.sigma_rule,
@@ -138,14 +157,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.select_components_by_bic,
         settings.proposal_inflation,
         settings.temper_proposal,
-        settings.defensive_fraction
+        settings.defensive_fraction,
+        settings.mixture_space
     );
     let faults = Faults {
         fail: opt("--fail").map_or(Ok(0.0), |v| v.parse())?,
         short: opt("--short").map_or(Ok(0.0), |v| v.parse())?,
     };
-    let runs: Vec<RunResult> = (0..seeds)
-        .map(|seed| {
+    let runs: Vec<RunResult> = seeds
+        .iter()
+        .map(|&seed| {
             run(
                 &FilterSettings {
                     seed,
@@ -181,6 +202,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             max(&z),
             min(&r),
             max(&r)
+        );
+    }
+    let exact_faces = exact_face_mass(&target);
+    println!(
+        "| param | exact mass in face bands | median weight share there | median share of runs there |"
+    );
+    println!("|---|---|---|---|");
+    for (j, name) in names.iter().enumerate() {
+        let w: Vec<f64> = runs.iter().map(|r| r.face_weight[j]).collect();
+        let n: Vec<f64> = runs.iter().map(|r| r.face_runs[j]).collect();
+        println!(
+            "| {name} | {:.3} | {:.3} | {:.3} |",
+            exact_faces[j],
+            median(&w),
+            median(&n)
         );
     }
     let ess: Vec<f64> = runs.iter().map(|r| r.ess).collect();
@@ -282,7 +318,25 @@ fn run(
             Next::Proposals(p) => batch = p,
             Next::Stop(_) => {
                 let post = out.posterior;
+                let n_ok = state.samples.iter().filter(|s| s.misfit.is_some()).count();
+                let mut face_weight = vec![0.0; 5];
+                let mut face_runs = vec![0.0; 5];
+                let ok_weights = state.samples.iter().zip(&post.weights);
+                for (s, w) in ok_weights.filter(|(s, _)| s.misfit.is_some()) {
+                    for j in (0..5).filter(|&j| in_face_band(s.unit[j])) {
+                        face_weight[j] += w;
+                        face_runs[j] += 1.0 / n_ok as f64;
+                    }
+                }
+                if verbose {
+                    println!(
+                        "  seed {} face bands: weight share {:.3?} run share {:.3?}",
+                        settings.seed, face_weight, face_runs
+                    );
+                }
                 return Ok(RunResult {
+                    face_weight,
+                    face_runs,
                     abs_z: (0..5)
                         .map(|j| {
                             ((post.scaled_mean[j] - reference.mean[j]) / reference.std[j]).abs()
@@ -299,6 +353,52 @@ fn run(
             }
         }
     }
+}
+
+/// The exact posterior's mass in each parameter's face bands (known noise σ = 1e-4, uniform
+/// prior on the box), by importance sampling from the prior with 2²² pseudo-random points
+/// (the exact posterior's effective sample is then about 6400: standard error ≈ 0.004 on a
+/// mass of 0.1).
+fn exact_face_mass(target: &Target) -> Vec<f64> {
+    use rand::{RngExt, SeedableRng};
+    let params = synthetic::search_parameters();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let (mut total, mut inside) = (0.0, [0.0; 5]);
+    for _ in 0..1 << 22 {
+        let u: [f64; 5] = std::array::from_fn(|_| rng.random::<f64>());
+        let p: Vec<f64> = params
+            .iter()
+            .zip(&u)
+            .map(|(p, &v)| p.from_unit(v))
+            .collect();
+        let y = synthetic::void_ratio_ordered(&target.x, &[p[0], p[1], p[2], p[3], p[4]]);
+        let s: f64 = y
+            .iter()
+            .zip(&target.y)
+            .map(|(a, b)| ((a - b) / b).powi(2))
+            .sum();
+        // The best misfit is about 1.5e-3 (S/2σ ≈ 8): the unshifted weight cannot underflow there.
+        let w = (-0.5 * s / smectite_calib::benchmark::SIGMA).exp();
+        total += w;
+        for j in 0..5 {
+            if in_face_band(u[j]) {
+                inside[j] += w;
+            }
+        }
+    }
+    inside.iter().map(|v| v / total).collect()
+}
+
+/// `N` (seeds 0..N−1) or `A..B` (inclusive).
+fn parse_seeds(v: &str) -> Result<Vec<u64>, Box<dyn std::error::Error>> {
+    let Some((a, b)) = v.split_once("..") else {
+        return Ok((0..v.parse::<u64>()?).collect());
+    };
+    let (a, b): (u64, u64) = (a.parse()?, b.parse()?);
+    if b < a {
+        return Err(format!("--seeds {v}: the last seed is below the first").into());
+    }
+    Ok((a..=b).collect())
 }
 
 fn read_target(path: &std::path::Path) -> Result<Target, Box<dyn std::error::Error>> {

@@ -17,7 +17,7 @@ use rand_pcg::Pcg64;
 
 use crate::curve::Target;
 use crate::emulator::{Emulator, n_terms};
-use crate::mixture::{Prepared, in_cube, log_sum_exp};
+use crate::mixture::{Prepared, log_sum_exp};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::proposal::{Proposal, ProposalKind};
 use crate::samples::Sample;
@@ -189,7 +189,9 @@ impl<'a> Broadened<'a> {
                     None => Some((0..d).map(|_| rng.random::<f64>()).collect()),
                     Some((m, space)) => {
                         let v = m.sample(rng);
-                        in_cube(&v).then(|| from_fit_space(self.params, *space, &v))
+                        space
+                            .contains(&v)
+                            .then(|| from_fit_space(self.params, *space, &v))
                     }
                 });
             }

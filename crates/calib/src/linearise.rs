@@ -1,23 +1,34 @@
 //! A Gauss–Newton (Laplace) approximation of the posterior from the curves already run: a
 //! weighted linear regression of the residual vectors on the parameters gives the Jacobian,
 //! and the linearised least-squares problem gives a Gaussian centred on the Gauss–Newton
-//! optimum with covariance `(JᵀJ/σ + 12 I)⁻¹`. The `12 I` term is the precision of the
-//! uniform prior's variance 1/12 in the unit cube: it keeps unidentified directions at
+//! optimum with covariance `(JᵀJ/σ + P I)⁻¹`. `P I` is a Gaussian stand-in for the uniform
+//! prior, matched to its moments in the fit space: it keeps unidentified directions at
 //! prior width instead of infinite.
 
 use nalgebra::{DMatrix, DVector};
 
-/// Precision of the uniform prior on `[0, 1]` (variance 1/12), the Gaussian prior stand-in.
-const PRIOR_PRECISION: f64 = 12.0;
+use crate::settings::MixtureSpace;
 
-/// Mean and covariance (unit cube) of the linearised posterior at relative variance `sigma`,
-/// from weighted samples (`weights` sum to 1) with their relative residual vectors. `None`
-/// when the weighted design cannot support a linear fit (fewer than d + 1 distinct points).
+/// The Gaussian stand-in of the uniform prior in a fit space: centre and precision per
+/// coordinate. On `[0, 1]` the uniform has mean 1/2 and variance 1/12; its logit is the
+/// standard logistic distribution, mean 0 and variance π²/3.
+pub fn prior_stand_in(space: MixtureSpace) -> (f64, f64) {
+    match space {
+        MixtureSpace::Scaled | MixtureSpace::Physical => (0.5, 12.0),
+        MixtureSpace::Logit => (0.0, 3.0 / std::f64::consts::PI.powi(2)),
+    }
+}
+
+/// Mean and covariance (fit space) of the linearised posterior at relative variance `sigma`,
+/// from weighted samples (`weights` sum to 1) with their relative residual vectors, with the
+/// prior stand-in `(centre, precision)` of [`prior_stand_in`]. `None` when the weighted
+/// design cannot support a linear fit (fewer than d + 1 distinct points).
 pub fn linearised_posterior(
     points: &[Vec<f64>],
     residuals: &[Vec<f64>],
     weights: &[f64],
     sigma: f64,
+    (prior_centre, prior_precision): (f64, f64),
 ) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
     let d = points[0].len();
     let m = residuals[0].len();
@@ -44,10 +55,13 @@ pub fn linearised_posterior(
     let r0 = coef.row(0).transpose();
     let jac = coef.rows(1, d).transpose(); // m×d
     let jtj = jac.transpose() * &jac;
-    let precision = &jtj / sigma + DMatrix::identity(d, d) * PRIOR_PRECISION;
+    let precision = &jtj / sigma + DMatrix::identity(d, d) * prior_precision;
     let cov = precision.clone().cholesky()?.inverse();
-    // Minimiser of |r0 + J δ|²/σ + 12 |centre + δ − 1/2|² (the Gaussian prior centred mid-cube).
-    let prior_pull = DVector::from_iterator(d, centre.iter().map(|c| PRIOR_PRECISION * (0.5 - c)));
+    // Minimiser of |r0 + J δ|²/σ + P |centre + δ − prior centre|².
+    let prior_pull = DVector::from_iterator(
+        d,
+        centre.iter().map(|c| prior_precision * (prior_centre - c)),
+    );
     let rhs = -(jac.transpose() * r0) / sigma + prior_pull;
     let delta = &cov * rhs;
     let mean = (0..d).map(|j| centre[j] + delta[j]).collect();
@@ -78,7 +92,7 @@ mod tests {
             .collect();
         let w = vec![0.1, 0.2, 0.3, 0.4];
         let sigma = 0.01;
-        let (mean, cov) = linearised_posterior(&pts, &res, &w, sigma).unwrap();
+        let (mean, cov) = linearised_posterior(&pts, &res, &w, sigma, (0.5, 12.0)).unwrap();
         let p0 = 1.0 / sigma + 12.0;
         let p1 = 4.0 / sigma + 12.0;
         assert!((cov[0][0] - 1.0 / p0).abs() < 1e-12 && (cov[1][1] - 1.0 / p1).abs() < 1e-12);
@@ -92,8 +106,11 @@ mod tests {
         // Residuals ignore u1 entirely: its variance must be the prior's 1/12 and its mean 1/2.
         let pts: Vec<Vec<f64>> = vec![vec![0.1, 0.2], vec![0.9, 0.3], vec![0.4, 0.8]];
         let res: Vec<Vec<f64>> = pts.iter().map(|p| vec![p[0] - 0.5]).collect();
-        let (mean, cov) = linearised_posterior(&pts, &res, &[1.0 / 3.0; 3], 1e-4).unwrap();
+        let (mean, cov) =
+            linearised_posterior(&pts, &res, &[1.0 / 3.0; 3], 1e-4, (0.5, 12.0)).unwrap();
         assert!((cov[1][1] - 1.0 / 12.0).abs() < 1e-9 && (mean[1] - 0.5).abs() < 1e-9);
-        assert!(linearised_posterior(&pts[..2], &res[..2], &[0.5, 0.5], 1e-4).is_none());
+        assert!(
+            linearised_posterior(&pts[..2], &res[..2], &[0.5, 0.5], 1e-4, (0.5, 12.0)).is_none()
+        );
     }
 }

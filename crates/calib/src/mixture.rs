@@ -7,6 +7,8 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
+use crate::settings::MixtureSpace;
+
 /// Diagonal jitter added to every fitted covariance, in unit-cube units² (keeps a component
 /// fitted to nearly collinear samples invertible; 1e-6 is sklearn's `reg_covar`).
 const REG_COVAR: f64 = 1e-6;
@@ -121,24 +123,33 @@ impl Prepared {
         (&self.means[k] + &self.chol[k] * z).as_slice().to_vec()
     }
 
-    /// Monte Carlo estimate of the mass inside the unit cube (at least one draw's worth).
-    pub fn mass_in_cube(&self, rng: &mut Pcg64) -> f64 {
+    /// Monte Carlo estimate of the mass inside the box, in the coordinates of `space` (at
+    /// least one draw's worth; 1 in the logit space, which holds nothing outside the box).
+    pub fn mass_in_box(&self, space: MixtureSpace, rng: &mut Pcg64) -> f64 {
+        if space == MixtureSpace::Logit {
+            return 1.0;
+        }
         let inside = (0..MASS_DRAWS)
-            .filter(|_| in_cube(&self.sample(rng)))
+            .filter(|_| space.contains(&self.sample(rng)))
             .count();
         inside.max(1) as f64 / MASS_DRAWS as f64
     }
 
-    /// `n` draws from the mixture truncated to the unit cube (rejection); `None` if the cube
-    /// holds too little mass to find them in `1000 n` tries.
-    pub fn sample_in_cube(&self, n: usize, rng: &mut Pcg64) -> Option<Vec<Vec<f64>>> {
+    /// `n` draws from the mixture truncated to the box, in the coordinates of `space`
+    /// (rejection); `None` if the box holds too little mass to find them in `1000 n` tries.
+    pub fn sample_in_box(
+        &self,
+        n: usize,
+        space: MixtureSpace,
+        rng: &mut Pcg64,
+    ) -> Option<Vec<Vec<f64>>> {
         let mut out = Vec::with_capacity(n);
         for _ in 0..1000 * n.max(1) {
             if out.len() == n {
                 break;
             }
             let x = self.sample(rng);
-            if in_cube(&x) {
+            if space.contains(&x) {
                 out.push(x);
             }
         }
@@ -422,8 +433,10 @@ mod tests {
         let p = gm.prepare().unwrap();
         let mut rng = Pcg64::seed_from_u64(5);
         // MC sd = sqrt(0.1165 · 0.8835 / 65536) = 0.00125; 4 sd tolerance.
-        assert!((p.mass_in_cube(&mut rng) - 0.11651).abs() < 0.005);
-        let s = p.sample_in_cube(200, &mut rng).unwrap();
+        assert!((p.mass_in_box(MixtureSpace::Scaled, &mut rng) - 0.11651).abs() < 0.005);
+        let s = p
+            .sample_in_box(200, MixtureSpace::Scaled, &mut rng)
+            .unwrap();
         assert!(s.len() == 200 && s.iter().all(|x| in_cube(x)));
     }
 

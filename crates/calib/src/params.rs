@@ -148,14 +148,23 @@ pub fn unit_to_scaled(params: &[Parameter], unit: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// How close to a face the logit space takes a unit coordinate (`logit(1e-12) ≈ −27.6`): a
+/// point on a face has no finite logit.
+const LOGIT_EDGE: f64 = 1e-12;
+
 /// Unit-cube point to the mixture's fit space: the identity for [`MixtureSpace::Scaled`];
-/// for [`MixtureSpace::Physical`], log-scale parameters become `(x − lo)/(hi − lo)`.
+/// for [`MixtureSpace::Physical`], log-scale parameters become `(x − lo)/(hi − lo)`; for
+/// [`MixtureSpace::Logit`], `ln(u / (1 − u))` (u kept [`LOGIT_EDGE`] inside the faces).
 pub fn to_fit_space(params: &[Parameter], space: MixtureSpace, unit: &[f64]) -> Vec<f64> {
     params
         .iter()
         .zip(unit)
         .map(|(p, &u)| match (space, p.scale) {
             (MixtureSpace::Physical, Scale::Log) => (p.from_unit(u) - p.lo) / (p.hi - p.lo),
+            (MixtureSpace::Logit, _) => {
+                let u = u.clamp(LOGIT_EDGE, 1.0 - LOGIT_EDGE);
+                (u / (1.0 - u)).ln()
+            }
             _ => u,
         })
         .collect()
@@ -170,6 +179,7 @@ pub fn from_fit_space(params: &[Parameter], space: MixtureSpace, fit: &[f64]) ->
             (MixtureSpace::Physical, Scale::Log) => {
                 p.to_unit(p.lo + v * (p.hi - p.lo)).clamp(0.0, 1.0)
             }
+            (MixtureSpace::Logit, _) => 1.0 / (1.0 + (-v).exp()),
             _ => v,
         })
         .collect()
@@ -177,20 +187,27 @@ pub fn from_fit_space(params: &[Parameter], space: MixtureSpace, fit: &[f64]) ->
 
 /// `ln |∂v/∂u|` of [`to_fit_space`] at `unit`: a density on the fit space times its
 /// exponential is a density on the unit cube. For a log parameter `x = 10^(a + u (b − a))`,
-/// `∂v/∂u = x ln 10 (b − a) / (hi − lo)`.
+/// `∂v/∂u = x ln 10 (b − a) / (hi − lo)`; for the logit, `∂v/∂u = 1 / (u (1 − u))`.
 pub fn fit_space_log_jacobian(params: &[Parameter], space: MixtureSpace, unit: &[f64]) -> f64 {
-    if space == MixtureSpace::Scaled {
-        return 0.0;
+    match space {
+        MixtureSpace::Scaled => 0.0,
+        MixtureSpace::Logit => unit
+            .iter()
+            .map(|&u| {
+                let u = u.clamp(LOGIT_EDGE, 1.0 - LOGIT_EDGE);
+                -(u * (1.0 - u)).ln()
+            })
+            .sum(),
+        MixtureSpace::Physical => params
+            .iter()
+            .zip(unit)
+            .filter(|(p, _)| p.scale == Scale::Log)
+            .map(|(p, &u)| {
+                let (a, b) = p.scaled_bounds();
+                (p.from_unit(u) * std::f64::consts::LN_10 * (b - a) / (p.hi - p.lo)).ln()
+            })
+            .sum(),
     }
-    params
-        .iter()
-        .zip(unit)
-        .filter(|(p, _)| p.scale == Scale::Log)
-        .map(|(p, &u)| {
-            let (a, b) = p.scaled_bounds();
-            (p.from_unit(u) * std::f64::consts::LN_10 * (b - a) / (p.hi - p.lo)).ln()
-        })
-        .sum()
 }
 
 #[cfg(test)]
@@ -243,6 +260,27 @@ mod tests {
             / n as f64;
         assert!((integral - 1.0).abs() < 1e-6, "{integral}");
         assert_eq!(fit_space_log_jacobian(&ps, MixtureSpace::Scaled, &u), 0.0);
+    }
+
+    #[test]
+    fn logit_fit_space_round_trips_and_its_jacobian_integrates_to_one() {
+        let ps = [
+            Parameter::linear("a", 0.0, 1.0),
+            Parameter::log("b", 1e-3, 1.0),
+        ];
+        let u = [0.2, 0.9];
+        let v = to_fit_space(&ps, MixtureSpace::Logit, &u);
+        assert!((v[0] - 0.25f64.ln()).abs() < 1e-15 && (v[1] - 9f64.ln()).abs() < 1e-14);
+        let back = from_fit_space(&ps, MixtureSpace::Logit, &v);
+        assert!((back[0] - 0.2).abs() < 1e-15 && (back[1] - 0.9).abs() < 1e-15);
+        // The standard logistic density on the logit line is u(1 − u); times the Jacobian
+        // 1/(u(1 − u)) it is the uniform density 1 on the cube, at every u.
+        for u in [1e-6, 0.3, 0.999] {
+            let l = fit_space_log_jacobian(&ps[..1], MixtureSpace::Logit, &[u]);
+            assert!(((u * (1.0 - u)).ln() + l).abs() < 1e-12);
+        }
+        assert!(MixtureSpace::Logit.contains(&[-40.0, 40.0]));
+        assert!(!MixtureSpace::Scaled.contains(&[-0.1, 0.5]));
     }
 
     #[test]

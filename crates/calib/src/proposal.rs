@@ -6,7 +6,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use crate::emulator::{Emulator, n_terms};
-use crate::linearise::linearised_posterior;
+use crate::linearise::{linearised_posterior, prior_stand_in};
 use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::qmc::scrambled_halton;
@@ -156,8 +156,8 @@ pub(crate) fn propose(
         .map(|m| m.inflated(s.proposal_inflation))
         .and_then(|m| {
             let p = m.prepare()?;
-            let mass = p.mass_in_cube(&mut rng);
-            let draws = p.sample_in_cube(n - n_uniform, &mut rng)?;
+            let mass = p.mass_in_box(s.mixture_space, &mut rng);
+            let draws = p.sample_in_box(n - n_uniform, s.mixture_space, &mut rng)?;
             let draws = draws
                 .iter()
                 .map(|v| from_fit_space(params, s.mixture_space, v))
@@ -229,7 +229,13 @@ fn with_linearised(
             ww.push(wi);
         }
     }
-    if let Some((mean, mut cov)) = linearised_posterior(&pts, &res, &ww, sigma) {
+    if let Some((mean, mut cov)) = linearised_posterior(
+        &pts,
+        &res,
+        &ww,
+        sigma,
+        prior_stand_in(settings.mixture_space),
+    ) {
         // A noiseless target drives σ → 0; this jitter (std 1e-7 of the range, far below any
         // posterior width the data can support) keeps the component non-singular.
         (0..cov.len()).for_each(|a| cov[a][a] += 1e-14);

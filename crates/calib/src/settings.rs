@@ -42,11 +42,27 @@ pub enum Weighting {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MixtureSpace {
-    /// The prior's unit cube: log10 for log-scale parameters.
+    /// The prior's unit cube: log10 for log-scale parameters. The serde default of a stored
+    /// proposal without a space (stored before the field existed); the filter's default is
+    /// [`MixtureSpace::Logit`].
     #[default]
     Scaled,
     /// Linear physical units for every parameter (GrainLearning), rescaled to `[0, 1]`.
     Physical,
+    /// The unit cube mapped onto the whole space by the logit `ln(u / (1 − u))` per
+    /// coordinate: a Gaussian there needs no truncation, and a wide one puts as much mass
+    /// near the box's faces as inside it (a Gaussian truncated to the cube thins out there).
+    Logit,
+}
+
+impl MixtureSpace {
+    /// Whether a point of this space maps into the box (every point of the logit space does).
+    pub fn contains(self, v: &[f64]) -> bool {
+        match self {
+            Self::Scaled | Self::Physical => v.iter().all(|x| (0.0..=1.0).contains(x)),
+            Self::Logit => v.iter().all(|x| x.is_finite()),
+        }
+    }
 }
 
 /// When the filter stops before `max_iterations`.
@@ -123,7 +139,7 @@ impl Default for FilterSettings {
             temper_proposal: true,
             max_components: 3,
             select_components_by_bic: true,
-            mixture_space: MixtureSpace::Scaled,
+            mixture_space: MixtureSpace::Logit,
             proposal_inflation: 1.5,
             linearised_weight: 0.5,
             emulator_weight: 0.5,
@@ -145,6 +161,7 @@ impl FilterSettings {
             temper_proposal: false,
             max_components: 1,
             select_components_by_bic: false,
+            mixture_space: MixtureSpace::Scaled,
             proposal_inflation: 1.0,
             linearised_weight: 0.0,
             emulator_weight: 0.0,
