@@ -1,6 +1,7 @@
 //! Proposals: the distributions batches are drawn from, their densities on the unit cube
 //! (where the prior is uniform), and the fit of the next one: a Gaussian mixture on the
-//! tempered weights plus a Gauss–Newton component, truncated to the cube.
+//! tempered weights plus a Gauss–Newton component and the emulator's, fitted in the
+//! settings' fit space (the logit of the cube by default; truncated to the cube in the others).
 
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -32,11 +33,11 @@ pub struct Proposal {
 pub enum ProposalKind {
     /// Uniform on the cube (the quasi-random first design, or defensive draws).
     Uniform,
-    /// A Gaussian mixture truncated to the cube.
+    /// A Gaussian mixture in a fit space, truncated to the box.
     Mixture {
         /// The mixture, in the coordinates of `space`.
         mixture: GaussianMixture,
-        /// Its mass inside the cube (the truncation's normaliser).
+        /// Its mass inside the box (the truncation's normaliser; 1 in the logit space).
         mass_in_cube: f64,
         /// The coordinates the mixture lives in.
         #[serde(default)]
@@ -307,4 +308,51 @@ pub(crate) fn iteration_rng(seed: u64, iteration: usize) -> Pcg64 {
         u128::from(seed) ^ 0xcafe_f00d_d15e_a5e5,
         0x0a02_bdbf_7bb3_c0a7_ac28_fa16_a64a_bf96 + iteration as u128,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The density on the cube, at `u`, of one Gaussian fitted in `space` to uniform draws on
+    /// [0, 1] and inflated as the filter inflates it (1.5).
+    fn fitted_density(space: MixtureSpace, u: f64) -> f64 {
+        let params = [Parameter::linear("a", 0.0, 1.0)];
+        let mut rng = Pcg64::seed_from_u64(7);
+        let pts: Vec<Vec<f64>> = (0..4000)
+            .map(|_| to_fit_space(&params, space, &[rng.random::<f64>()]))
+            .collect();
+        let w = vec![1.0 / 4000.0; 4000];
+        let m = fit_selected(&pts, &w, 1, false, 4000.0, &mut rng)
+            .unwrap()
+            .inflated(1.5);
+        let mass = m.prepare().unwrap().mass_in_box(space, &mut rng);
+        let proposal = Proposal {
+            count: 1,
+            kind: ProposalKind::Mixture {
+                mixture: m,
+                mass_in_cube: mass,
+                space,
+            },
+        };
+        Densities::new(&params, &[proposal])
+            .log_density(0, &[u])
+            .exp()
+    }
+
+    #[test]
+    fn a_logit_fit_to_a_uniform_marginal_keeps_its_density_at_the_faces() {
+        // Fitted in the cube, N(1/2, 1.5/12) truncated to [0, 1] has 1.34 at the centre and
+        // 0.55 at u = 0.025 (the face band's middle). In the logit space the uniform is the
+        // logistic (std π/√3 = 1.81, ×1.22 inflated): 0.72 at the centre and about 1.9 at
+        // u = 0.025. 4000 draws fix the fitted std to about 1 %, so 0.7 and 1.0 are safe
+        // margins on either side of the faces' 0.55 and 1.9.
+        for u in [0.025, 0.975] {
+            assert!(fitted_density(MixtureSpace::Scaled, u) < 0.7);
+            assert!(fitted_density(MixtureSpace::Logit, u) > 1.0);
+        }
+        assert!((fitted_density(MixtureSpace::Scaled, 0.5) - 1.34).abs() < 0.05);
+        assert!((fitted_density(MixtureSpace::Logit, 0.5) - 0.72).abs() < 0.05);
+    }
 }
