@@ -3,9 +3,10 @@
 //! `smectite discover` (`config/README.md`), run by the coordinator as jobs.
 
 use crate::limits::{
-    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_LIST_ITEMS, bounded_map, bounded_vec,
+    MAX_FIXED_PARAMETERS, MAX_FREE_PARAMETERS, MAX_LIST_ITEMS, MAX_TARGETS, bounded_map,
+    bounded_vec,
 };
-use crate::{FilterSpec, ModelSpec, ParameterSpec, TargetSpec};
+use crate::{CreateCampaign, FilterSpec, ModelSpec, NamedTarget, ParameterSpec, TargetSpec};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -113,6 +114,24 @@ pub struct DiscoverSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(min_length = 1, max_length = 64)]
     pub micro_porosity_preset: Option<String>,
+    /// With several targets: the `micro_porosity` preset of the targets named here
+    /// (target name → preset), over `micro_porosity_preset` [default: none].
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_presets"
+    )]
+    #[schema(max_properties = 16)]
+    pub micro_porosity_presets: Option<BTreeMap<String, String>>,
+    /// With several targets: parameter names (of the base or of a candidate) that take one
+    /// value per target, as `name@target` [default: none].
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_names"
+    )]
+    #[schema(max_items = 64)]
+    pub per_target: Option<Vec<String>>,
     /// Objective evaluations of each absorbability re-fit [default 80; at least 10].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 10, maximum = 10000)]
@@ -128,6 +147,13 @@ where
     D: serde::Deserializer<'de>,
 {
     bounded_vec::<_, String, MAX_LIST_ITEMS>(d).map(Some)
+}
+
+fn optional_presets<'de, D>(d: D) -> Result<Option<BTreeMap<String, String>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    bounded_map::<_, String, MAX_TARGETS>(d).map(Some)
 }
 
 /// `POST /api/v1/discoveries`: what `smectite discover` reads from a
@@ -151,8 +177,19 @@ pub struct CreateDiscovery {
     )]
     #[schema(schema_with = crate::limits::fixed_schema)]
     pub fixed: BTreeMap<String, f64>,
-    /// The observed curve (no `y_err`: the noise model is `discover`'s).
-    pub target: TargetSpec,
+    /// The observed curve (no `y_err`: the noise model is `discover`'s); or several
+    /// in `targets` (one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetSpec>,
+    /// Several observed curves compared at once, as a campaign's `targets` (no
+    /// `y_err`): each run of a model variant runs every target's job.
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "bounded_vec::<_, _, MAX_TARGETS>"
+    )]
+    #[schema(max_items = 16)]
+    pub targets: Vec<NamedTarget>,
     /// The filter's budget per calibration (with `calibrator = "filter"`).
     #[serde(default)]
     pub filter: FilterSpec,
@@ -160,6 +197,26 @@ pub struct CreateDiscovery {
     pub seed: u64,
     /// The `[discover]` table.
     pub discover: DiscoverSpec,
+}
+
+impl CreateDiscovery {
+    /// The discovery as a campaign of its base model (one attempt per job): its target
+    /// list, each target's model and job parameters are the campaign's.
+    pub fn campaign(&self) -> CreateCampaign {
+        CreateCampaign {
+            name: self.name.clone(),
+            model: self.model.clone(),
+            parameters: self.parameters.clone(),
+            fixed: self.fixed.clone(),
+            target: self.target.clone(),
+            targets: self.targets.clone(),
+            filter: self.filter.clone(),
+            seed: self.seed,
+            max_attempts: 1,
+            max_lease_expiries: 10,
+            lease_seconds: 300.0,
+        }
+    }
 }
 
 /// Where a discovery stands.

@@ -115,26 +115,35 @@ impl CreateCampaign {
     /// `parameters` order): fixed and free merged, a name scoped to `k`
     /// replacing the bare one, names scoped to other targets left out.
     pub fn job_parameters(&self, k: usize, values: &[f64]) -> BTreeMap<String, f64> {
-        let name = self.target_name(k);
         let free = self.parameters.iter().map(|p| &p.name).zip(values.iter());
-        let all: Vec<(&String, &f64)> = self.fixed.iter().chain(free).collect();
-        let mut out = BTreeMap::new();
-        // Bare names first, so that a scoped one replaces them.
-        for scoped_pass in [false, true] {
-            for (full, v) in &all {
-                match scoped(full) {
-                    (bare, None) if !scoped_pass => {
-                        out.insert(bare.to_string(), **v);
-                    }
-                    (bare, Some(t)) if scoped_pass && t == name => {
-                        out.insert(bare.to_string(), **v);
-                    }
-                    _ => {}
+        let all = self.fixed.iter().chain(free).map(|(n, v)| (n.as_str(), *v));
+        for_target(self.target_name(k), all)
+    }
+}
+
+/// Values by bare name for target `target` from `name` or `name@target` ones: a name
+/// scoped to `target` replaces the bare one, names scoped to other targets are left out.
+pub fn for_target<'a>(
+    target: &str,
+    values: impl IntoIterator<Item = (&'a str, f64)>,
+) -> BTreeMap<String, f64> {
+    let all: Vec<(&str, f64)> = values.into_iter().collect();
+    let mut out = BTreeMap::new();
+    // Bare names first, so that a scoped one replaces them.
+    for scoped_pass in [false, true] {
+        for (full, v) in &all {
+            match scoped(full) {
+                (bare, None) if !scoped_pass => {
+                    out.insert(bare.to_string(), *v);
                 }
+                (bare, Some(t)) if scoped_pass && t == target => {
+                    out.insert(bare.to_string(), *v);
+                }
+                _ => {}
             }
         }
-        out
     }
+    out
 }
 
 /// JSON merge: objects key by key, anything else replaced.

@@ -15,11 +15,10 @@
 //!
 //! It is an example of the `smectite` package, not of `smectite-discover`, because the
 //! plain-sphere simulator runs the worker's engine model, which the criterion library does
-//! not depend on; it compiles the command's own simulator files (`src/discover/jobs.rs`, `run.rs`)
-//! so that the targets come from exactly the model the discovery runs.
+//! not depend on; it runs the command's own job mapping (`discovery::variants`) and run
+//! file (`src/discover/run.rs`) so that the targets come from exactly the model the
+//! discovery runs.
 
-#[path = "../src/discover/jobs.rs"]
-mod jobs;
 #[path = "../src/discover/run.rs"]
 mod run;
 
@@ -27,9 +26,10 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use smectite_api::ModelSpec;
-use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
+use smectite_coordinator::discovery::variants::{PLAIN_SPHERE, Variants};
 use smectite_discover::candidate::{catalogue, select};
-use smectite_discover::{Point, Simulator, Variant};
+use smectite_discover::{Point, Variant};
+use smectite_worker::model::{Policy, RunInput, build};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -118,7 +118,7 @@ fn main() -> anyhow::Result<()> {
     let template = std::fs::read_to_string(&base_file)?;
     let spec = model_spec(&template, base_file.parent().expect("a file's folder"))?;
     let all = select(&catalogue(), PLAIN_SPHERE, None)?;
-    let sim = jobs::Jobs::new(&spec, &BTreeMap::new(), &[], &all, "", 1)?;
+    let sim = Variants::new(&spec, &BTreeMap::new(), &[], &all, "").map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(&out_dir)?;
     let runs = root
         .join("runs")
@@ -193,7 +193,7 @@ fn model_spec(template: &str, dir: &Path) -> anyhow::Result<ModelSpec> {
 }
 
 /// The case's run at the truth, read at the stresses (linear in ln σ) with noise added.
-fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
+fn target(sim: &Variants, case: &Case) -> anyhow::Result<Vec<f64>> {
     let mut names: Vec<String> = TRUTH.iter().map(|(n, _)| (*n).into()).collect();
     let mut values: Vec<f64> = TRUTH.iter().map(|(_, v)| *v).collect();
     if let Some((n, v)) = case.extra {
@@ -208,8 +208,15 @@ fn target(sim: &jobs::Jobs, case: &Case) -> anyhow::Result<Vec<f64>> {
         names: &names,
         values: &values,
     };
-    let curve = sim
-        .simulate(variant, point, case.seed)
+    let (model, parameters) = sim
+        .job(variant, point)
+        .ok_or_else(|| anyhow::anyhow!("{}: no job for the variant", case.label))?;
+    let model = build(model, &Policy::default()).map_err(|e| anyhow::anyhow!("model: {e}"))?;
+    let input = RunInput {
+        parameters,
+        seed: case.seed,
+    };
+    let curve = run::run_curve(model.as_ref(), &input, 1, variant)
         .ok_or_else(|| anyhow::anyhow!("{}: the run failed", case.label))?;
     let mut rng = Pcg64::seed_from_u64(case.seed ^ 0x5eed);
     let noise = Normal::new(0.0, NOISE)?;

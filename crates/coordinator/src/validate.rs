@@ -4,7 +4,7 @@
 //! (`smectite_api::limits`); lengths and ranges are checked here.
 
 mod spheres;
-mod targets;
+pub(crate) mod targets;
 
 use crate::ApiError;
 use crate::settings::{filter_settings, parameters};
@@ -39,12 +39,20 @@ fn length(field: &str, value: &str, min: usize, max: usize) -> Result<(), ApiErr
 }
 
 /// Validates `spec` (the filter re-checks its own domain at start).
-/// A discovery: its base model, parameters and target as a campaign's, and its
-/// `micro_porosity_preset`'s length (the rest is [`crate::discovery::plan::Plan::new`]'s).
+/// A discovery: its base model, parameters and target(s) as a campaign's, and its
+/// presets' lengths (the rest is [`crate::discovery::plan::Plan::new`]'s).
 pub(crate) fn discovery(req: &CreateDiscovery) -> Result<(), ApiError> {
     let d = &req.discover;
     if let Some(p) = &d.micro_porosity_preset {
         length("discover.micro_porosity_preset", p, 1, MAX_KEY_LEN)?;
+    }
+    for (target, p) in d.micro_porosity_presets.iter().flatten() {
+        length(
+            &format!("discover.micro_porosity_presets.{target}"),
+            p,
+            1,
+            MAX_KEY_LEN,
+        )?;
     }
     // The schema's upper bounds (the lower ones are the plan's, with its reasons).
     for (field, value, most) in [
@@ -77,19 +85,7 @@ pub(crate) fn discovery(req: &CreateDiscovery) -> Result<(), ApiError> {
             )));
         }
     }
-    campaign(&CreateCampaign {
-        name: req.name.clone(),
-        model: req.model.clone(),
-        parameters: req.parameters.clone(),
-        fixed: req.fixed.clone(),
-        target: Some(req.target.clone()),
-        targets: Vec::new(),
-        filter: req.filter.clone(),
-        seed: req.seed,
-        max_attempts: 1,
-        max_lease_expiries: 1,
-        lease_seconds: 300.0,
-    })
+    campaign(&req.campaign())
 }
 
 pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {

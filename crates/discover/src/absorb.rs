@@ -2,6 +2,8 @@
 //! model, re-tuned, mimic it? The extension is simulated at the base's reference point
 //! with the candidate's extra parameters at the centre of their prior (its scale); the
 //! base parameters alone are then re-fitted to that curve by a budgeted Nelder–Mead.
+//! When the extension's runs fail there (a structural candidate far from the data, say),
+//! the workflow estimates it again at the calibrated extension's posterior mean.
 //! Both curves are averaged over the same seeds (common random numbers), so the re-fit
 //! sees the effect rather than seed-to-seed noise.
 //!
@@ -19,10 +21,45 @@ use crate::optimise::nelder_mead;
 use crate::simulator::Run;
 use crate::{Candidate, NoiseModel, Simulator, Variant};
 
+/// Where the candidate was simulated for the estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatedAt {
+    /// The base's posterior mean, the extra parameters at their prior's centre.
+    PriorCentre,
+    /// The calibrated extension's posterior mean (the estimate at the prior's centre
+    /// failed).
+    PosteriorMean,
+}
+
+/// The point the candidate is simulated at: base parameters, then extra ones.
+#[derive(Debug, Clone, Copy)]
+pub struct Reference<'a> {
+    /// Which point this is.
+    pub at: EstimatedAt,
+    /// The base parameters, physical units.
+    pub base: &'a [f64],
+    /// The extra parameters, physical units.
+    pub effect: &'a [f64],
+}
+
+/// The centre of each extra parameter's prior (in its scaled space).
+pub fn prior_centre(candidate: &Candidate) -> Vec<f64> {
+    candidate
+        .extra
+        .iter()
+        .map(|e| e.prior.from_unit(0.5))
+        .collect()
+}
+
 /// How far the re-tuned base stays from the candidate at its prior's scale.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Absorbability {
-    /// The extra parameters' values the candidate was simulated at (prior centres).
+    /// Where the candidate was simulated (absent in reports from before the field: the
+    /// prior's centre).
+    #[serde(default = "prior_centre_at")]
+    pub at: EstimatedAt,
+    /// The extra parameters' values the candidate was simulated at.
     pub effect_at: Vec<f64>,
     /// The re-fitted base parameters, physical units.
     pub refit: Vec<f64>,
@@ -54,15 +91,19 @@ impl Default for AbsorbSettings {
     }
 }
 
-/// The estimate for one candidate, from the base's reference point `base_at` (physical
-/// units, e.g. its posterior mean) and the seeds to average over; `threshold` is the Δχ²
-/// below which it counts as absorbable. `None` when the extended model's runs failed.
+fn prior_centre_at() -> EstimatedAt {
+    EstimatedAt::PriorCentre
+}
+
+/// The estimate for one candidate, simulated at `reference` (the re-fit starts from its
+/// base values) averaged over `seeds`; `threshold` is the Δχ² below which it counts as
+/// absorbable. `None` when the extended model's runs failed.
 #[allow(clippy::too_many_arguments)]
 pub fn absorbability(
     sim: &dyn Simulator,
     kind: &str,
     base: &[Parameter],
-    base_at: &[f64],
+    reference: Reference<'_>,
     candidate: &Candidate,
     target: &Target,
     noise: &NoiseModel,
@@ -91,11 +132,7 @@ pub fn absorbability(
                 .collect::<Vec<_>>(),
         )
     };
-    let effect_at: Vec<f64> = candidate
-        .extra
-        .iter()
-        .map(|e| e.prior.from_unit(0.5))
-        .collect();
+    let (base_at, effect_at) = (reference.base, reference.effect.to_vec());
     let mut names: Vec<String> = base.iter().map(|p| p.name.clone()).collect();
     let base_names = names.clone();
     names.extend(candidate.extra.iter().map(|e| e.prior.name.clone()));
@@ -130,6 +167,7 @@ pub fn absorbability(
         .map(|(p, &v)| p.from_unit(v))
         .collect();
     Some(Absorbability {
+        at: reference.at,
         effect_at,
         refit,
         delta_chi2: best.value,

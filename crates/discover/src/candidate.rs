@@ -1,6 +1,6 @@
 //! Candidate effects as data: a name, the extra parameters it adds to the base model (each
-//! with its prior and the null value at which the extension is the base model), and the
-//! model kinds it can extend.
+//! with its prior and the null value at which the extension is the base model, if any),
+//! and the model kinds it can extend.
 
 use serde::{Deserialize, Serialize};
 use smectite_calib::Parameter;
@@ -13,8 +13,10 @@ pub struct ExtraParameter {
     /// Name, bounds and scale of the prior (uniform in its scaled space).
     pub prior: Parameter,
     /// The value at which the extended model is the base model (may sit on or beyond a
-    /// bound: 0 on a log prior means "off").
-    pub null: f64,
+    /// bound: 0 on a log prior means "off"); `None` for a structural extension, which is
+    /// the base at no value of its parameters (`micro_porosity`: clusters instead of
+    /// single spheres).
+    pub null: Option<f64>,
 }
 
 /// A candidate effect.
@@ -31,7 +33,15 @@ pub struct Candidate {
 }
 
 fn extra(prior: Parameter, null: f64) -> ExtraParameter {
-    ExtraParameter { prior, null }
+    ExtraParameter {
+        prior,
+        null: Some(null),
+    }
+}
+
+/// An extra parameter of a structural extension: no value of it gives the base.
+fn structural(prior: Parameter) -> ExtraParameter {
+    ExtraParameter { prior, null: None }
 }
 
 fn candidate(
@@ -87,9 +97,11 @@ pub fn dem_catalogue() -> Vec<Candidate> {
         candidate(
             "micro_porosity",
             "single spheres become deformable clusters of glued spheres (thesis ch. 4)",
+            // δ0 → 0 or rk_c → 0 is not the single-porosity model (no value is: the
+            // clusters stay), so neither has a null.
             vec![
-                extra(Parameter::linear("delta0", 0.01, 0.3), 0.0),
-                extra(Parameter::log("rk_c", 1e-3, 1.0), 0.0),
+                structural(Parameter::linear("delta0", 0.01, 0.3)),
+                structural(Parameter::log("rk_c", 1e-3, 1.0)),
             ],
             &["single_porosity"],
         ),
@@ -224,7 +236,9 @@ mod tests {
             for e in &c.extra {
                 e.prior.validate().unwrap();
                 // The null is the lower bound (or below it, on a log prior): the effect is off there.
-                assert!(e.null <= e.prior.lo, "{}: {}", c.name, e.prior.name);
+                if let Some(null) = e.null {
+                    assert!(null <= e.prior.lo, "{}: {}", c.name, e.prior.name);
+                }
             }
         }
     }

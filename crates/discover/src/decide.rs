@@ -66,19 +66,26 @@ pub struct CandidateEvidence {
     pub over_base: BayesFactor,
     /// ln Z and its error (for comparing candidates with each other).
     pub log_evidence: crate::evidence::LogEvidence,
-    /// Every extra parameter's 95 % interval excludes its null value.
+    /// The posterior excludes the base: an extra parameter's 95 % interval excludes its
+    /// null value (or the candidate has no null to test).
     pub excludes_null: bool,
-    /// The base can mimic it (step 3).
-    pub absorbable: bool,
+    /// The base can mimic it (step 3); `None` when that could not be estimated (the
+    /// extended model's runs at the reference point failed), which blocks naming it.
+    pub absorbable: Option<bool>,
     /// The extended model passes the predictive check.
     pub passes_check: bool,
 }
 
 impl CandidateEvidence {
     /// Qualifies on its own: strong evidence over the base, its parameter away from the
-    /// null, not absorbable.
+    /// null, measured not absorbable.
     pub fn qualifies(&self, t: &Thresholds) -> bool {
-        self.over_base.lower >= t.two_ln_b && self.excludes_null && !self.absorbable
+        self.strong(t) && self.absorbable == Some(false)
+    }
+
+    /// Strong evidence over the base with the posterior off the null (steps 2 and 4).
+    fn strong(&self, t: &Thresholds) -> bool {
+        self.over_base.lower >= t.two_ln_b && self.excludes_null
     }
 }
 
@@ -120,6 +127,21 @@ pub fn decide(base_p_value: f64, candidates: &[CandidateEvidence], t: &Threshold
         .filter(|c| c.qualifies(t))
         .max_by(|a, b| a.over_base.two_ln_b.total_cmp(&b.over_base.two_ln_b));
     let Some(best) = best else {
+        let unmeasured = candidates
+            .iter()
+            .filter(|c| c.strong(t) && c.absorbable.is_none())
+            .max_by(|a, b| a.over_base.two_ln_b.total_cmp(&b.over_base.two_ln_b));
+        if let Some(c) = unmeasured {
+            return decision(
+                Verdict::Unexplained,
+                None,
+                &[&c.name],
+                format!(
+                    "the base model misfits (p = {base_p_value:.3}); `{}` reaches 2 ln B = {:.1} ± {:.1} off its null, but its absorbability could not be estimated (the extended model's runs at the reference point failed), so it is not named",
+                    c.name, c.over_base.two_ln_b, c.over_base.se
+                ),
+            );
+        }
         return decision(
             Verdict::Unexplained,
             None,
@@ -191,7 +213,7 @@ mod tests {
             over_base: bayes_factor(log_evidence, BASE, 2.0),
             log_evidence,
             excludes_null: true,
-            absorbable: false,
+            absorbable: Some(false),
             passes_check: true,
         }
     }
@@ -234,7 +256,7 @@ mod tests {
     fn absorbable_null_including_or_still_misfitting_candidates_are_not_named() {
         let t = Thresholds::default();
         let mut a = cand("a", 20.0);
-        a.absorbable = true;
+        a.absorbable = Some(true);
         assert_eq!(decide(0.001, &[a], &t).verdict, Verdict::Unexplained);
         let mut a = cand("a", 20.0);
         a.excludes_null = false;
@@ -245,6 +267,23 @@ mod tests {
         assert_eq!(
             (d.verdict, d.between.as_slice()),
             (Verdict::Unexplained, &["a".to_string()][..])
+        );
+    }
+
+    #[test]
+    fn a_candidate_whose_absorbability_was_not_estimated_is_not_named_and_the_reason_says_why() {
+        let t = Thresholds::default();
+        let mut a = cand("a", 20.0);
+        a.absorbable = None;
+        let d = decide(0.001, &[a, cand("b", 1.0)], &t);
+        assert_eq!(
+            (d.verdict, d.effect, d.between.as_slice()),
+            (Verdict::Unexplained, None, &["a".to_string()][..])
+        );
+        assert!(
+            d.reason.contains("absorbability could not be estimated"),
+            "{}",
+            d.reason
         );
     }
 }

@@ -108,7 +108,9 @@ pub struct CandidateReport {
     pub name: String,
     /// What it does.
     pub description: String,
-    /// How well the re-tuned base mimics it (`null` if its runs failed).
+    /// How well the re-tuned base mimics it; `null` when that could not be estimated
+    /// (the extended model's runs at the reference point failed): the candidate is then
+    /// not named, and `report.md` says "not estimated".
     pub absorbability: Option<Absorbability>,
     /// The extended model, when it was calibrated (not when the base passes the check).
     pub model: Option<ModelReport>,
@@ -173,10 +175,15 @@ impl DiscoveryReport {
             self.thresholds.absorb_chi2
         );
         s.push_str("## Models\n\n| model | ln Z ± se | 2 ln B ± se | p-value | gap | absorbable (Δχ²) | runs |\n|---|---|---|---|---|---|---|\n");
-        model_row(&mut s, &self.base, None, None);
+        model_row(&mut s, &self.base, None, String::new());
         for c in &self.candidates {
             match &c.model {
-                Some(m) => model_row(&mut s, m, c.over_base.as_ref(), c.absorbability.as_ref()),
+                Some(m) => model_row(
+                    &mut s,
+                    m,
+                    c.over_base.as_ref(),
+                    absorb_cell(c.absorbability.as_ref()),
+                ),
                 None => {
                     let _ = writeln!(
                         s,
@@ -257,12 +264,7 @@ impl DiscoveryReport {
     }
 }
 
-fn model_row(
-    s: &mut String,
-    m: &ModelReport,
-    bf: Option<&BayesFactor>,
-    ab: Option<&Absorbability>,
-) {
+fn model_row(s: &mut String, m: &ModelReport, bf: Option<&BayesFactor>, absorb: String) {
     let _ = writeln!(
         s,
         "| {} | {:.2} ± {:.2} | {} | {:.3} | {} | {} | {} + {} |",
@@ -275,14 +277,14 @@ fn model_row(
         )),
         m.p_value,
         num(m.gap),
-        absorb_cell(ab),
+        absorb,
         m.runs.calibration,
         m.runs.check
     );
 }
 
 fn absorb_cell(ab: Option<&Absorbability>) -> String {
-    ab.map_or(String::new(), |a| {
+    ab.map_or("not estimated (runs failed)".into(), |a| {
         format!(
             "{} ({:.1})",
             if a.absorbable { "yes" } else { "no" },

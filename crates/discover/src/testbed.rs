@@ -119,7 +119,7 @@ pub fn creep_candidate() -> crate::Candidate {
         description: "e loses c·σ/1000 kPa".into(),
         extra: vec![crate::ExtraParameter {
             prior: Parameter::linear("c", 0.0, 0.05),
-            null: 0.0,
+            null: Some(0.0),
         }],
         kinds: vec![crate::candidate::ANALYTIC.into()],
     }
@@ -129,8 +129,14 @@ pub fn creep_candidate() -> crate::Candidate {
 /// its parameter) switched on, one run with its own seed, plus the measurement noise of
 /// [`noise`]. Deterministic in `seed`.
 pub fn target(effect: Option<(&str, f64)>, seed: u64) -> Target {
+    target_at(TRUTH, effect, seed)
+}
+
+/// [`target`] with the base at `base` (λ, p_c in kPa) instead of [`TRUTH`]: another
+/// sample of the same material.
+pub fn target_at(base: [f64; 2], effect: Option<(&str, f64)>, seed: u64) -> Target {
     let mut names = vec!["lambda".to_string(), "p_c".to_string()];
-    let mut values = TRUTH.to_vec();
+    let mut values = base.to_vec();
     if let Some((name, v)) = effect {
         names.push(
             effect_parameter(name)

@@ -6,7 +6,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 use smectite_calib::{Parameter, Target};
 
-use crate::absorb::{AbsorbSettings, absorbability};
+use crate::absorb::{AbsorbSettings, EstimatedAt, Reference, absorbability, prior_centre};
 use crate::check::{predictive_check, systematic_stretches};
 use crate::decide::{CandidateEvidence, Thresholds, decide};
 use crate::evidence::{bayes_factor, excludes_null, marginal};
@@ -62,6 +62,7 @@ impl DiscoverySettings {
 
 /// What the workflow reports as it goes: each stage as it starts (`base calibration`,
 /// `base check`, `<candidate> absorbability`, `<candidate> calibration`, `<candidate>
+/// absorbability at the posterior mean` when the first estimate failed, `<candidate>
 /// check`) with the most runs it will spend.
 pub trait Progress {
     /// A stage starts.
@@ -83,7 +84,9 @@ fn absorb_budget(settings: &DiscoverySettings) -> usize {
 }
 
 /// The most runs a discovery spends when the base misfits (every candidate calibrated
-/// and checked); with a passing base, it stops after the absorbability estimates.
+/// and checked, and each absorbability estimate failed once at the prior's centre, which
+/// costs its seeds' runs, then made at the posterior mean); with a passing base, it stops
+/// after the absorbability estimates.
 pub fn expected_runs(
     calibrator: &dyn Calibrator,
     problem: &Problem,
@@ -95,7 +98,10 @@ pub fn expected_runs(
         .candidates
         .iter()
         .map(|c| {
-            absorb_budget(settings) + calibrator.budget(d + c.extra.len()) + settings.replicates
+            settings.absorb.seeds
+                + absorb_budget(settings)
+                + calibrator.budget(d + c.extra.len())
+                + settings.replicates
         })
         .sum();
     base + candidates
@@ -159,11 +165,17 @@ pub fn discover_with_progress(
             &format!("{} absorbability", c.name),
             absorb_budget(settings),
         );
+        let centre = prior_centre(c);
+        let reference = Reference {
+            at: EstimatedAt::PriorCentre,
+            base: &base_mean,
+            effect: &centre,
+        };
         let absorb = absorbability(
             sim,
             &problem.kind,
             &problem.base,
-            &base_mean,
+            reference,
             c,
             target,
             &settings.noise,
@@ -186,7 +198,7 @@ pub fn discover_with_progress(
             };
             let mut params = problem.base.clone();
             params.extend(c.extra.iter().map(|e| e.prior.clone()));
-            let nulls: Vec<f64> = c.extra.iter().map(|e| e.null).collect();
+            let nulls: Vec<Option<f64>> = c.extra.iter().map(|e| e.null).collect();
             progress.stage(
                 &format!("{} calibration", c.name),
                 calibrator.budget(params.len()),
@@ -203,14 +215,39 @@ pub fn discover_with_progress(
             let m = model_report(
                 sim, variant, &params, &nulls, &cal, problem, settings, stage,
             )?;
+            if report.absorbability.is_none() {
+                // The extension failed at its prior's centre: ask again where it fits.
+                let mean: Vec<f64> = m.parameters.iter().map(|p| p.posterior.mean).collect();
+                let (base_at, effect) = mean.split_at(problem.base.len());
+                progress.stage(
+                    &format!("{} absorbability at the posterior mean", c.name),
+                    absorb_budget(settings),
+                );
+                let reference = Reference {
+                    at: EstimatedAt::PosteriorMean,
+                    base: base_at,
+                    effect,
+                };
+                report.absorbability = absorbability(
+                    sim,
+                    &problem.kind,
+                    &problem.base,
+                    reference,
+                    c,
+                    target,
+                    &settings.noise,
+                    &seeds,
+                    settings.absorb.budget,
+                    t.absorb_chi2,
+                );
+            }
             let over_base = bayes_factor(m.log_evidence, base.log_evidence, t.se_factor);
             let e = CandidateEvidence {
                 name: c.name.clone(),
                 over_base,
                 log_evidence: m.log_evidence,
-                excludes_null: m.parameters.iter().all(|p| p.excludes_null.unwrap_or(true)),
-                // A candidate whose absorbability could not be estimated is not trusted either.
-                absorbable: report.absorbability.as_ref().is_none_or(|a| a.absorbable),
+                excludes_null: off_the_null(&m.parameters),
+                absorbable: report.absorbability.as_ref().map(|a| a.absorbable),
                 passes_check: m.p_value >= t.p_value,
             };
             report.qualifies = e.qualifies(t);
@@ -321,14 +358,24 @@ pub fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), D
     Ok(())
 }
 
+/// Whether a candidate's posterior leaves the base: the base is the point where every
+/// extra parameter with a null sits at it, so one extra whose 95 % interval excludes its
+/// null excludes that point. A candidate with no null to test (a switch such as `hertz`,
+/// or a structural extension such as `micro_porosity`) passes: its Bayes factor over the
+/// base is the test against the base.
+fn off_the_null(parameters: &[ParameterReport]) -> bool {
+    let tested: Vec<bool> = parameters.iter().filter_map(|p| p.excludes_null).collect();
+    tested.is_empty() || tested.contains(&true)
+}
+
 /// Predictive check and summaries of one calibrated model. `nulls` are the null values of
-/// the last `nulls.len()` parameters (a candidate's extras).
+/// the last `nulls.len()` parameters (a candidate's extras; `None` where it has none).
 #[allow(clippy::too_many_arguments)]
 fn model_report(
     sim: &dyn Simulator,
     variant: Variant<'_>,
     params: &[Parameter],
-    nulls: &[f64],
+    nulls: &[Option<f64>],
     cal: &Calibration,
     problem: &Problem,
     settings: &DiscoverySettings,
@@ -372,7 +419,11 @@ fn model_report(
         .map(|(j, p)| {
             let column: Vec<f64> = cal.draws.iter().map(|d| d[j]).collect();
             let posterior = marginal(&column);
-            let null = (j >= first_extra).then(|| nulls[j - first_extra]);
+            let null = if j >= first_extra {
+                nulls[j - first_extra]
+            } else {
+                None
+            };
             ParameterReport {
                 excludes_null: null.map(|n| excludes_null(p, n, posterior.interval, t.null_margin)),
                 prior: p.clone(),
@@ -397,4 +448,30 @@ fn model_report(
         predictive_std: check.std,
         z: check.z,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evidence::marginal;
+
+    fn extra(excludes_null: Option<bool>) -> ParameterReport {
+        ParameterReport {
+            prior: Parameter::linear("x", 0.0, 1.0),
+            null: excludes_null.map(|_| 0.0),
+            posterior: marginal(&[0.5, 0.6]),
+            excludes_null,
+        }
+    }
+
+    #[test]
+    fn one_extra_off_its_null_excludes_the_base_and_no_null_to_test_passes() {
+        let (yes, no, untested) = (extra(Some(true)), extra(Some(false)), extra(None));
+        assert!(off_the_null(&[no.clone(), yes.clone()]));
+        assert!(!off_the_null(&[no.clone(), no.clone()]));
+        // A structural extra (no null) neither passes nor fails a tested one.
+        assert!(!off_the_null(&[untested.clone(), no]));
+        assert!(off_the_null(&[untested.clone(), untested]));
+        assert!(off_the_null(&[]));
+    }
 }

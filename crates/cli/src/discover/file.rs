@@ -1,16 +1,13 @@
 //! The discovery file: a campaign file (`[model]`, `[[parameters]]`, `[fixed]`,
-//! `[target]`, `[filter]`, `[local]`, every key as `smectite calibrate` reads it) plus a
-//! `[discover]` table. Documented key by key in `config/README.md`.
+//! `[target]` or `[[targets]]`, `[filter]`, `[local]`, every key as `smectite calibrate`
+//! reads it) plus a `[discover]` table. Documented key by key in `config/README.md`.
 
 use super::models::DiscoverModel;
 use crate::campaign::file::{Local, Parts, check_model, parse_parts};
 use anyhow::Context;
 use serde::Deserialize;
 use smectite_api::{CreateDiscovery, DiscoverSpec, ModelSpec};
-use smectite_calib::Parameter;
 use smectite_coordinator::discovery::plan::Plan;
-use smectite_discover::Candidate;
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// A parsed, checked discovery file.
@@ -20,14 +17,8 @@ pub struct DiscoverFile {
     pub name: String,
     /// The model table.
     pub model: DiscoverModel,
-    /// The base model's free parameters.
-    pub parameters: Vec<Parameter>,
-    /// Parameters held fixed in every variant.
-    pub fixed: BTreeMap<String, f64>,
-    /// The candidates to try.
-    pub candidates: Vec<Candidate>,
-    /// The dual-porosity preset of `micro_porosity`.
-    pub micro_porosity_preset: String,
+    /// The checked discovery (the same checks as the coordinator's).
+    pub plan: Plan,
     /// Local execution settings.
     pub local: Local,
     /// The file as the coordinator takes it (`smectite discover --coordinator`).
@@ -80,15 +71,13 @@ impl DiscoverFile {
             p.map_model(DiscoverModel::Campaign)
         };
         let model = parts.model.clone();
-        let target = parts.target.clone().context(
-            "targets: discovery compares models on one observed curve; expected a [target] table",
-        )?;
         let request = CreateDiscovery {
             name: parts.name.clone(),
             model: model.spec(),
             parameters: parts.parameters,
-            fixed: parts.fixed.clone(),
-            target,
+            fixed: parts.fixed,
+            target: parts.target,
+            targets: parts.targets,
             filter: parts.filter,
             seed: parts.seed,
             discover: parts.discover,
@@ -97,10 +86,7 @@ impl DiscoverFile {
         Ok(Self {
             name: parts.name,
             model,
-            parameters: plan.problem.base,
-            fixed: parts.fixed,
-            candidates: plan.problem.candidates,
-            micro_porosity_preset: plan.micro_porosity_preset,
+            plan,
             local: parts.local,
             request,
         })

@@ -1,56 +1,62 @@
-//! The in-process simulator of a discovery: each run is the job the coordinator would
-//! queue for it (`smectite_coordinator::discovery::variants`: one mapping of a variant
-//! and point to a model and parameters), run through the worker's model code.
+//! The in-process simulator of a discovery: each run on each target is the job the
+//! coordinator would queue for it ([`Plan::job`] over
+//! `smectite_coordinator::discovery::variants`: one mapping of a variant, target and point
+//! to a model and parameters), run through the worker's model code.
 
 use super::run::run_curve;
-use smectite_api::ModelSpec;
 use smectite_calib::SimCurve;
-use smectite_coordinator::discovery::variants::Variants;
-use smectite_discover::{Candidate, Point, Simulator, Variant};
+use smectite_coordinator::discovery::joint::TargetSimulator;
+use smectite_coordinator::discovery::plan::Plan;
+use smectite_discover::{Point, Variant};
 use smectite_worker::model::{Model, Policy, RunInput, build};
 use std::collections::BTreeMap;
 
-/// Every variant's job model, built once.
-pub struct Jobs {
-    variants: Variants,
-    models: BTreeMap<Option<String>, Box<dyn Model>>,
+/// Every variant's job model on every target, built once, by run label.
+pub struct Jobs<'a> {
+    plan: &'a Plan,
+    models: BTreeMap<String, Box<dyn Model>>,
     threads: usize,
 }
 
-impl Jobs {
-    /// The simulator of `spec` (the base) and its candidates, each run with `threads`
-    /// engine threads; refuses what [`Variants::new`] refuses.
-    pub fn new(
-        spec: &ModelSpec,
-        fixed: &BTreeMap<String, f64>,
-        free: &[String],
-        candidates: &[Candidate],
-        micro_porosity_preset: &str,
-        threads: usize,
-    ) -> anyhow::Result<Self> {
-        let variants = Variants::new(spec, fixed, free, candidates, micro_porosity_preset)
-            .map_err(anyhow::Error::msg)?;
+impl<'a> Jobs<'a> {
+    /// The simulator of `plan`'s variants, each run with `threads` engine threads.
+    pub fn new(plan: &'a Plan, threads: usize) -> anyhow::Result<Self> {
         let mut models = BTreeMap::new();
-        let effects = std::iter::once(None).chain(candidates.iter().map(|c| Some(c.name.clone())));
+        let effects = std::iter::once(None).chain(
+            plan.problem
+                .candidates
+                .iter()
+                .map(|c| Some(c.name.as_str())),
+        );
         for effect in effects {
-            if let Some(m) = variants.model(effect.as_deref()) {
-                let model =
-                    build(m, &Policy::default()).map_err(|e| anyhow::anyhow!("model: {e}"))?;
-                models.insert(effect, model);
+            for (k, t) in plan.targets.iter().enumerate() {
+                if let Some(m) = t.variants.model(effect) {
+                    let model =
+                        build(m, &Policy::default()).map_err(|e| anyhow::anyhow!("model: {e}"))?;
+                    models.insert(plan.run_label(effect, k), model);
+                }
             }
         }
         Ok(Self {
-            variants,
+            plan,
             models,
             threads,
         })
     }
 }
 
-impl Simulator for Jobs {
-    fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
-        let (_, parameters) = self.variants.job(variant, point)?;
-        let model = self.models.get(&variant.effect.map(String::from))?;
+impl TargetSimulator for Jobs<'_> {
+    fn simulate(
+        &self,
+        variant: Variant<'_>,
+        target: usize,
+        point: Point<'_>,
+        seed: u64,
+    ) -> Option<SimCurve> {
+        let (_, parameters) = self.plan.job(variant, target, point)?;
+        let model = self
+            .models
+            .get(&self.plan.run_label(variant.effect, target))?;
         run_curve(
             model.as_ref(),
             &RunInput { parameters, seed },
@@ -72,18 +78,24 @@ mod tests {
     fn the_seed_sets_the_gas_velocities_so_two_seeds_give_two_samples_and_one_seed_replays() {
         // The gas compressed on all axes for 6000 steps (to solid fraction 0.51: a dense
         // gas with transient contacts), its σ_zz against step.
-        let spec: ModelSpec = serde_json::from_value(serde_json::json!({
-            "kind": "spheres", "data": GAS,
+        let request: CreateDiscovery = serde_json::from_value(serde_json::json!({
+            "name": "gas", "seed": 0,
+            "parameters": [{"name": "mu", "lo": 0.1, "hi": 0.5}],
+            "target": {"x": [1000.0, 2000.0, 3000.0], "y": [1.0, 2.0, 3.0]},
+            "discover": {"candidates": ["rolling_resistance"], "observation": 0.01,
+                         "simulator": 0.0},
+            "model": {"kind": "spheres", "data": GAS,
             "law": {"kn": 1000.0, "kt": 500.0, "gamma_n": 3.7e6, "mu": 0.3, "dt": 7.4e-9},
             "protocol": {"sample_every": 100, "stages": [
                 {"name": "iso", "axes": [{"strain_per_step": -3e-5}, {"strain_per_step": -3e-5},
                     {"strain_per_step": -3e-5}],
                  "until": [{"stress_at_least": {"measure": "mean", "pa": 1e9}}, {"steps": 6000}],
                  "max_steps": 6000, "quasi_static": false}]},
-            "observable": {"stages": ["iso"], "x": "step", "y": "sigma_zz_pa"}
+            "observable": {"stages": ["iso"], "x": "step", "y": "sigma_zz_pa"}}
         }))
         .unwrap();
-        let sim = Jobs::new(&spec, &BTreeMap::new(), &["mu".into()], &[], "", 1).unwrap();
+        let plan = Plan::new(&request).unwrap();
+        let sim = Jobs::new(&plan, 1).unwrap();
         let names = ["mu".to_string()];
         let run = |seed| {
             let point = Point {
@@ -94,7 +106,8 @@ mod tests {
                 kind: PLAIN_SPHERE,
                 effect: None,
             };
-            sim.simulate(base, point, seed).expect("the run succeeds")
+            sim.simulate(base, 0, point, seed)
+                .expect("the run succeeds")
         };
         let (a, b, again) = (run(1), run(2), run(1));
         assert_eq!(a, again, "same seed, same curve");

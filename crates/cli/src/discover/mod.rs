@@ -17,9 +17,10 @@ use crate::report::axis::CurveAxes;
 use anyhow::{Context, bail};
 use clap::Args;
 use file::DiscoverFile;
+use jobs::Jobs;
 use journal::{JOURNAL, Journal};
 use runner::Runner;
-use smectite_coordinator::discovery::plan::{Plan, execute};
+use smectite_coordinator::discovery::plan::execute;
 use smectite_discover::DiscoveryReport;
 use std::path::{Path, PathBuf};
 
@@ -67,21 +68,14 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
     if let Some(url) = &args.coordinator {
         return remote::run(&file, url, args.token.as_deref(), &dir, started);
     }
-    let names: Vec<String> = file.parameters.iter().map(|p| p.name.clone()).collect();
-    let sim = models::build(
-        &file.model,
-        &file.fixed,
-        &names,
-        &file.candidates,
-        &file.micro_porosity_preset,
-        threads,
-    )?;
     // The file's checks (Plan::new, as the coordinator's) ran when it was read.
-    let plan = Plan::new(&file.request).map_err(anyhow::Error::msg)?;
+    let plan = &file.plan;
+    let jobs_sim = Jobs::new(plan, threads)?;
+    let joint = plan.joint(&jobs_sim);
     let most = plan.most_runs();
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
-    let identity = models::identity(&file.model, &file.fixed, &file.micro_porosity_preset);
+    let identity = models::identity(&file.model, &file.request);
     let journal = Journal::open(&dir, &identity)?;
     if journal.len() > 0 {
         eprintln!(
@@ -91,17 +85,18 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
         );
     }
     eprintln!(
-        "discovery on `{}`: {} candidate(s), up to {most} runs, {jobs} at once, {threads} thread(s) each",
+        "discovery on `{}`: {} candidate(s), {} target(s), up to {most} runs (each one job per target), {jobs} at once, {threads} thread(s) each",
         plan.problem.kind,
-        plan.problem.candidates.len()
+        plan.problem.candidates.len(),
+        plan.targets.len()
     );
-    let runner = Runner::new(sim.as_ref(), &journal, jobs);
-    let report = execute(&plan, &runner, &runner).map_err(anyhow::Error::msg)?;
+    let runner = Runner::new(&joint, &journal, jobs);
+    let report = execute(plan, &runner, &runner).map_err(anyhow::Error::msg)?;
     runner.finish();
     if let Some(e) = runner.take_failure() {
         return Err(e.context("a run could not be recorded: the discovery would not resume"));
     }
-    write(&report, &CurveAxes::of(&file.model.spec()), &dir)?;
+    write(&report, &file, &dir)?;
     let (new, replayed) = runner.counts();
     println!("{}", summary(&report));
     eprintln!(
@@ -112,15 +107,46 @@ pub fn run(args: DiscoverArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `report.json`, `report.md` (with the figures) and the figures.
-pub(crate) fn write(report: &DiscoveryReport, axes: &CurveAxes, dir: &Path) -> anyhow::Result<()> {
+/// `report.json`, `report.md` (with the targets, when several, and the figures) and the
+/// figures.
+pub(crate) fn write(
+    report: &DiscoveryReport,
+    file: &DiscoverFile,
+    dir: &Path,
+) -> anyhow::Result<()> {
     let write = |name: &str, text: String| {
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
     };
-    figures::write(report, axes, dir)?;
+    let model_axes = CurveAxes::of(&file.model.spec());
+    let targets = &file.plan.targets;
+    let axes = match targets.len() {
+        1 => model_axes,
+        _ => CurveAxes::joint(),
+    };
+    figures::write(report, &axes, dir)?;
     write("report.json", serde_json::to_string_pretty(report)? + "\n")?;
     let mut md = report.to_markdown();
+    if targets.len() > 1 {
+        md += "\n## Targets\n\nThe points above are the targets' points in this order \
+               (the joint target's abscissa is the point's number).\n\n\
+               | target | points | x | data |\n|---|---|---|---|\n";
+        let mut first = 1;
+        for t in targets {
+            let n = t.curve.x.len();
+            let xs: Vec<String> = t.curve.x.iter().map(|x| model_axes.x_text(*x)).collect();
+            let ys: Vec<String> = t.curve.y.iter().map(|y| format!("{y}")).collect();
+            md += &format!(
+                "| {} | {first}–{} | {} ({}) | {} |\n",
+                t.name,
+                first + n - 1,
+                xs.join(", "),
+                model_axes.x_column,
+                ys.join(", ")
+            );
+            first += n;
+        }
+    }
     md += &format!(
         "\n## Figures\n\n![data with the posterior-predictive bands]({})\n\n\
          ![standardised residuals against the noise band]({})\n",

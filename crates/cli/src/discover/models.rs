@@ -1,14 +1,11 @@
-//! The one place that maps a discovery file's model table to the criterion's model kind
-//! and to a [`Simulator`] for every variant (the base, and each candidate effect the kind
-//! supports): the job model and parameters of each run come from the coordinator's
-//! mapping (`smectite_coordinator::discovery::variants`), so a discovery runs the same
-//! jobs in-process as on workers; `jobs.rs` runs them through the worker's model code.
+//! A discovery file's model table and the identity of its runs. The job model and
+//! parameters of each run come from the coordinator's mapping
+//! (`smectite_coordinator::discovery::plan` and `variants`), so a discovery runs the
+//! same jobs in-process as on workers; `jobs.rs` runs them through the worker's model code.
 
-use super::jobs::Jobs;
-use smectite_api::ModelSpec;
+use smectite_api::{CreateDiscovery, ModelSpec};
+use smectite_coordinator::discovery::variants::DEFAULT_MICRO_POROSITY_PRESET;
 use smectite_discover::candidate::ANALYTIC;
-use smectite_discover::{Candidate, Simulator};
-use std::collections::BTreeMap;
 
 /// The model table of a discovery file.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,39 +34,27 @@ impl DiscoverModel {
 }
 
 /// What decides a run's result besides its variant, parameters and seed: recorded in
-/// the run journal so that runs of another model are never replayed.
-pub fn identity(
-    model: &DiscoverModel,
-    fixed: &BTreeMap<String, f64>,
-    micro_porosity_preset: &str,
-) -> serde_json::Value {
-    match model {
+/// the run journal so that runs of another model are never replayed. With several
+/// targets a run is their joint curve, so the targets (their abscissae and model keys)
+/// and their `micro_porosity` presets are part of it.
+pub fn identity(model: &DiscoverModel, request: &CreateDiscovery) -> serde_json::Value {
+    let d = &request.discover;
+    let preset = d
+        .micro_porosity_preset
+        .as_deref()
+        .unwrap_or(DEFAULT_MICRO_POROSITY_PRESET);
+    let mut id = match model {
         // The delay changes no result.
         DiscoverModel::Analytic { .. } => serde_json::json!({"kind": ANALYTIC}),
         DiscoverModel::Campaign(spec) => serde_json::json!({
             "model": spec,
-            "fixed": fixed,
-            "micro_porosity_preset": micro_porosity_preset,
+            "fixed": request.fixed,
+            "micro_porosity_preset": preset,
         }),
+    };
+    if !request.targets.is_empty() {
+        id["targets"] = serde_json::json!(request.targets);
+        id["micro_porosity_presets"] = serde_json::json!(d.micro_porosity_presets);
     }
-}
-
-/// The simulator of every variant of `model`, each run with `threads` engine threads.
-/// Refuses parameter names a variant's model does not know, naming the field.
-pub fn build(
-    model: &DiscoverModel,
-    fixed: &BTreeMap<String, f64>,
-    free: &[String],
-    candidates: &[Candidate],
-    micro_porosity_preset: &str,
-    threads: usize,
-) -> anyhow::Result<Box<dyn Simulator>> {
-    Ok(Box::new(Jobs::new(
-        &model.spec(),
-        fixed,
-        free,
-        candidates,
-        micro_porosity_preset,
-        threads,
-    )?))
+    id
 }

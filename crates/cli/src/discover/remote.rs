@@ -5,7 +5,6 @@
 
 use super::file::DiscoverFile;
 use crate::campaign::Client;
-use crate::report::axis::CurveAxes;
 use anyhow::{Context, bail};
 use smectite_api::{DiscoveryStatus, DiscoveryView};
 use smectite_discover::DiscoveryReport;
@@ -64,7 +63,7 @@ pub fn run(
     })?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("creating the output folder {}", dir.display()))?;
-    super::write(&report, &CurveAxes::of(&file.model.spec()), dir)?;
+    super::write(&report, file, dir)?;
     println!("{}", super::summary(&report));
     eprintln!(
         "wall time {:.1} s; report in {}",

@@ -70,6 +70,20 @@ impl CurveAxes {
         }
     }
 
+    /// The axes of several targets' joint curve: the point's number along the targets.
+    pub fn joint() -> Self {
+        Self {
+            x_desc: "point of the joint target (the targets' points in order)",
+            x_factor: 1.0,
+            x_log: false,
+            x_column: "point",
+            ..Self::of(&ModelSpec::Analytic {
+                effect: None,
+                delay_ms: 0,
+            })
+        }
+    }
+
     /// A stored x as a table shows it: a stress in whole kPa, any other
     /// value as given.
     pub fn x_text(&self, x: f64) -> String {

@@ -1,7 +1,8 @@
 //! `smectite discover` end to end on the analytic test-bed of `smectite-discover`: a hidden
 //! effect is named and the gap shrinks, the base model's own data give `none`, a discovery
 //! killed mid-run resumes to the same report without simulating its recorded runs again,
-//! and bad input is refused naming the field. The data are the hidden-effect suite's
+//! two `[[targets]]` are compared at once on their joint curve, and bad input is refused
+//! naming the field. The data are the hidden-effect suite's
 //! stored targets (`crates/discover/data/hidden_effects_tuning.csv`).
 
 use serde_json::Value;
@@ -118,6 +119,43 @@ fn a_hidden_effect_is_named_and_the_gap_shrinks() {
     ] {
         assert!(err.contains(stage), "{stage}: {err}");
     }
+}
+
+/// The suite's `hardening` case on two specimens (seeds 0 and 1) as two `[[targets]]`:
+/// each run is one job per target and the workflow sees the 24 points together; it names
+/// `hardening`, and `report.md` says which points are whose.
+#[test]
+fn two_targets_name_the_hidden_effect_on_their_joint_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = |name: &str, seed| {
+        target_table("hardening h=0.005", seed)
+            .replace("[target]\n", &format!("[[targets]]\nname = \"{name}\"\n"))
+    };
+    let file = with_target(&format!("{}\n{}", table("first", 0), table("second", 1)));
+    let out = discover(&file, dir.path(), &["--jobs", "2"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let r = report(dir.path());
+    assert_eq!(
+        (&r["verdict"], &r["effect"]),
+        (&Value::from("effect"), &Value::from("hardening")),
+        "{}",
+        r["reason"]
+    );
+    assert_eq!(r["data"]["x"].as_array().unwrap().len(), 24);
+    let md = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(
+        md.contains("## Targets")
+            && md.contains("| first | 1–12 |")
+            && md.contains("| second | 13–24 |"),
+        "{md}"
+    );
+    // One parameter per target for a name the base and candidates lack is refused.
+    let bad = file.replace("[discover]\n", "[discover]\nper_target = [\"kappa\"]\n");
+    let err = refused(&bad);
+    assert!(
+        err.contains("discover.per_target[0]: `kappa` is no free parameter"),
+        "{err}"
+    );
 }
 
 /// The default calibrator (the filter) on data the base model made: `none`, and no

@@ -1,14 +1,15 @@
-//! A discovery's workflow on the coordinator: a blocking task whose [`Simulator`] queues
-//! each batch of runs as jobs of its variant's campaign (found again, not queued twice,
+//! A discovery's workflow on the coordinator: a blocking task whose simulator queues
+//! each batch of runs as jobs of its variant's campaign (one per target) (found again, not queued twice,
 //! when a job with the same parameters and seed exists) and waits for the workers'
 //! results. The workflow is a pure function of its seed, so a coordinator started again
 //! re-runs it ([`resume_all`]) and the runs already done come back from the jobs table.
 
+use super::joint::TargetSimulator;
 use super::plan::{Plan, execute};
 use crate::AppState;
-use smectite_api::{CreateCampaign, CreateDiscovery, DiscoveryStatus, FilterSpec};
+use smectite_api::{CreateCampaign, CreateDiscovery, DiscoveryStatus, FilterSpec, TargetSpec};
 use smectite_calib::SimCurve;
-use smectite_discover::{Point, Progress, Run, Simulator, Variant};
+use smectite_discover::{Point, Progress, Run, Variant};
 use smectite_store::{NewJob, RunState, StoreError};
 use std::collections::BTreeMap;
 use std::sync::Mutex;
@@ -19,39 +20,46 @@ use tokio::runtime::Handle;
 /// How often a waiting batch reads its jobs' states.
 const POLL: Duration = Duration::from_millis(20);
 
-/// The campaign that carries each variant's jobs: its model, the discovery's
-/// parameters and target; one attempt per job (a run that fails once fails again).
+/// The campaign that carries each variant's jobs on each target ([`Plan::run_label`]):
+/// that model, the discovery's parameters and the target's curve; one attempt per job (a
+/// run that fails once fails again).
 pub(crate) fn carriers(req: &CreateDiscovery, plan: &Plan) -> Vec<(String, CreateCampaign)> {
-    let mut labels = vec![None];
-    labels.extend(
+    let mut effects = vec![None];
+    effects.extend(
         plan.problem
             .candidates
             .iter()
             .map(|c| Some(c.name.as_str())),
     );
-    labels
+    let runs = effects
         .into_iter()
-        .filter_map(|effect| {
-            let model = plan.variants.model(effect)?.clone();
-            let label = effect.unwrap_or("base");
-            Some((
-                label.to_string(),
-                CreateCampaign {
-                    name: format!("{} [{label}]", req.name),
-                    model,
-                    parameters: req.parameters.clone(),
-                    fixed: req.fixed.clone(),
-                    target: Some(req.target.clone()),
-                    targets: Vec::new(),
-                    filter: FilterSpec::default(),
-                    seed: req.seed,
-                    max_attempts: 1,
-                    max_lease_expiries: 10,
-                    lease_seconds: 300.0,
-                },
-            ))
-        })
-        .collect()
+        .flat_map(|effect| (0..plan.targets.len()).map(move |k| (effect, k)));
+    runs.filter_map(|(effect, k)| {
+        let t = &plan.targets[k];
+        let model = t.variants.model(effect)?.clone();
+        let label = plan.run_label(effect, k);
+        Some((
+            label.clone(),
+            CreateCampaign {
+                name: format!("{} [{label}]", req.name),
+                model,
+                parameters: req.parameters.clone(),
+                fixed: req.fixed.clone(),
+                target: Some(TargetSpec {
+                    x: t.curve.x.clone(),
+                    y: t.curve.y.clone(),
+                    y_err: None,
+                }),
+                targets: Vec::new(),
+                filter: FilterSpec::default(),
+                seed: req.seed,
+                max_attempts: 1,
+                max_lease_expiries: 10,
+                lease_seconds: 300.0,
+            },
+        ))
+    })
+    .collect()
 }
 
 /// Starts the workflow of every running discovery (a coordinator's start).
@@ -90,7 +98,7 @@ fn run(state: &AppState, handle: &Handle, id: i64) {
             campaigns,
             stopped: Mutex::new(None),
         };
-        let result = execute(&plan, &sim, &sim);
+        let result = execute(&plan, &plan.joint(&sim), &sim);
         if let Some(e) = sim.stopped.into_inner().expect("stop lock") {
             return Err(e);
         }
@@ -127,7 +135,7 @@ fn run(state: &AppState, handle: &Handle, id: i64) {
     }
 }
 
-/// The simulator of one discovery: each run a job of its variant's campaign.
+/// The simulator of one discovery: each run a job of its variant's campaign on its target.
 struct Jobs<'a> {
     state: &'a AppState,
     handle: &'a Handle,
@@ -169,30 +177,43 @@ impl Jobs<'_> {
         &self,
         variant: Variant<'_>,
         names: &[String],
-        runs: &[Run],
+        runs: &[(usize, Run)],
     ) -> Result<Vec<Option<SimCurve>>, StoreError> {
-        let campaign = *self.campaigns.get(variant.label()).ok_or_else(|| {
-            StoreError::Conflict(format!("no campaign for variant `{}`", variant.label()))
-        })?;
-        let jobs: Vec<NewJob> = runs
-            .iter()
-            .map(|r| {
-                let point = Point {
-                    names,
-                    values: &r.values,
-                };
-                let (_, parameters) = self.plan.variants.job(variant, point).ok_or_else(|| {
-                    StoreError::Conflict(format!("no job for variant `{}`", variant.label()))
-                })?;
-                Ok(NewJob {
-                    parameters,
-                    seed: r.seed,
+        // Each target's jobs go to its campaign; the ids come back in the order of `runs`.
+        let mut ids = vec![0; runs.len()];
+        for k in 0..self.plan.targets.len() {
+            let label = self.plan.run_label(variant.effect, k);
+            let campaign = *self.campaigns.get(&label).ok_or_else(|| {
+                StoreError::Conflict(format!("no campaign for variant `{label}`"))
+            })?;
+            let mine: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].0 == k).collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let jobs: Vec<NewJob> = mine
+                .iter()
+                .map(|&i| {
+                    let r = &runs[i].1;
+                    let point = Point {
+                        names,
+                        values: &r.values,
+                    };
+                    let (_, parameters) = self.plan.job(variant, k, point).ok_or_else(|| {
+                        StoreError::Conflict(format!("no job for variant `{label}`"))
+                    })?;
+                    Ok(NewJob {
+                        parameters,
+                        seed: r.seed,
+                    })
                 })
-            })
-            .collect::<Result<_, StoreError>>()?;
-        let ids = self
-            .handle
-            .block_on(self.state.store.queue_runs(campaign, &jobs))?;
+                .collect::<Result<_, StoreError>>()?;
+            let queued = self
+                .handle
+                .block_on(self.state.store.queue_runs(campaign, &jobs))?;
+            for (i, id) in mine.into_iter().zip(queued) {
+                ids[i] = id;
+            }
+        }
         while self.handle.block_on(self.state.store.pending_runs(&ids))? > 0 {
             self.still_running()?;
             std::thread::sleep(POLL);
@@ -208,13 +229,19 @@ impl Jobs<'_> {
     }
 }
 
-impl Simulator for Jobs<'_> {
-    fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
+impl TargetSimulator for Jobs<'_> {
+    fn simulate(
+        &self,
+        variant: Variant<'_>,
+        target: usize,
+        point: Point<'_>,
+        seed: u64,
+    ) -> Option<SimCurve> {
         let run = Run {
             values: point.values.to_vec(),
             seed,
         };
-        self.simulate_batch(variant, point.names, &[run])
+        self.simulate_batch(variant, point.names, &[(target, run)])
             .pop()
             .flatten()
     }
@@ -223,7 +250,7 @@ impl Simulator for Jobs<'_> {
         &self,
         variant: Variant<'_>,
         names: &[String],
-        runs: &[Run],
+        runs: &[(usize, Run)],
     ) -> Vec<Option<SimCurve>> {
         if !self.is_stopped() {
             match self.batch(variant, names, runs) {

@@ -27,7 +27,7 @@ pub(crate) async fn create(
     let carriers = discovery::carriers(&req, &plan);
     let id = s
         .store
-        .create_discovery(&req, plan.most_runs() as i64, &carriers, s.clock.now())
+        .create_discovery(&req, plan.most_jobs() as i64, &carriers, s.clock.now())
         .await?;
     discovery::spawn(s.clone(), id);
     let row = load(&s, id).await?;

@@ -10,7 +10,7 @@ use smectite_api::{CreateCampaign, scoped};
 use std::collections::BTreeSet;
 
 /// The checks above, each failure a 422 naming the field.
-pub(super) fn check(spec: &CreateCampaign) -> Result<(), ApiError> {
+pub(crate) fn check(spec: &CreateCampaign) -> Result<(), ApiError> {
     let bad = |m: String| Err(ApiError::invalid(m));
     match (&spec.target, spec.targets.is_empty()) {
         (Some(_), false) => {

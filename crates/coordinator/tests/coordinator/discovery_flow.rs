@@ -1,7 +1,8 @@
 //! Discoveries through the REST API: submitted, their runs leased and run by a worker
 //! loop (the worker's own model code), the report the same as the in-process workflow's
 //! on the same request and seed; a coordinator closed mid-discovery and opened again
-//! finishes it without running a finished job twice; refusals.
+//! finishes it without running a finished job twice; two targets at once (one job per
+//! target and run, the workflow on their joint curve) the same way; refusals.
 
 use crate::common;
 
@@ -11,8 +12,9 @@ use serde_json::{Value, json};
 use smectite_api::{CreateDiscovery, ModelSpec};
 use smectite_calib::SimCurve;
 use smectite_coordinator::Coordinator;
+use smectite_coordinator::discovery::joint::TargetSimulator;
 use smectite_coordinator::discovery::plan::{Plan, execute};
-use smectite_discover::{Point, Silent, Simulator, Variant};
+use smectite_discover::{Point, Silent, Variant};
 use smectite_worker::model::{Policy, RunContext, RunInput, build};
 use tokio_util::sync::CancellationToken;
 
@@ -35,13 +37,39 @@ fn request() -> Value {
     })
 }
 
-/// The job of a variant and point, run in-process by the worker's model code: what
-/// `smectite discover` does without a coordinator.
+/// Two samples of the test-bed's material with `hardening` (h = 0.01) on, preconsolidated
+/// to p_c = 20 and 60 kPa (`loose`, `dense`; seeds 0 and 1): one λ and h, p_c per target
+/// (`discover.per_target`), the budget of [`request`].
+fn two_targets() -> Value {
+    let sample = |p_c: f64, seed| {
+        let t = smectite_discover::testbed::target_at([0.12, p_c], Some(("hardening", 0.01)), seed);
+        (t.x.iter().map(|s| s * 1e3).collect::<Vec<_>>(), t.y)
+    };
+    let ((x0, y0), (x1, y1)) = (sample(20.0, 0), sample(60.0, 1));
+    let mut r = request();
+    let body = r.as_object_mut().unwrap();
+    body.remove("target");
+    body.insert(
+        "targets".into(),
+        json!([{"name": "loose", "x": x0, "y": y0}, {"name": "dense", "x": x1, "y": y1}]),
+    );
+    r["discover"]["per_target"] = json!(["p_c"]);
+    r
+}
+
+/// The job of a variant, target and point, run in-process by the worker's model code:
+/// what `smectite discover` does without a coordinator.
 struct InProcess<'a>(&'a Plan);
 
-impl Simulator for InProcess<'_> {
-    fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
-        let (model, parameters) = self.0.variants.job(variant, point)?;
+impl TargetSimulator for InProcess<'_> {
+    fn simulate(
+        &self,
+        variant: Variant<'_>,
+        target: usize,
+        point: Point<'_>,
+        seed: u64,
+    ) -> Option<SimCurve> {
+        let (model, parameters) = self.0.job(variant, target, point)?;
         run(model, parameters, seed).map(|c| SimCurve { x: c.x, y: c.y })
     }
 }
@@ -102,10 +130,11 @@ fn planned(view: &Value) -> i64 {
         .sum()
 }
 
-fn local_report() -> Value {
-    let req: CreateDiscovery = serde_json::from_value(request()).unwrap();
+fn local_report(body: Value) -> Value {
+    let req: CreateDiscovery = serde_json::from_value(body).unwrap();
     let plan = Plan::new(&req).unwrap();
-    serde_json::to_value(execute(&plan, &InProcess(&plan), &Silent).unwrap()).unwrap()
+    let sim = InProcess(&plan);
+    serde_json::to_value(execute(&plan, &plan.joint(&sim), &Silent).unwrap()).unwrap()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -125,7 +154,7 @@ async fn a_discovery_run_by_workers_reports_what_the_in_process_workflow_reports
     assert!(ran as i64 <= view["runs_most"].as_i64().unwrap(), "{view}");
     let (s, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
     assert_eq!(s, StatusCode::OK, "{r}");
-    let local = local_report();
+    let local = local_report(request());
     assert_eq!(
         r["report"], local,
         "the coordinator's report is the in-process one"
@@ -145,6 +174,63 @@ async fn a_discovery_run_by_workers_reports_what_the_in_process_workflow_reports
     // A finished discovery cannot be cancelled.
     let (s, _) = post_as_user(&c, &format!("/api/v1/discoveries/{id}/cancel"), None).await;
     assert_eq!(s, StatusCode::CONFLICT);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_targets_run_by_workers_report_what_the_in_process_workflow_reports() {
+    let clock = ManualClock::new(1000.0);
+    let (_dir, c) = open_temp(&clock).await;
+    let (s, v) = submit_discovery(&c, two_targets()).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let id = v["id"].as_i64().unwrap();
+    let worker = register(&c).await;
+    let ran = work(&c, &worker, id, usize::MAX).await;
+    let (_, view) = get(&c, &format!("/api/v1/discoveries/{id}")).await;
+    assert_eq!(view["status"], "done", "{view}");
+    assert_eq!(planned(&view) as usize, ran, "{view}");
+    assert!(ran as i64 <= view["runs_most"].as_i64().unwrap(), "{view}");
+    // One campaign per variant and target, each run one job on each target.
+    let by_model: Vec<(&str, i64)> = view["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["model"].as_str().unwrap(), r["planned"].as_i64().unwrap()))
+        .collect();
+    let labels: Vec<&str> = by_model.iter().map(|r| r.0).collect();
+    assert_eq!(
+        labels,
+        [
+            "base@loose",
+            "base@dense",
+            "hardening@loose",
+            "hardening@dense"
+        ]
+    );
+    assert_eq!(by_model[0].1, by_model[1].1, "{view}");
+    assert_eq!(by_model[2].1, by_model[3].1, "{view}");
+    let (_, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
+    let local = local_report(two_targets());
+    assert_eq!(
+        r["report"], local,
+        "the coordinator's report is the in-process one"
+    );
+    // The hidden effect is named on the two samples together, and the gap shrinks.
+    assert_eq!(
+        (&local["verdict"], &local["effect"]),
+        (&json!("effect"), &json!("hardening")),
+        "{}",
+        local["reason"]
+    );
+    assert!(local["gap_after"].as_f64().unwrap() < local["gap_before"].as_f64().unwrap());
+    // The base has one p_c per target, and the joint target holds both samples' points.
+    let names: Vec<&str> = local["base"]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["prior"]["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["lambda", "p_c@loose", "p_c@dense"]);
+    assert_eq!(local["data"]["x"].as_array().unwrap().len(), 24);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -174,7 +260,7 @@ async fn a_coordinator_opened_again_finishes_the_discovery_without_rerunning_fin
     // No job ran twice: the runs made before and after are the jobs asked for.
     assert_eq!((before + after) as i64, planned(&view), "{view}");
     let (_, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
-    assert_eq!(r["report"], local_report());
+    assert_eq!(r["report"], local_report(request()));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -228,7 +314,43 @@ async fn bad_discoveries_are_refused_naming_the_field_and_workers_and_unknown_id
             "parameters",
         ),
     ];
-    for (body, needle) in cases {
+    let two = |edit: &dyn Fn(&mut Value)| {
+        let mut r = two_targets();
+        edit(&mut r);
+        r
+    };
+    let two_target_cases = [
+        (
+            two(&|r| r["discover"]["per_target"] = json!(["p_c", "kappa"])),
+            "discover.per_target[1]: `kappa` is no free parameter",
+        ),
+        (
+            two(&|r| r["parameters"][1]["name"] = json!("p_c@nowhere")),
+            "parameters[1].name (\"p_c@nowhere\")",
+        ),
+        (
+            two(&|r| {
+                for t in r["targets"].as_array_mut().unwrap() {
+                    t["x"] = json!([1e4, 2e4]);
+                    t["y"] = json!([1.0, 0.9]);
+                }
+            }),
+            "targets: the 2 targets' joint curve has 4 points; expected at least 5",
+        ),
+        (
+            two(&|r| r["discover"]["micro_porosity_presets"] = json!({"nowhere": "febex-nacl-nc"})),
+            "discover.micro_porosity_presets.nowhere: no target `nowhere`",
+        ),
+        (
+            two(&|r| r["targets"][1]["name"] = json!("loose")),
+            "targets[1].name (\"loose\"): the name appears twice",
+        ),
+        (
+            with(&["discover", "per_target"], json!(["p_c"])),
+            "discover.per_target: given with one target",
+        ),
+    ];
+    for (body, needle) in cases.into_iter().chain(two_target_cases) {
         assert_refused(
             submit_discovery(&c, body).await,
             StatusCode::UNPROCESSABLE_ENTITY,

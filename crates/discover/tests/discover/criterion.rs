@@ -3,7 +3,7 @@
 //! mimic, and the refusals of bad input.
 
 use smectite_calib::{Parameter, SimCurve, Target};
-use smectite_discover::absorb::absorbability;
+use smectite_discover::absorb::{EstimatedAt, Reference, absorbability, prior_centre};
 use smectite_discover::candidate::{ANALYTIC, analytic_catalogue, select};
 use smectite_discover::testbed::{AnalyticBed, TRUTH, base_parameters, noise, target};
 use smectite_discover::{
@@ -141,11 +141,17 @@ fn absorb(name: &str) -> f64 {
         .find(|c| c.name == name)
         .unwrap();
     let t = target(None, 0);
+    let centre = prior_centre(&c);
+    let reference = Reference {
+        at: EstimatedAt::PriorCentre,
+        base: &TRUTH,
+        effect: &centre,
+    };
     absorbability(
         &AnalyticBed,
         ANALYTIC,
         &base_parameters(),
-        &TRUTH,
+        reference,
         &c,
         &t,
         &noise(),
