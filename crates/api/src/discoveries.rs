@@ -121,7 +121,6 @@ pub struct DiscoverSpec {
         skip_serializing_if = "Option::is_none",
         deserialize_with = "optional_presets"
     )]
-    #[schema(max_properties = 16)]
     pub micro_porosity_presets: Option<BTreeMap<String, String>>,
     /// With several targets: parameter names (of the base or of a candidate) that take one
     /// value per target, as `name@target` [default: none].

@@ -453,7 +453,6 @@ fn model_report(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evidence::marginal;
 
     fn extra(excludes_null: Option<bool>) -> ParameterReport {
         ParameterReport {

@@ -69,6 +69,7 @@ impl TargetSimulator for Jobs<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use smectite_api::CreateDiscovery;
     use smectite_coordinator::discovery::variants::PLAIN_SPHERE;
 
     /// The 200-sphere gas of `config/discover-spheres.toml`.
