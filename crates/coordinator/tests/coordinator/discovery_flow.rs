@@ -39,7 +39,7 @@ fn request() -> Value {
 
 /// Two samples of the test-bed's material with `hardening` (h = 0.01) on, preconsolidated
 /// to p_c = 20 and 60 kPa (`loose`, `dense`; seeds 0 and 1): one λ and h, p_c per target
-/// (`discover.per_target`), the budget of [`request`].
+/// (`discover.per_target`), the Laplace calibrator and otherwise the budget of [`request`].
 fn two_targets() -> Value {
     let sample = |p_c: f64, seed| {
         let t = smectite_discover::testbed::target_at([0.12, p_c], Some(("hardening", 0.01)), seed);
@@ -47,14 +47,22 @@ fn two_targets() -> Value {
     };
     let ((x0, y0), (x1, y1)) = (sample(20.0, 0), sample(60.0, 1));
     let mut r = request();
-    let body = r.as_object_mut().unwrap();
+    let body = body_of(&mut r);
     body.remove("target");
     body.insert(
         "targets".into(),
         json!([{"name": "loose", "x": x0, "y": y0}, {"name": "dense", "x": x1, "y": y1}]),
     );
     r["discover"]["per_target"] = json!(["p_c"]);
+    // Four parameters in the extension: the filter at 3 × 12 leaves its evidence short of
+    // 6 on these data; the Laplace calibrator is the test-bed's own.
+    body_of(&mut r).remove("filter");
+    r["discover"]["calibrator"] = json!("laplace");
     r
+}
+
+fn body_of(r: &mut Value) -> &mut serde_json::Map<String, Value> {
+    r.as_object_mut().unwrap()
 }
 
 /// The job of a variant, target and point, run in-process by the worker's model code:
@@ -189,14 +197,14 @@ async fn two_targets_run_by_workers_report_what_the_in_process_workflow_reports(
     assert_eq!(view["status"], "done", "{view}");
     assert_eq!(planned(&view) as usize, ran, "{view}");
     assert!(ran as i64 <= view["runs_most"].as_i64().unwrap(), "{view}");
-    // One campaign per variant and target, each run one job on each target.
-    let by_model: Vec<(&str, i64)> = view["runs"]
+    // One campaign per variant and target (a target's job is queued once for runs that
+    // differ only in another target's parameters, so their counts may differ).
+    let labels: Vec<&str> = view["runs"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| (r["model"].as_str().unwrap(), r["planned"].as_i64().unwrap()))
+        .map(|r| r["model"].as_str().unwrap())
         .collect();
-    let labels: Vec<&str> = by_model.iter().map(|r| r.0).collect();
     assert_eq!(
         labels,
         [
@@ -206,8 +214,6 @@ async fn two_targets_run_by_workers_report_what_the_in_process_workflow_reports(
             "hardening@dense"
         ]
     );
-    assert_eq!(by_model[0].1, by_model[1].1, "{view}");
-    assert_eq!(by_model[2].1, by_model[3].1, "{view}");
     let (_, r) = get(&c, &format!("/api/v1/discoveries/{id}/report")).await;
     let local = local_report(two_targets());
     assert_eq!(
