@@ -31,7 +31,7 @@ pub use decide::{Thresholds, Verdict};
 pub use error::DiscoverError;
 pub use noise::NoiseModel;
 pub use report::DiscoveryReport;
-pub use simulator::{Point, Run, Simulator, Variant};
+pub use simulator::{Point, Run, Simulator, Variant, via_batch};
 pub use workflow::{
     DiscoverySettings, Problem, Progress, Silent, discover, discover_with_progress, expected_runs,
     validate,

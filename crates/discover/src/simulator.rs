@@ -73,3 +73,17 @@ pub trait Simulator: Sync {
             .collect()
     }
 }
+
+/// One run of a simulator whose unit of work is the batch: `point` at `seed` handed to
+/// `batch` as a one-run batch, its one result returned. The `simulate` of such simulators.
+pub fn via_batch(
+    point: Point<'_>,
+    seed: u64,
+    batch: impl FnOnce(&[String], Run) -> Vec<Option<SimCurve>>,
+) -> Option<SimCurve> {
+    let run = Run {
+        values: point.values.to_vec(),
+        seed,
+    };
+    batch(point.names, run).pop().flatten()
+}

@@ -7,7 +7,7 @@
 
 use super::journal::{Journal, Key};
 use smectite_calib::SimCurve;
-use smectite_discover::{Point, Progress, Run, Simulator, Variant};
+use smectite_discover::{Point, Progress, Run, Simulator, Variant, via_batch};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -105,13 +105,9 @@ impl<'a> Runner<'a> {
 
 impl Simulator for Runner<'_> {
     fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
-        let run = Run {
-            values: point.values.to_vec(),
-            seed,
-        };
-        self.simulate_batch(variant, point.names, &[run])
-            .pop()
-            .flatten()
+        via_batch(point, seed, |names, run| {
+            self.simulate_batch(variant, names, &[run])
+        })
     }
 
     fn simulate_batch(

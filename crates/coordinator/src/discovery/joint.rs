@@ -5,7 +5,7 @@
 //! target the job's curve is passed through as it is.
 
 use smectite_calib::{SimCurve, Target, joint_curve};
-use smectite_discover::{Point, Run, Simulator, Variant};
+use smectite_discover::{Point, Run, Simulator, Variant, via_batch};
 
 /// Runs of a variant's jobs on one target each: what the in-process runner and the
 /// coordinator's job queue provide.
@@ -55,13 +55,9 @@ impl<'a> Joint<'a> {
 
 impl Simulator for Joint<'_> {
     fn simulate(&self, variant: Variant<'_>, point: Point<'_>, seed: u64) -> Option<SimCurve> {
-        let run = Run {
-            values: point.values.to_vec(),
-            seed,
-        };
-        self.simulate_batch(variant, point.names, &[run])
-            .pop()
-            .flatten()
+        via_batch(point, seed, |names, run| {
+            self.simulate_batch(variant, names, &[run])
+        })
     }
 
     fn simulate_batch(

@@ -9,7 +9,7 @@ use super::plan::{Plan, execute};
 use crate::AppState;
 use smectite_api::{CreateCampaign, CreateDiscovery, DiscoveryStatus, FilterSpec, TargetSpec};
 use smectite_calib::SimCurve;
-use smectite_discover::{Point, Progress, Run, Variant};
+use smectite_discover::{Point, Progress, Run, Variant, via_batch};
 use smectite_store::{NewJob, RunState, StoreError};
 use std::collections::BTreeMap;
 use std::sync::Mutex;
@@ -248,13 +248,9 @@ impl TargetSimulator for Jobs<'_> {
         point: Point<'_>,
         seed: u64,
     ) -> Option<SimCurve> {
-        let run = Run {
-            values: point.values.to_vec(),
-            seed,
-        };
-        self.simulate_batch(variant, point.names, &[(target, run)])
-            .pop()
-            .flatten()
+        via_batch(point, seed, |names, run| {
+            self.simulate_batch(variant, names, &[(target, run)])
+        })
     }
 
     fn simulate_batch(
