@@ -171,18 +171,22 @@ pub fn discover_with_progress(
             base: &base_mean,
             effect: &centre,
         };
-        let absorb = absorbability(
-            sim,
-            &problem.kind,
-            &problem.base,
-            reference,
-            c,
-            target,
-            &settings.noise,
-            &seeds,
-            settings.absorb.budget,
-            t.absorb_chi2,
-        );
+        // The same estimate at either reference: the prior's centre, then where it fits.
+        let absorb_at = |reference: Reference<'_>| {
+            absorbability(
+                sim,
+                &problem.kind,
+                &problem.base,
+                reference,
+                c,
+                target,
+                &settings.noise,
+                &seeds,
+                settings.absorb.budget,
+                t.absorb_chi2,
+            )
+        };
+        let absorb = absorb_at(reference);
         let mut report = CandidateReport {
             name: c.name.clone(),
             description: c.description.clone(),
@@ -228,18 +232,7 @@ pub fn discover_with_progress(
                     base: base_at,
                     effect,
                 };
-                report.absorbability = absorbability(
-                    sim,
-                    &problem.kind,
-                    &problem.base,
-                    reference,
-                    c,
-                    target,
-                    &settings.noise,
-                    &seeds,
-                    settings.absorb.budget,
-                    t.absorb_chi2,
-                );
+                report.absorbability = absorb_at(reference);
             }
             let over_base = bayes_factor(m.log_evidence, base.log_evidence, t.se_factor);
             let e = CandidateEvidence {
