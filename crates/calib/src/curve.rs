@@ -129,6 +129,21 @@ pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
 /// [`relative_residuals`] with the number of observed points inside the simulated range
 /// (endpoints included).
 pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f64>, usize)> {
+    let points = point_residuals(target, sim)?;
+    let covered = points.iter().filter(|p| p.covered).count();
+    Some((held_residuals(&points, worst_covered(&points)), covered))
+}
+
+/// One observed point's residual before the rule for missing points: interpolated when
+/// covered, else at the nearest simulated value held flat.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PointResidual {
+    pub residual: f64,
+    pub covered: bool,
+}
+
+/// Every observed point's [`PointResidual`], or `None` as in [`relative_residuals`].
+pub(crate) fn point_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<PointResidual>> {
     if sim.x.len() != sim.y.len() || sim.x.iter().chain(&sim.y).any(|v| !v.is_finite()) {
         return None;
     }
@@ -144,33 +159,50 @@ pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f
     }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (first, last) = (pts[0], pts[pts.len() - 1]);
-    let mut covered = Vec::with_capacity(target.x.len());
-    let mut missing = Vec::new();
-    for (j, (&x, &obs)) in target.x.iter().zip(&target.y).enumerate() {
-        let rel = |y: f64| (y - obs) / target.scale(j);
-        let lx = x.ln();
-        if lx < first.0 {
-            missing.push((j, rel(first.1)));
-        } else if lx > last.0 {
-            missing.push((j, rel(last.1)));
-        } else {
-            covered.push((j, rel(interpolate(&pts, lx))));
-        }
-    }
-    let worst = covered.iter().map(|(_, r)| r.abs()).fold(0.0, f64::max);
-    let n_covered = covered.len();
-    let mut out = vec![0.0; target.x.len()];
-    for (j, r) in covered {
-        out[j] = r;
-    }
-    for (j, r) in missing {
-        out[j] = if r.abs() >= worst {
-            r
-        } else {
-            worst.copysign(r)
-        };
-    }
-    Some((out, n_covered))
+    let points = target
+        .x
+        .iter()
+        .zip(&target.y)
+        .enumerate()
+        .map(|(j, (&x, &obs))| {
+            let lx = x.ln();
+            let (y, covered) = if lx < first.0 {
+                (first.1, false)
+            } else if lx > last.0 {
+                (last.1, false)
+            } else {
+                (interpolate(&pts, lx), true)
+            };
+            PointResidual {
+                residual: (y - obs) / target.scale(j),
+                covered,
+            }
+        });
+    Some(points.collect())
+}
+
+/// The largest |residual| among the covered points (0 when none is covered).
+pub(crate) fn worst_covered(points: &[PointResidual]) -> f64 {
+    points
+        .iter()
+        .filter(|p| p.covered)
+        .map(|p| p.residual.abs())
+        .fold(0.0, f64::max)
+}
+
+/// The residuals with each missing point's raised to at least `worst` in magnitude (its
+/// sign kept): a missing point never scores better than `worst`.
+pub(crate) fn held_residuals(points: &[PointResidual], worst: f64) -> Vec<f64> {
+    points
+        .iter()
+        .map(|p| {
+            if p.covered || p.residual.abs() >= worst {
+                p.residual
+            } else {
+                worst.copysign(p.residual)
+            }
+        })
+        .collect()
 }
 
 /// Sum of squared residuals (the misfit S of the likelihood), or `None` as in

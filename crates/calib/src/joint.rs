@@ -8,8 +8,15 @@
 //! missing points included). The joint misfit is therefore the sum of the parts' misfits
 //! and the joint log-likelihood the sum of theirs, under one noise model, so the evidence
 //! stays defined. A single part is used as it is.
+//!
+//! A run that reaches none of one part's points is scored as one target's run that stops
+//! short: that part's points at the nearest simulated value held flat, never better than
+//! the worst covered point of the whole joint run (the parts' residuals share one scale,
+//! the noise model's). A parameter set whose runs cover no point of any part fails: its
+//! joint curve could not carry that to the filter, which would otherwise score it no
+//! better than the worst run that covers some.
 
-use crate::curve::{SimCurve, Target, scored_residuals};
+use crate::curve::{SimCurve, Target, held_residuals, point_residuals, worst_covered};
 
 /// The joint target of `parts` (at least one): the part itself when there is one, else
 /// the points concatenated in order at abscissae `1..=m`, with each point's scale as
@@ -33,8 +40,9 @@ pub fn joint_target(parts: &[Target]) -> Target {
 }
 
 /// The curve of one parameter set against [`joint_target`]`(parts)`, from one simulated
-/// curve per part (`None` = that run failed). `None` when any run failed, is unusable or
-/// reaches none of its part's points: the parameter set failed.
+/// curve per part (`None` = that run failed), with missing points scored as the module
+/// documentation states. `None` when any run failed or is unusable, or when the runs cover
+/// no point of any part: the parameter set failed.
 pub fn joint_curve(parts: &[Target], sims: &[Option<SimCurve>]) -> Option<SimCurve> {
     if parts.len() != sims.len() {
         return None;
@@ -42,12 +50,23 @@ pub fn joint_curve(parts: &[Target], sims: &[Option<SimCurve>]) -> Option<SimCur
     if let ([_], [sim]) = (parts, sims) {
         return sim.clone();
     }
+    let points = parts
+        .iter()
+        .zip(sims)
+        .map(|(part, sim)| point_residuals(part, sim.as_ref()?))
+        .collect::<Option<Vec<_>>>()?;
+    if points.iter().flatten().all(|p| !p.covered) {
+        return None;
+    }
+    let run_worst = points.iter().map(|p| worst_covered(p)).fold(0.0, f64::max);
     let mut y = Vec::with_capacity(parts.iter().map(|p| p.y.len()).sum());
-    for (part, sim) in parts.iter().zip(sims) {
-        let (r, covered) = scored_residuals(part, sim.as_ref()?)?;
-        if covered == 0 {
-            return None;
-        }
+    for (part, points) in parts.iter().zip(&points) {
+        let worst = if points.iter().any(|p| p.covered) {
+            worst_covered(points)
+        } else {
+            run_worst
+        };
+        let r = held_residuals(points, worst);
         y.extend((0..r.len()).map(|j| part.y[j] + r[j] * part.scale(j)));
     }
     Some(SimCurve {
@@ -122,20 +141,71 @@ mod tests {
         assert_eq!(scales, [0.96, 0.93, 0.85, 0.01, 0.02, 0.04]);
     }
 
+    /// Stopped at 300 kPa with `e` = `last`: below every point, it covers none of them.
+    fn short(last: f64) -> SimCurve {
+        SimCurve {
+            x: vec![100.0, 300.0],
+            y: vec![0.8, last],
+        }
+    }
+
     #[test]
-    fn a_parameter_set_fails_when_any_of_its_runs_fails_or_misses_its_part() {
+    fn a_parameter_set_fails_when_any_of_its_runs_fails_or_it_covers_no_point() {
         let parts = [water(), nacl()];
         let good = Some(sim([0.96, 0.93, 0.85]));
         assert!(joint_curve(&parts, &[good.clone(), None]).is_none());
-        // Stopped at 300 kPa: below every NaCl point, it covers none of them.
-        let short = SimCurve {
-            x: vec![100.0, 300.0],
-            y: vec![0.8, 0.75],
+        let unusable = SimCurve {
+            x: vec![0.0],
+            y: vec![0.7],
         };
-        assert!(joint_curve(&parts, &[good.clone(), Some(short)]).is_none());
+        assert!(joint_curve(&parts, &[good.clone(), Some(unusable)]).is_none());
+        assert!(joint_curve(&parts, &[Some(short(0.9)), Some(short(0.7))]).is_none());
         assert!(joint_curve(&parts, std::slice::from_ref(&good)).is_none());
         // One part is passed through untouched.
         assert_eq!(joint_target(&parts[..1]), water());
         assert_eq!(joint_curve(&parts[..1], std::slice::from_ref(&good)), good);
+    }
+
+    #[test]
+    fn a_part_the_run_does_not_reach_is_held_at_its_nearest_value() {
+        let parts = [water(), nacl()];
+        let t = joint_target(&parts);
+        let water_run = sim([0.97, 0.92, 0.86]);
+        let own = relative_residuals(&parts[0], &water_run).unwrap();
+        // Held at 0.75, NaCl's residuals (0.75 − y)/y are each worse than the water
+        // run's worst (0.032 at 1000 kPa): they stay.
+        let runs = [Some(water_run), Some(short(0.75))];
+        let joint = joint_curve(&parts, &runs).expect("scored, not failed");
+        let r = relative_residuals(&t, &joint).unwrap();
+        let held = [0.03 / 0.72, 0.07 / 0.68, 0.15 / 0.60];
+        for (got, want) in r.iter().zip(own.iter().chain(&held)) {
+            assert!((got - want).abs() < 1e-14, "{r:?}");
+        }
+        // The run reaches the water's points, so the filter counts it as covering.
+        assert!(crate::curve::scored_residuals(&t, &joint).unwrap().1 > 0);
+    }
+
+    #[test]
+    fn an_unreached_part_never_scores_better_than_the_runs_worst_covered_point() {
+        let parts = [water(), nacl()];
+        let t = joint_target(&parts);
+        let water_run = sim([0.97, 0.92, 0.86]);
+        let own = relative_residuals(&parts[0], &water_run).unwrap();
+        let worst = own.iter().map(|r| r.abs()).fold(0.0, f64::max);
+        assert!(worst > 0.0);
+        // Held at 0.68 the NaCl's 1000 kPa point would fit exactly; it takes the worst
+        // covered water residual, as a missing point of one target takes its own.
+        let runs = [Some(water_run.clone()), Some(short(0.68))];
+        let r = relative_residuals(&t, &joint_curve(&parts, &runs).unwrap()).unwrap();
+        assert!((r[4] - worst).abs() < 1e-14, "{r:?}");
+        assert!((r[3] + 0.04 / 0.72).abs() < 1e-14 && (r[5] - 0.08 / 0.60).abs() < 1e-14);
+        // So a run that misses a part never beats the same run reaching it exactly.
+        let reached = [Some(water_run), Some(sim([0.72, 0.68, 0.60]))];
+        let m_reached = misfit(&t, &joint_curve(&parts, &reached).unwrap()).unwrap();
+        for last in [0.60, 0.64, 0.68, 0.72] {
+            let runs = [reached[0].clone(), Some(short(last))];
+            let m = misfit(&t, &joint_curve(&parts, &runs).unwrap()).unwrap();
+            assert!(m > m_reached, "held at {last}: {m} against {m_reached}");
+        }
     }
 }
