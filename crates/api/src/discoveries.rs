@@ -73,6 +73,18 @@ pub enum CalibratorKind {
     Laplace,
 }
 
+/// How the simulator's scatter enters the noise model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ScatterKind {
+    /// Independent at every point.
+    #[default]
+    Independent,
+    /// One relative amplitude common to every point of a run, measured with the
+    /// scatter, plus an independent rest.
+    CommonMode,
+}
+
 /// The `[discover]` table; each key left out takes its default.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -96,6 +108,13 @@ pub struct DiscoverSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 2, maximum = 1000)]
     pub scatter_runs: Option<usize>,
+    /// `independent` [default] or `common_mode` (needs `simulator = "measure"`).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_scatter"
+    )]
+    pub scatter: Option<ScatterKind>,
     /// `filter` [default] or `laplace`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibrator: Option<CalibratorKind>,
@@ -146,6 +165,19 @@ where
     D: serde::Deserializer<'de>,
 {
     bounded_vec::<_, String, MAX_LIST_ITEMS>(d).map(Some)
+}
+
+fn optional_scatter<'de, D>(d: D) -> Result<Option<ScatterKind>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    match String::deserialize(d)?.as_str() {
+        "independent" => Ok(Some(ScatterKind::Independent)),
+        "common_mode" => Ok(Some(ScatterKind::CommonMode)),
+        other => Err(serde::de::Error::custom(format!(
+            "discover.scatter = {other:?}: expected \"independent\" or \"common_mode\""
+        ))),
+    }
 }
 
 fn optional_presets<'de, D>(d: D) -> Result<Option<BTreeMap<String, String>>, D::Error>

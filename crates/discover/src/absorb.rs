@@ -7,8 +7,9 @@
 //! Both curves are averaged over the same seeds (common random numbers), so the re-fit
 //! sees the effect rather than seed-to-seed noise.
 //!
-//! The remaining mismatch, `Δχ² = Σ_i ((y_base,i − y_ext,i) / s_i)²` with `s_i` the noise
-//! model's std, bounds what data could ever show: with the effect truly present, the best
+//! The remaining mismatch, `Δχ² = rᵀ Σ⁻¹ r` with `r_i = (y_base,i − y_ext,i) / |y_ext,i|`
+//! and `Σ` the noise model's relative covariance (`Σ_i (r_i / s)²` for independent noise of
+//! relative std `s`), bounds what data could ever show: with the effect truly present, the best
 //! base fit is worse by about Δχ² in `−2 ln L`, and `2 ln B` is at most that minus the
 //! extension's Occam factor. A candidate with `Δχ²` below the evidence threshold cannot
 //! reach it, so it is *absorbable* and cannot be named.
@@ -142,16 +143,17 @@ pub fn absorbability(
         effect: Some(&candidate.name),
     };
     let y_ext = mean_curve(extended, &names, &values)?;
-    let s: Vec<f64> = y_ext.iter().map(|y| noise.total() * y.abs()).collect();
+    let sigma = noise.covariance(y_ext.len());
     let base_variant = Variant { kind, effect: None };
     let chi2 = |u: &[f64], curve: &mut dyn FnMut(&[f64]) -> Option<Vec<f64>>| {
         let values: Vec<f64> = base.iter().zip(u).map(|(p, &v)| p.from_unit(v)).collect();
         curve(&values).map_or(f64::INFINITY, |y| {
-            y.iter()
+            let r: Vec<f64> = y
+                .iter()
                 .zip(&y_ext)
-                .zip(&s)
-                .map(|((a, b), s)| ((a - b) / s).powi(2))
-                .sum()
+                .map(|(a, b)| (a - b) / b.abs())
+                .collect();
+            sigma.quadratic(&r)
         })
     };
     let mut curve = |values: &[f64]| mean_curve(base_variant, &base_names, values);

@@ -4,14 +4,18 @@
 //!
 //! Each replicate is one run at one posterior draw with its own simulator seed (so it
 //! carries the simulator's seed-to-seed noise) plus fresh observation noise. The
-//! discrepancy is `T(y) = Σ_i ((y_i − μ_i) / s_i)²`, μ and s the replicates' mean and std
-//! at each point. A replicate is scored against the mean and std of the *other*
+//! discrepancy is `T(y) = zᵀ C⁻¹ z`, `z_i = (y_i − μ_i) / s_i`, μ and s the replicates'
+//! mean and std at each point and C the noise model's correlation between points (the
+//! identity for independent noise, where `T = Σ_i z_i²`; under a common mode a deviation
+//! of the whole curve weighs less than one in its shape). A replicate is scored against the mean and std of the *other*
 //! replicates (leave one out), as the data is scored against all of them, so the data and
 //! the replicates are judged alike. The p-value is `(1 + #{T_rep ≥ T_obs}) / (K + 1)`.
 
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
+
+use crate::noise::LowRank;
 
 /// The outcome of the predictive check for one model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,11 +38,13 @@ pub struct PredictiveCheck {
 
 /// The check from the replicate curves read at the target's points (`curves[k][i]`, one per
 /// posterior draw and seed, failed runs left out), the observation noise's std at each point
-/// `obs_std`, and `rng` for the noise added to each replicate. Needs at least 3 curves.
+/// `obs_std`, the noise model's `correlation` between the points and `rng` for the noise
+/// added to each replicate. Needs at least 3 curves.
 pub fn predictive_check(
     y_obs: &[f64],
     curves: &[Vec<f64>],
     obs_std: &[f64],
+    correlation: &LowRank,
     rng: &mut impl RngExt,
 ) -> Option<PredictiveCheck> {
     let k = curves.len();
@@ -72,16 +78,15 @@ pub fn predictive_check(
         (mean, var.sqrt())
     };
     let discrepancy = |y: &[f64], mean: &dyn Fn(usize) -> (f64, f64)| -> f64 {
-        (0..m)
-            .map(|i| {
-                let (mu, s) = mean(i);
-                if s > 0.0 {
-                    ((y[i] - mu) / s).powi(2)
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .sum()
+        let mut z = Vec::with_capacity(m);
+        for i in 0..m {
+            let (mu, s) = mean(i);
+            if s <= 0.0 {
+                return f64::INFINITY;
+            }
+            z.push((y[i] - mu) / s);
+        }
+        correlation.quadratic(&z)
     };
     let all = |i: usize| moments(k as f64, sum[i], sum2[i]);
     let t_obs = discrepancy(y_obs, &all);
@@ -173,6 +178,10 @@ mod tests {
     use rand::SeedableRng;
     use rand_pcg::Pcg64;
 
+    fn identity(m: usize) -> LowRank {
+        crate::NoiseModel::independent(0.01, 0.0).correlation(m)
+    }
+
     /// Replicates drawn from the same Gaussian as the data: the p-value must be uniform.
     /// Over 400 trials the fraction below 0.05 is 0.05 ± 0.011 (binomial std), so 0.02–0.09
     /// is a 3.5-std band.
@@ -194,7 +203,7 @@ mod tests {
             // Simulator noise 0.01 in every curve, observation noise 0.01 on top.
             let y: Vec<f64> = noisy(&mut rng, 0.01 * 2f64.sqrt());
             let curves: Vec<Vec<f64>> = (0..60).map(|_| noisy(&mut rng, 0.01)).collect();
-            let c = predictive_check(&y, &curves, &obs_std, &mut rng).unwrap();
+            let c = predictive_check(&y, &curves, &obs_std, &identity(m), &mut rng).unwrap();
             if c.p_value < 0.05 {
                 below += 1;
             }
@@ -216,11 +225,11 @@ mod tests {
             })
             .collect();
         let y = vec![1.0 + 5.0 * 0.01 * 2f64.sqrt(); m];
-        let c = predictive_check(&y, &curves, &[0.01; 6], &mut rng).unwrap();
+        let c = predictive_check(&y, &curves, &[0.01; 6], &identity(m), &mut rng).unwrap();
         assert_eq!(c.p_value, 1.0 / 51.0);
         assert!(c.z.iter().all(|z| *z > 3.0), "{:?}", c.z);
         assert!((c.gap - 5.0 * 0.01 * 2f64.sqrt()).abs() < 0.01);
-        assert!(predictive_check(&y, &curves[..2], &[0.01; 6], &mut rng).is_none());
+        assert!(predictive_check(&y, &curves[..2], &[0.01; 6], &identity(m), &mut rng).is_none());
     }
 
     #[test]

@@ -164,9 +164,18 @@ impl DiscoveryReport {
             }
             _ => s.push_str(".\n\n"),
         }
+        let common = if self.noise.common > 0.0 {
+            format!(
+                ", of which {} common to every point of a run ({:.0} % of its variance)",
+                num(self.noise.common),
+                100.0 * self.noise.common_share()
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "Noise: relative std {} (measurement) and {} (simulator). Thresholds: p ≥ {}, 2 ln B − {}·se ≥ {}, absorbable below Δχ² = {}.\n",
+            "Noise: relative std {} (measurement) and {} (simulator{common}). Thresholds: p ≥ {}, 2 ln B − {}·se ≥ {}, absorbable below Δχ² = {}.\n",
             num(self.noise.observation),
             num(self.noise.simulator),
             self.thresholds.p_value,

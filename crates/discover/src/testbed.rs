@@ -58,10 +58,7 @@ pub fn stresses() -> Vec<f64> {
 /// measured as the RMS over the 12 points of the relative std across seeds at
 /// [`TRUTH`], is 0.17 % (test `simulator_noise_matches_the_stated_model`).
 pub fn noise() -> NoiseModel {
-    NoiseModel {
-        observation: 0.003,
-        simulator: 0.0017,
-    }
+    NoiseModel::independent(0.003, 0.0017)
 }
 
 impl Simulator for AnalyticBed {
@@ -239,7 +236,8 @@ mod tests {
         };
         let rel =
             crate::noise::simulator_scatter(&AnalyticBed, variant, point, &target(None, 0), 0..200)
-                .unwrap();
+                .unwrap()
+                .total;
         assert!((rel / noise().simulator - 1.0).abs() < 0.25, "{rel}");
     }
 }

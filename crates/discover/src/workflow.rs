@@ -403,7 +403,8 @@ fn model_report(
         .map(|y| settings.noise.observation * y.abs())
         .collect();
     let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
-    let check = predictive_check(&target.y, &curves, &obs_std, &mut rng)
+    let correlation = settings.noise.correlation(target.y.len());
+    let check = predictive_check(&target.y, &curves, &obs_std, &correlation, &mut rng)
         .ok_or_else(|| fail("fewer than 3 replicate runs of the predictive check succeeded"))?;
     let first_extra = params.len() - nulls.len();
     let parameters = params

@@ -9,12 +9,12 @@ use super::joint::{Joint, TargetSimulator};
 use super::variants::{DEFAULT_MICRO_POROSITY_PRESET, Variants, kind};
 use smectite_api::{
     CalibratorKind, CreateDiscovery, DiscoverSpec, FilterSpec, MAX_DISCOVERY_RUNS, ModelSpec,
-    ParameterSpec, Scale, SimulatorNoiseSpec, TargetSpec, for_target, scoped,
+    ParameterSpec, Scale, ScatterKind, SimulatorNoiseSpec, TargetSpec, for_target, scoped,
 };
 use smectite_calib::{FilterSettings, Parameter, Target, joint_target};
 use smectite_discover::Candidate;
 use smectite_discover::candidate::{catalogue, select};
-use smectite_discover::noise::simulator_scatter;
+use smectite_discover::noise::{Scatter, simulator_scatter};
 use smectite_discover::seeds::derive;
 use smectite_discover::{
     Calibrator, DiscoveryReport, DiscoverySettings, FilterCalibrator, LaplaceImportance,
@@ -79,6 +79,8 @@ pub struct Plan {
     parts: Vec<Target>,
     /// The simulator noise.
     pub simulator: SimulatorNoise,
+    /// Whether the measured scatter's common mode enters the noise model.
+    pub scatter: ScatterKind,
     /// The calibrator.
     pub calibrator: CalibratorChoice,
     /// Settings of the criterion (noise filled in once the simulator's is known).
@@ -134,14 +136,20 @@ impl Plan {
                 "discover.scatter_runs: given with a fixed discover.simulator; expected it only with simulator = \"measure\"".into(),
             );
         }
+        let scatter = d.scatter.unwrap_or_default();
+        if scatter == ScatterKind::CommonMode && matches!(simulator, SimulatorNoise::Given(_)) {
+            return Err(
+                "discover.scatter = \"common_mode\": given with a fixed discover.simulator; expected simulator = \"measure\" (the common mode is measured by the scatter runs)".into(),
+            );
+        }
         let calibrator = calibrator(d, &req.filter)?;
-        let mut settings = DiscoverySettings::new(NoiseModel {
+        let mut settings = DiscoverySettings::new(NoiseModel::independent(
             observation,
-            simulator: match simulator {
+            match simulator {
                 SimulatorNoise::Given(v) => v,
                 SimulatorNoise::Measure { .. } => 0.0,
             },
-        });
+        ));
         settings.seed = d.seed.unwrap_or(req.seed);
         if let Some(r) = d.replicates {
             settings.replicates = r;
@@ -222,6 +230,7 @@ impl Plan {
             targets,
             parts,
             simulator,
+            scatter,
             calibrator,
             settings,
             max_runs: d.max_runs,
@@ -327,7 +336,8 @@ impl Plan {
     }
 }
 
-/// Measures the scatter if the plan asks for it, then runs the workflow on `sim`,
+/// Measures the scatter if the plan asks for it (and its common mode, which enters the
+/// noise model with `scatter = "common_mode"`), then runs the workflow on `sim`,
 /// announcing each stage (the scatter's as `simulator scatter`) to `progress`.
 pub fn execute(
     plan: &Plan,
@@ -336,8 +346,11 @@ pub fn execute(
 ) -> Result<DiscoveryReport, String> {
     let mut settings = plan.settings.clone();
     if let SimulatorNoise::Measure { runs } = plan.simulator {
-        settings.noise.simulator =
-            measure_scatter(sim, progress, &plan.problem, settings.seed, runs)?;
+        let scatter = measure_scatter(sim, progress, &plan.problem, settings.seed, runs)?;
+        settings.noise.simulator = scatter.total;
+        if plan.scatter == ScatterKind::CommonMode {
+            settings.noise.common = scatter.common;
+        }
     }
     discover_with_progress(
         sim,
@@ -356,7 +369,7 @@ fn measure_scatter(
     problem: &Problem,
     seed: u64,
     runs: usize,
-) -> Result<f64, String> {
+) -> Result<Scatter, String> {
     progress.stage("simulator scatter", runs);
     let names: Vec<String> = problem.base.iter().map(|p| p.name.clone()).collect();
     let centre: Vec<f64> = problem.base.iter().map(|p| p.from_unit(0.5)).collect();

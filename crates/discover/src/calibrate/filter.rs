@@ -8,6 +8,7 @@ use smectite_calib::{FilterSettings, Parameter, SigmaRule, Target};
 
 use super::{Calibration, Calibrator, resample};
 use crate::evidence::LogEvidence;
+use crate::noise::Whitened;
 use crate::seeds::derive;
 use crate::simulator::Run;
 use crate::{DiscoverError, NoiseModel, Simulator, Variant};
@@ -15,6 +16,8 @@ use crate::{DiscoverError, NoiseModel, Simulator, Variant};
 /// The filter with the given settings, except two the discovery owns: σ is fixed to the
 /// noise model's relative variance (the same noise model for every model compared, and
 /// one under which the filter's evidence is defined) and the seed is the calibration's.
+/// Under a common mode the filter scores each run's whitened residuals at σ = 1
+/// ([`Whitened`]), so its likelihood and ln Z are those of the correlated noise model.
 /// The default budget is 8 iterations × 40 samples: at the filter's own 5 × 28 the base
 /// calibration of the hidden-effect suite missed its mode often enough to turn null data
 /// into claims (`crates/discover/README.md`).
@@ -53,15 +56,18 @@ impl Calibrator for FilterCalibrator {
         noise: &NoiseModel,
         seed: u64,
     ) -> Result<Calibration, DiscoverError> {
+        let whitened = (noise.common > 0.0).then(|| Whitened::new(target, *noise));
+        let (scored, sigma) = match &whitened {
+            Some(w) => (&w.target, 1.0),
+            None => (target, noise.total().powi(2)),
+        };
         let settings = FilterSettings {
-            sigma_rule: SigmaRule::Fixed {
-                sigma: noise.total().powi(2),
-            },
+            sigma_rule: SigmaRule::Fixed { sigma },
             seed,
             ..self.settings.clone()
         };
         let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
-        let run = smectite_calib::calibrate_batches(params, &settings, target, |batch| {
+        let run = smectite_calib::calibrate_batches(params, &settings, scored, |batch| {
             let runs: Vec<Run> = batch
                 .iter()
                 .map(|(values, seed)| Run {
@@ -69,7 +75,11 @@ impl Calibrator for FilterCalibrator {
                     seed: *seed,
                 })
                 .collect();
-            sim.simulate_batch(variant, &names, &runs)
+            let curves = sim.simulate_batch(variant, &names, &runs);
+            match &whitened {
+                Some(w) => curves.into_iter().map(|c| w.curve(&c?)).collect(),
+                None => curves,
+            }
         })?;
         let posterior = run.posterior();
         let (value, se) = posterior

@@ -16,7 +16,7 @@ use crate::{DiscoverError, NoiseModel, Point, Simulator, Variant};
 
 /// Importance sampling from a Laplace approximation: a budgeted Nelder–Mead finds the mode
 /// in the unit cube (one simulator seed throughout, so the objective is smooth), the
-/// Gauss–Newton Hessian of the standardised residuals there (plus the uniform prior's
+/// Gauss–Newton Hessian of the whitened residuals there (plus the uniform prior's
 /// precision, 12 per unit², so unidentified directions keep prior width) gives a Gaussian
 /// whose covariance is widened by `inflation²`, mixed with a `defensive` fraction of the
 /// uniform prior so that no weight can exceed `L / defensive`. Every proposal draw is run
@@ -95,7 +95,7 @@ impl Calibrator for LaplaceImportance {
         let mode = nelder_mead(|u| nll(run(u, s_opt)), &first.x, 0.05, half).x;
         let standardised = |c: Option<smectite_calib::SimCurve>| -> Option<Vec<f64>> {
             let r = relative_residuals(target, &c?)?;
-            Some(r.iter().map(|v| v / noise.total()).collect())
+            Some(noise.whiten(&r))
         };
         let r0 = standardised(run(&mode, s_opt))
             .ok_or_else(|| fail("the mode search found no run that succeeded".into()))?;

@@ -50,10 +50,7 @@ fn line_problem() -> (Vec<Parameter>, Target, NoiseModel, f64, (f64, f64)) {
         y: y.clone(),
         y_err: None,
     };
-    let noise = NoiseModel {
-        observation: 0.004,
-        simulator: 0.0,
-    };
+    let noise = NoiseModel::independent(0.004, 0.0);
     let s = noise.total();
     // Jacobian of r_i = (a + b t − y_i)/|y_i| in unit coordinates (a = 2u, b = v).
     let j = nalgebra::DMatrix::from_fn(8, 2, |i, k| if k == 0 { 2.0 } else { T[i] } / y[i].abs());
@@ -224,10 +221,7 @@ fn a_candidate_reusing_a_base_parameter_and_bad_noise_are_refused() {
         err.starts_with("discover.candidates[1]: `second_porosity` adds `p_c`"),
         "{err}"
     );
-    let settings = DiscoverySettings::new(NoiseModel {
-        observation: f64::NAN,
-        simulator: 0.0,
-    });
+    let settings = DiscoverySettings::new(NoiseModel::independent(f64::NAN, 0.0));
     let err = discover(
         &AnalyticBed,
         &LaplaceImportance::default(),

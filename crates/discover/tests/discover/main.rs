@@ -2,5 +2,6 @@
 //! dependencies are linked once rather than once per file (`cargo test --test
 //! discover NAME` runs one module's tests).
 
+mod common_mode;
 mod criterion;
 mod hidden_effects;
