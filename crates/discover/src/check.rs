@@ -79,12 +79,12 @@ pub fn predictive_check(
     };
     let discrepancy = |y: &[f64], mean: &dyn Fn(usize) -> (f64, f64)| -> f64 {
         let mut z = Vec::with_capacity(m);
-        for i in 0..m {
+        for (i, yi) in y.iter().enumerate() {
             let (mu, s) = mean(i);
             if s <= 0.0 {
                 return f64::INFINITY;
             }
-            z.push((y[i] - mu) / s);
+            z.push((yi - mu) / s);
         }
         correlation.quadratic(&z)
     };

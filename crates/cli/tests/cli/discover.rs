@@ -291,6 +291,20 @@ fn bad_input_is_refused_naming_the_field() {
     let err = refused(&noise);
     assert!(err.contains("discover.simulator"), "{err}");
 
+    let scatter = HARDENING.replace("[discover]\n", "[discover]\nscatter = \"shared\"\n");
+    let err = refused(&scatter);
+    assert!(
+        err.contains("discover.scatter = \"shared\": expected \"independent\" or \"common_mode\""),
+        "{err}"
+    );
+    // The common mode is measured with the scatter: a fixed scatter has none.
+    let fixed = HARDENING.replace("[discover]\n", "[discover]\nscatter = \"common_mode\"\n");
+    let err = refused(&fixed);
+    assert!(
+        err.contains("discover.scatter = \"common_mode\": given with a fixed discover.simulator"),
+        "{err}"
+    );
+
     let budget = HARDENING.replace("[discover]\n", "[discover]\nmax_runs = 100\n");
     let err = refused(&budget);
     assert!(err.contains("discover.max_runs = 100"), "{err}");
