@@ -26,14 +26,14 @@ impl Simulator for Line {
     }
 }
 
-/// A line fit with its exact evidence. With a model linear in its parameters, relative
-/// residuals are linear too, so the likelihood is exactly Gaussian in the unit cube:
-/// `Z = L_max (2π)^{d/2} det(H)^{-1/2}` (H = JᵀJ/s², J the Jacobian of the relative
-/// residuals in unit coordinates), the prior being 1 on the cube and the posterior far
-/// inside it (its std is under 1 % of the box, so the mass outside is below 1e-20).
-/// Returns the parameters, target, noise, exact ln Z and the exact posterior mean of `a`
-/// with its std.
-fn line_problem() -> (Vec<Parameter>, Target, NoiseModel, f64, (f64, f64)) {
+/// A line fit with its exact evidence under `noise`. With a model linear in its
+/// parameters, relative residuals are linear too, so the likelihood is exactly Gaussian in
+/// the unit cube: `Z = L_max (2π)^{d/2} det(H)^{-1/2}` (H = JᵀΣ⁻¹J, J the Jacobian of the
+/// relative residuals in unit coordinates, Σ their covariance built here as a dense
+/// matrix), the prior being 1 on the cube and the posterior far inside it (its std is
+/// under 1 % of the box, so the mass outside is below 1e-20). Returns the parameters,
+/// target, exact ln Z and the exact posterior mean of `a` with its std.
+fn line_problem(noise: &NoiseModel) -> (Vec<Parameter>, Target, f64, (f64, f64)) {
     let params = vec![
         Parameter::linear("a", 0.0, 2.0),
         Parameter::linear("b", 0.0, 1.0),
@@ -50,38 +50,56 @@ fn line_problem() -> (Vec<Parameter>, Target, NoiseModel, f64, (f64, f64)) {
         y: y.clone(),
         y_err: None,
     };
-    let noise = NoiseModel::independent(0.004, 0.0);
-    let s = noise.total();
+    // Σ = (observation² + simulator² − common²) I + common² 1 1ᵀ.
+    let common2 = noise.common.powi(2);
+    let independent2 = noise.total().powi(2) - common2;
+    let sigma = nalgebra::DMatrix::from_fn(8, 8, |i, k| {
+        common2 + if i == k { independent2 } else { 0.0 }
+    });
+    let sigma_inv = sigma.clone().try_inverse().unwrap();
     // Jacobian of r_i = (a + b t − y_i)/|y_i| in unit coordinates (a = 2u, b = v).
     let j = nalgebra::DMatrix::from_fn(8, 2, |i, k| if k == 0 { 2.0 } else { T[i] } / y[i].abs());
-    let h = j.transpose() * &j / (s * s);
+    let h = j.transpose() * &sigma_inv * &j;
     let r = nalgebra::DVector::from_fn(8, |i, _| -y[i] / y[i].abs());
-    // Least squares: J u* = −r0, r0 the residuals at u = 0.
-    let u_star = (j.transpose() * &j)
+    // Generalised least squares: H u* = −JᵀΣ⁻¹r0, r0 the residuals at u = 0.
+    let u_star = h
+        .clone()
         .lu()
-        .solve(&(-(j.transpose() * &r)))
+        .solve(&(-(j.transpose() * &sigma_inv * &r)))
         .unwrap();
     let res = &j * &u_star + &r;
-    let norm: f64 = y
-        .iter()
-        .map(|v| (s * v.abs()).ln() + 0.5 * (2.0 * std::f64::consts::PI).ln())
-        .sum();
-    let ln_l_max = -0.5 * res.norm_squared() / (s * s) - norm;
+    let norm: f64 = y.iter().map(|v| v.abs().ln()).sum::<f64>()
+        + 0.5 * sigma.determinant().ln()
+        + 4.0 * (2.0 * std::f64::consts::PI).ln();
+    let ln_l_max = -0.5 * (res.transpose() * &sigma_inv * &res)[(0, 0)] - norm;
     let exact = ln_l_max + (2.0 * std::f64::consts::PI).ln() - 0.5 * h.determinant().ln();
     let cov = h.try_inverse().unwrap();
     (
         params,
         target,
-        noise,
         exact,
         (2.0 * u_star[0], 2.0 * cov[(0, 0)].sqrt()),
     )
 }
 
+/// The line's independent noise.
+fn independent() -> NoiseModel {
+    NoiseModel::independent(0.004, 0.0)
+}
+
+/// A common mode of 0.95 % in a 1 % simulator scatter, with 0.4 % measurement noise: the
+/// curve's whole scale is five times freer than its shape.
+fn common_mode() -> NoiseModel {
+    NoiseModel {
+        common: 0.0095,
+        ..NoiseModel::independent(0.004, 0.01)
+    }
+}
+
 /// Checks one calibrator on the line: ln Z within 3 of its own standard errors plus
 /// `slack`, the draws' mean of `a` within `z_max` posterior stds of the exact mean.
-fn check_line(cal: &dyn Calibrator, slack: f64, z_max: f64) {
-    let (params, target, noise, exact, (mean_a, std_a)) = line_problem();
+fn check_line(cal: &dyn Calibrator, noise: &NoiseModel, slack: f64, z_max: f64) {
+    let (params, target, exact, (mean_a, std_a)) = line_problem(noise);
     let c = cal
         .calibrate(
             &Line,
@@ -91,7 +109,7 @@ fn check_line(cal: &dyn Calibrator, slack: f64, z_max: f64) {
             },
             &params,
             &target,
-            &noise,
+            noise,
             3,
         )
         .unwrap();
@@ -121,7 +139,8 @@ fn check_line(cal: &dyn Calibrator, slack: f64, z_max: f64) {
 /// room for the resampling.
 #[test]
 fn laplace_importance_evidence_matches_the_gaussian_integral() {
-    check_line(&LaplaceImportance::default(), 0.05, 0.3);
+    check_line(&LaplaceImportance::default(), &independent(), 0.05, 0.3);
+    check_line(&LaplaceImportance::default(), &common_mode(), 0.05, 0.3);
 }
 
 /// The filter's evidence (at most 8 × 40 runs, σ fixed to the noise model) on the same integral:
@@ -129,7 +148,14 @@ fn laplace_importance_evidence_matches_the_gaussian_integral() {
 /// median |z| ≤ 0.3 over seeds, and one seed may sit further out, so 1 std here.
 #[test]
 fn filter_evidence_matches_the_gaussian_integral() {
-    check_line(&FilterCalibrator::default(), 0.5, 1.0);
+    check_line(&FilterCalibrator::default(), &independent(), 0.5, 1.0);
+}
+
+/// The same bounds under a common mode: the filter scores whitened residuals at σ = 1,
+/// and its ln Z must still be the correlated Gaussian's integral, log-determinant included.
+#[test]
+fn filter_evidence_matches_the_gaussian_integral_under_a_common_mode() {
+    check_line(&FilterCalibrator::default(), &common_mode(), 0.5, 1.0);
 }
 
 fn absorb(name: &str) -> f64 {
