@@ -226,9 +226,20 @@ impl<'a> Whitened<'a> {
         }
     }
 
-    /// A run's curve as the filter sees it, `None` for a failed run.
+    /// A run's curve as the filter sees it, `None` for a failed run. A run that reaches
+    /// none of the target's points is passed on as it is, so that the filter still sees
+    /// it reach none and scores it as it scores such runs (never better than the worst
+    /// that reaches some).
     pub fn curve(&self, sim: &SimCurve) -> Option<SimCurve> {
         let r = relative_residuals(self.original, sim)?;
+        let positive = || sim.x.iter().copied().filter(|x| *x > 0.0);
+        let (lo, hi) = (
+            positive().fold(f64::INFINITY, f64::min),
+            positive().fold(0.0, f64::max),
+        );
+        if !self.original.x.iter().any(|x| (lo..=hi).contains(x)) {
+            return Some(sim.clone());
+        }
         let w = self.noise.whiten(&r);
         let e = self.target.y_err.as_ref()?;
         Some(SimCurve {
@@ -458,6 +469,12 @@ mod tests {
         let seen = relative_residuals(&w.target, &w.curve(&sim).unwrap()).unwrap();
         let white = n.whiten(&relative_residuals(&t, &sim).unwrap());
         assert!(seen.iter().zip(&white).all(|(a, b)| (a - b).abs() < 1e-12));
+        // A run short of every point stays short of every point.
+        let short = SimCurve {
+            x: vec![10.0, 20.0],
+            y: vec![0.1, 0.1],
+        };
+        assert_eq!(w.curve(&short), Some(short.clone()));
         let log_scale: f64 = w
             .target
             .y_err
