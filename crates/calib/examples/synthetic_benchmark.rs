@@ -11,7 +11,7 @@
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
-//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical|logit`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--emulator F`, `--replicates F`, `--gl`
+//! `--components K`, `--ess F`, `--linearised F`, `--space scaled|physical|logit`, `--no-bic`, `--inflation F`, `--no-temper`, `--defensive F`, `--emulator F`, `--kernels K`, `--replicates F`, `--gl`
 //! (GrainLearning-like preset), `--fail F` / `--short F` (fractions of runs that fail or
 //! stop at 70 % of the load steps), `--data DIR` (default the crate's `data/synthetic`).
 //! An unknown value of `--weighting`, `--space` or `--sigma` is refused.
@@ -51,17 +51,63 @@ struct RunResult {
     calls: usize,
     ess: f64,
     sigma: f64,
-    /// Per parameter: the final weights' share, and the share of successful runs, in the
-    /// face bands.
-    face_weight: Vec<f64>,
-    face_runs: Vec<f64>,
+    /// Per parameter and face (lower, upper): the final weights' share, the share of
+    /// successful runs, and the Kish effective size of the weights, in the face band.
+    face_weight: Vec<[f64; 2]>,
+    face_runs: Vec<[f64; 2]>,
+    face_ess: Vec<[f64; 2]>,
 }
 
 /// Half-width of a face band, as a fraction of the box (unit cube).
 const FACE_BAND: f64 = 0.05;
 
-fn in_face_band(u: f64) -> bool {
-    !(FACE_BAND..=1.0 - FACE_BAND).contains(&u)
+/// The face band `u` lies in: `Some(0)` near the lower bound, `Some(1)` near the upper one.
+fn face_band(u: f64) -> Option<usize> {
+    if u < FACE_BAND {
+        Some(0)
+    } else if u > 1.0 - FACE_BAND {
+        Some(1)
+    } else {
+        None
+    }
+}
+
+/// Bootstrap resamples of the seeds for the spread of a median over seeds.
+const BOOTSTRAP: usize = 4000;
+
+/// The bootstrap over seeds of the per-parameter medians (`values[seed][param]`): for each
+/// parameter the standard error of its median and the 5 % and 95 % quantiles, and the same
+/// for the smallest median over the parameters (the line's `std_ratio_min`).
+fn bootstrap_medians(values: &[Vec<f64>]) -> (Vec<[f64; 3]>, [f64; 3]) {
+    let (n, d) = (values.len(), values[0].len());
+    let mut per: Vec<Vec<f64>> = vec![Vec::with_capacity(BOOTSTRAP); d];
+    let mut lowest = Vec::with_capacity(BOOTSTRAP);
+    for b in 0..BOOTSTRAP {
+        let pick: Vec<usize> = (0..n)
+            .map(|i| {
+                let u = unit_hash(0xb007 + b as u64, i as u64);
+                ((u * n as f64) as usize).min(n - 1)
+            })
+            .collect();
+        let medians: Vec<f64> = (0..d)
+            .map(|j| median(&pick.iter().map(|&i| values[i][j]).collect::<Vec<_>>()))
+            .collect();
+        lowest.push(min(&medians));
+        medians.iter().zip(&mut per).for_each(|(m, p)| p.push(*m));
+    }
+    let spread = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+        [sd, quantile(v, 0.05), quantile(v, 0.95)]
+    };
+    (per.iter().map(|v| spread(v)).collect(), spread(&lowest))
+}
+
+/// The `q`-quantile of `v` (the nearest rank).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -132,6 +178,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = opt("--emulator") {
         settings.emulator_weight = v.parse()?;
     }
+    if let Some(v) = opt("--kernels") {
+        settings.emulator_kernels = v.parse()?;
+    }
     if let Some(v) = opt("--replicates") {
         settings.replicate_fraction = v.parse()?;
     }
@@ -148,7 +197,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let reference = read_reference(&dir.join("reference.json"))?;
 
     println!(
-        "settings: {} x {} samples, sigma {:?}, weighting {:?}, components <= {} (bic {}), inflation {}, temper {}, defensive {}, space {:?}",
+        "settings: {} x {} samples, sigma {:?}, weighting {:?}, components <= {} (bic {}), inflation {}, temper {}, defensive {}, space {:?}, emulator kernels {}",
         settings.max_iterations,
         settings.samples_per_iteration,
         settings.sigma_rule,
@@ -158,7 +207,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settings.proposal_inflation,
         settings.temper_proposal,
         settings.defensive_fraction,
-        settings.mixture_space
+        settings.mixture_space,
+        settings.emulator_kernels
     );
     let faults = Faults {
         fail: opt("--fail").map_or(Ok(0.0), |v| v.parse())?,
@@ -206,19 +256,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let exact_faces = exact_face_mass(&target);
     println!(
-        "| param | exact mass in face bands | median weight share there | median share of runs there |"
+        "| param | face | exact mass in band | weight share there: median (mean) | share of runs there | median Kish ESS there |"
     );
-    println!("|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     for (j, name) in names.iter().enumerate() {
-        let w: Vec<f64> = runs.iter().map(|r| r.face_weight[j]).collect();
-        let n: Vec<f64> = runs.iter().map(|r| r.face_runs[j]).collect();
-        println!(
-            "| {name} | {:.3} | {:.3} | {:.3} |",
-            exact_faces[j],
-            median(&w),
-            median(&n)
-        );
+        for (f, face) in ["lower", "upper"].iter().enumerate() {
+            let w: Vec<f64> = runs.iter().map(|r| r.face_weight[j][f]).collect();
+            let n: Vec<f64> = runs.iter().map(|r| r.face_runs[j][f]).collect();
+            let e: Vec<f64> = runs.iter().map(|r| r.face_ess[j][f]).collect();
+            println!(
+                "| {name} | {face} | {:.3} | {:.3} ({:.3}) | {:.3} | {:.1} |",
+                exact_faces[j][f],
+                median(&w),
+                w.iter().sum::<f64>() / w.len() as f64,
+                median(&n),
+                median(&e)
+            );
+        }
     }
+    let ratios: Vec<Vec<f64>> = runs.iter().map(|r| r.std_ratio.clone()).collect();
+    let (per, lowest) = bootstrap_medians(&ratios);
+    println!(
+        "bootstrap over the {} seeds ({BOOTSTRAP} resamples) of the median std ratio: se [5 %, 95 %]",
+        runs.len()
+    );
+    for (name, [se, lo, hi]) in names.iter().zip(&per) {
+        println!("  {name}: {se:.3} [{lo:.3}, {hi:.3}]");
+    }
+    println!(
+        "  std_ratio_min: {:.3} [{:.3}, {:.3}]",
+        lowest[0], lowest[1], lowest[2]
+    );
     let ess: Vec<f64> = runs.iter().map(|r| r.ess).collect();
     let sig: Vec<f64> = runs.iter().map(|r| r.sigma).collect();
     let rmse: Vec<f64> = runs.iter().map(|r| r.best_rmse).collect();
@@ -319,24 +387,42 @@ fn run(
             Next::Stop(_) => {
                 let post = out.posterior;
                 let n_ok = state.samples.iter().filter(|s| s.misfit.is_some()).count();
-                let mut face_weight = vec![0.0; 5];
-                let mut face_runs = vec![0.0; 5];
+                let mut face_weight = vec![[0.0; 2]; 5];
+                let mut face_runs = vec![[0.0; 2]; 5];
+                let mut face_w2 = vec![[0.0; 2]; 5];
                 let ok_weights = state.samples.iter().zip(&post.weights);
                 for (s, w) in ok_weights.filter(|(s, _)| s.misfit.is_some()) {
-                    for j in (0..5).filter(|&j| in_face_band(s.unit[j])) {
-                        face_weight[j] += w;
-                        face_runs[j] += 1.0 / n_ok as f64;
+                    for j in 0..5 {
+                        if let Some(f) = face_band(s.unit[j]) {
+                            face_weight[j][f] += w;
+                            face_w2[j][f] += w * w;
+                            face_runs[j][f] += 1.0 / n_ok as f64;
+                        }
                     }
                 }
+                let face_ess = face_weight
+                    .iter()
+                    .zip(&face_w2)
+                    .map(|(w, w2)| {
+                        std::array::from_fn(|f| {
+                            if w2[f] > 0.0 {
+                                w[f] * w[f] / w2[f]
+                            } else {
+                                0.0
+                            }
+                        })
+                    })
+                    .collect();
                 if verbose {
                     println!(
-                        "  seed {} face bands: weight share {:.3?} run share {:.3?}",
+                        "  seed {} face bands (lower, upper): weight share {:.3?} run share {:.3?}",
                         settings.seed, face_weight, face_runs
                     );
                 }
                 return Ok(RunResult {
                     face_weight,
                     face_runs,
+                    face_ess,
                     abs_z: (0..5)
                         .map(|j| {
                             ((post.scaled_mean[j] - reference.mean[j]) / reference.std[j]).abs()
@@ -359,11 +445,11 @@ fn run(
 /// prior on the box), by importance sampling from the prior with 2²² pseudo-random points
 /// (the exact posterior's effective sample is then about 6400: standard error ≈ 0.004 on a
 /// mass of 0.1).
-fn exact_face_mass(target: &Target) -> Vec<f64> {
+fn exact_face_mass(target: &Target) -> Vec<[f64; 2]> {
     use rand::{RngExt, SeedableRng};
     let params = synthetic::search_parameters();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let (mut total, mut inside) = (0.0, [0.0; 5]);
+    let (mut total, mut inside) = (0.0, [[0.0; 2]; 5]);
     for _ in 0..1 << 22 {
         let u: [f64; 5] = std::array::from_fn(|_| rng.random::<f64>());
         let p: Vec<f64> = params
@@ -381,12 +467,12 @@ fn exact_face_mass(target: &Target) -> Vec<f64> {
         let w = (-0.5 * s / smectite_calib::benchmark::SIGMA).exp();
         total += w;
         for j in 0..5 {
-            if in_face_band(u[j]) {
-                inside[j] += w;
+            if let Some(f) = face_band(u[j]) {
+                inside[j][f] += w;
             }
         }
     }
-    inside.iter().map(|v| v / total).collect()
+    inside.iter().map(|v| v.map(|m| m / total)).collect()
 }
 
 /// `N` (seeds 0..N−1) or `A..B` (inclusive).

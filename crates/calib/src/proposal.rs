@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::emulator::{Emulator, n_terms};
 use crate::linearise::{linearised_posterior, prior_stand_in};
-use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp};
+use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp, mean_cov};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::qmc::scrambled_halton;
 use crate::samples::{Pending, Sample};
@@ -16,7 +16,7 @@ use crate::settings::{FilterSettings, MixtureSpace};
 use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
 
 /// Particles of the emulated posterior (its mixture is fitted to them).
-const EMULATOR_PARTICLES: usize = 2048;
+pub(crate) const EMULATOR_PARTICLES: usize = 2048;
 
 /// A distribution new samples were drawn from, with the number drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -273,6 +273,9 @@ fn emulated_posterior(
         .map(|u| to_fit_space(params, s.mixture_space, u))
         .collect();
     let n = draws.len();
+    if s.emulator_kernels > 0 {
+        return Some(kernel_mixture(&draws, s.emulator_kernels));
+    }
     fit_selected(
         &draws,
         &vec![1.0 / n as f64; n],
@@ -281,6 +284,26 @@ fn emulated_posterior(
         n as f64,
         rng,
     )
+}
+
+/// A kernel density estimate of equally weighted `draws` as a mixture: one Gaussian on each
+/// of `k` draws taken at an even stride (the draws of a resampled SMC come in no particular
+/// order), each with the draws' covariance times Silverman's `h² = (4 / ((d + 2) k))^(2/(d+4))`.
+fn kernel_mixture(draws: &[Vec<f64>], k: usize) -> GaussianMixture {
+    let n = draws.len();
+    let k = k.min(n);
+    let d = draws[0].len() as f64;
+    let (_, cov) = mean_cov(draws, &vec![1.0 / n as f64; n]);
+    let h2 = (4.0 / ((d + 2.0) * k as f64)).powf(2.0 / (d + 4.0));
+    let cov: Vec<Vec<f64>> = cov
+        .iter()
+        .map(|row| row.iter().map(|v| h2 * v).collect())
+        .collect();
+    GaussianMixture {
+        weights: vec![1.0 / k as f64; k],
+        means: (0..k).map(|i| draws[i * n / k].clone()).collect(),
+        covariances: vec![cov; k],
+    }
 }
 
 /// `(1 − λ)·a + λ·b` as one mixture (whichever exists when only one does).

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::CalibError;
+use crate::proposal::EMULATOR_PARTICLES;
 
 /// How the likelihood scale σ (a relative variance: the noise std at an observed point is
 /// `sqrt(σ)·|y_obs|`) is chosen at each iteration.
@@ -115,6 +116,11 @@ pub struct FilterSettings {
     /// Weight of the emulated-posterior components in the proposal mixture (0 = none): a
     /// mixture fitted to draws from the posterior of a quadratic emulator of the residuals.
     pub emulator_weight: f64,
+    /// How the emulated posterior's draws become proposal components: 0 fits a mixture of
+    /// at most `max_components` Gaussians (BIC); `k > 0` puts one Gaussian kernel on each of
+    /// `k` draws (a kernel density estimate, Silverman's bandwidth), which follows a curved
+    /// ridge or an arm towards a face that a few Gaussians cut short.
+    pub emulator_kernels: usize,
     /// Fraction of the first design that repeats earlier points of it (each run with its own
     /// seed; `⌊fraction × samples_per_iteration⌋` repeats): their differences measure a
     /// stochastic simulator's noise, which the likelihood then adds to the observation noise.
@@ -143,6 +149,7 @@ impl Default for FilterSettings {
             proposal_inflation: 1.5,
             linearised_weight: 0.5,
             emulator_weight: 0.5,
+            emulator_kernels: 0,
             replicate_fraction: 0.1,
             defensive_fraction: 0.0,
             stop_rule: StopRule::NormalisedCovariance,
@@ -232,6 +239,15 @@ impl FilterSettings {
             return fail(
                 "emulator_weight",
                 format!("{}; expected [0, 1]", self.emulator_weight),
+            );
+        }
+        if self.emulator_kernels > EMULATOR_PARTICLES {
+            return fail(
+                "emulator_kernels",
+                format!(
+                    "{}; expected at most {EMULATOR_PARTICLES} (the emulated posterior's draws)",
+                    self.emulator_kernels
+                ),
             );
         }
         if !(0.0..1.0).contains(&self.defensive_fraction) {
