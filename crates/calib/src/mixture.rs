@@ -104,6 +104,14 @@ impl Prepared {
             .collect()
     }
 
+    /// The component most responsible for `x` (the largest weighted density).
+    pub fn nearest_component(&self, x: &[f64]) -> usize {
+        let c = self.component_log_densities(x);
+        (0..c.len())
+            .max_by(|&a, &b| c[a].total_cmp(&c[b]))
+            .unwrap_or(0)
+    }
+
     /// Log-density of the (untruncated) mixture at `x`.
     pub fn log_density(&self, x: &[f64]) -> f64 {
         log_sum_exp(&self.component_log_densities(x))

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::emulator::{Emulator, n_terms};
 use crate::linearise::{linearised_posterior, prior_stand_in};
-use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp, mean_cov};
+use crate::mixture::{GaussianMixture, Prepared, fit_selected, log_sum_exp};
 use crate::params::{Parameter, fit_space_log_jacobian, from_fit_space, to_fit_space};
 use crate::qmc::scrambled_halton;
 use crate::samples::{Pending, Sample};
@@ -273,37 +273,46 @@ fn emulated_posterior(
         .map(|u| to_fit_space(params, s.mixture_space, u))
         .collect();
     let n = draws.len();
-    if s.emulator_kernels > 0 {
-        return Some(kernel_mixture(&draws, s.emulator_kernels));
-    }
-    fit_selected(
+    let fit = fit_selected(
         &draws,
         &vec![1.0 / n as f64; n],
         s.max_components,
         s.select_components_by_bic,
         n as f64,
         rng,
-    )
+    )?;
+    if s.emulator_kernels > 0 {
+        return kernel_mixture(&draws, s.emulator_kernels, fit);
+    }
+    Some(fit)
 }
 
 /// A kernel density estimate of equally weighted `draws` as a mixture: one Gaussian on each
 /// of `k` draws taken at an even stride (the draws of a resampled SMC come in no particular
-/// order), each with the draws' covariance times Silverman's `h² = (4 / ((d + 2) k))^(2/(d+4))`.
-fn kernel_mixture(draws: &[Vec<f64>], k: usize) -> GaussianMixture {
+/// order), each with the covariance of the component of `fit` (the mixture fitted to the
+/// draws) it belongs to times Silverman's `h² = (4 / ((d + 2) k))^(2/(d+4))`: separated modes
+/// keep their own widths, and no kernel spans the valley between them.
+fn kernel_mixture(draws: &[Vec<f64>], k: usize, fit: GaussianMixture) -> Option<GaussianMixture> {
     let n = draws.len();
     let k = k.min(n);
     let d = draws[0].len() as f64;
-    let (_, cov) = mean_cov(draws, &vec![1.0 / n as f64; n]);
     let h2 = (4.0 / ((d + 2.0) * k as f64)).powf(2.0 / (d + 4.0));
-    let cov: Vec<Vec<f64>> = cov
+    let prepared = fit.prepare()?;
+    let means: Vec<Vec<f64>> = (0..k).map(|i| draws[i * n / k].clone()).collect();
+    let covariances = means
         .iter()
-        .map(|row| row.iter().map(|v| h2 * v).collect())
+        .map(|m| {
+            fit.covariances[prepared.nearest_component(m)]
+                .iter()
+                .map(|row| row.iter().map(|v| h2 * v).collect())
+                .collect()
+        })
         .collect();
-    GaussianMixture {
+    Some(GaussianMixture {
         weights: vec![1.0 / k as f64; k],
-        means: (0..k).map(|i| draws[i * n / k].clone()).collect(),
-        covariances: vec![cov; k],
-    }
+        means,
+        covariances,
+    })
 }
 
 /// `(1 − λ)·a + λ·b` as one mixture (whichever exists when only one does).

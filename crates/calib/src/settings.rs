@@ -118,8 +118,9 @@ pub struct FilterSettings {
     pub emulator_weight: f64,
     /// How the emulated posterior's draws become proposal components: 0 fits a mixture of
     /// at most `max_components` Gaussians (BIC); `k > 0` puts one Gaussian kernel on each of
-    /// `k` draws (a kernel density estimate, Silverman's bandwidth), which follows a curved
-    /// ridge or an arm towards a face that a few Gaussians cut short.
+    /// `k` draws (a kernel density estimate, Silverman's bandwidth on the covariance of the
+    /// fitted component each draw belongs to), which follows a curved ridge or an arm towards
+    /// a face that a few Gaussians cut short.
     pub emulator_kernels: usize,
     /// Fraction of the first design that repeats earlier points of it (each run with its own
     /// seed; `⌊fraction × samples_per_iteration⌋` repeats): their differences measure a
