@@ -346,6 +346,7 @@ pub(crate) fn iteration_rng(seed: u64, iteration: usize) -> Pcg64 {
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
 
     /// The density on the cube, at `u`, of one Gaussian fitted in `space` to uniform draws on
     /// [0, 1] and inflated as the filter inflates it (1.5).
@@ -371,6 +372,60 @@ mod tests {
         Densities::new(&params, &[proposal])
             .log_density(0, &[u])
             .exp()
+    }
+
+    /// The log-density at `x` of `m`.
+    fn log_density_of(m: &GaussianMixture, x: &[f64]) -> f64 {
+        m.prepare().unwrap().log_density(x)
+    }
+
+    /// Kernels on 512 of `draws` over a mixture of at most 3 components fitted to them.
+    fn kernels_on(draws: &[Vec<f64>], rng: &mut Pcg64) -> (GaussianMixture, GaussianMixture) {
+        let n = draws.len();
+        let w = vec![1.0 / n as f64; n];
+        let fit = fit_selected(draws, &w, 3, true, n as f64, rng).unwrap();
+        (kernel_mixture(draws, 512, fit.clone()).unwrap(), fit)
+    }
+
+    #[test]
+    fn kernels_follow_a_curved_ridge_that_gaussians_cut_across() {
+        // 2048 draws along y = x² (x ~ N(0, 1), 0.1 of scatter in y). A point on the arm,
+        // (1.5, 2.25), and one inside the parabola where no draw lies, (0, 3): the kernels
+        // (bandwidth h ≈ 0.35 of a component's std) give the arm e^2.3 = 10 times the density
+        // of the empty point at least, where one to three Gaussians give it about as much or less.
+        let mut rng = Pcg64::seed_from_u64(11);
+        let draws: Vec<Vec<f64>> = (0..2048)
+            .map(|_| {
+                let x: f64 = rng.sample(StandardNormal);
+                let e: f64 = rng.sample(StandardNormal);
+                vec![x, x * x + 0.1 * e]
+            })
+            .collect();
+        let (kernels, fit) = kernels_on(&draws, &mut rng);
+        let (arm, empty) = ([1.5, 2.25], [0.0, 3.0]);
+        assert!(log_density_of(&kernels, &arm) - log_density_of(&kernels, &empty) > 2.3);
+        assert!(log_density_of(&fit, &arm) - log_density_of(&fit, &empty) < 2.3);
+    }
+
+    #[test]
+    fn kernels_keep_the_valley_between_separated_modes_empty() {
+        // Two clusters of 1024 draws, std 0.1, at x = ±1: a kernel with the draws' overall
+        // covariance (std ≈ 1 in x) would fill the valley at 0; with its own cluster's
+        // covariance the valley, 10 cluster stds from either mode, keeps under e^-20 of a
+        // mode's density (a kernel of std 0.035 there is 28 of its stds away).
+        let mut rng = Pcg64::seed_from_u64(12);
+        let draws: Vec<Vec<f64>> = (0..2048)
+            .map(|i| {
+                let c = if i < 1024 { -1.0 } else { 1.0 };
+                vec![
+                    c + 0.1 * rng.sample::<f64, _>(StandardNormal),
+                    0.1 * rng.sample::<f64, _>(StandardNormal),
+                ]
+            })
+            .collect();
+        let (kernels, _) = kernels_on(&draws, &mut rng);
+        let mode = log_density_of(&kernels, &[1.0, 0.0]);
+        assert!(log_density_of(&kernels, &[0.0, 0.0]) < mode - 20.0);
     }
 
     #[test]
