@@ -116,9 +116,9 @@ pub struct FilterSettings {
     /// Weight of the emulated-posterior components in the proposal mixture (0 = none): a
     /// mixture fitted to draws from the posterior of a quadratic emulator of the residuals.
     pub emulator_weight: f64,
-    /// How the emulated posterior's draws become proposal components (default 512): 0 fits a mixture of
-    /// at most `max_components` Gaussians (BIC); `k > 0` puts one Gaussian kernel on each of
-    /// `k` draws (a kernel density estimate, Silverman's bandwidth on the covariance of the
+    /// How the emulated posterior's draws become proposal components (default 512): 0 fits a
+    /// mixture of at most `max_components` Gaussians (BIC); `k > 0` puts one Gaussian kernel on
+    /// each of `k` draws (a kernel density estimate, Silverman's bandwidth on the covariance of the
     /// fitted component each draw belongs to), which follows a curved ridge or an arm towards
     /// a face that a few Gaussians cut short.
     pub emulator_kernels: usize,
