@@ -5,9 +5,10 @@
 //! `cargo run --release -p smectite-calib --example synthetic_benchmark -- --seeds 10 --budget 140`
 //!
 //! `--seeds N` runs seeds 0..N−1, `--seeds A..B` seeds A to B inclusive. Besides the moments,
-//! it prints per parameter how the runs cover the box's faces (the bands within 5 % of a
-//! bound): the exact posterior's mass there, the final weights' share and the share of the
-//! runs that lie there (medians over seeds).
+//! it prints per parameter and face how the runs cover the box's faces (the bands within 5 %
+//! of a bound): the exact posterior's mass there, the final weights' share (median and mean
+//! over seeds), the share of the runs that lie there and the Kish ESS of the weights there;
+//! and a bootstrap over the seeds of each median std ratio and of `std_ratio_min`.
 //!
 //! Options (defaults are `FilterSettings::default()`): `--iterations K` (the budget is split
 //! into K equal batches), `--sigma residual|marginal|ess|fixed:<σ>`, `--weighting dm|batch|last`,
