@@ -298,5 +298,15 @@ mod tests {
                 .to_string()
                 .contains("samples_per_iteration")
         );
+        let s = FilterSettings {
+            emulator_kernels: EMULATOR_PARTICLES + 1,
+            ..Default::default()
+        };
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("emulator_kernels")
+        );
     }
 }
