@@ -8,7 +8,7 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use smectite_calib::{SimCurve, Target};
 use smectite_discover::candidate::analytic_catalogue;
-use smectite_discover::noise::simulator_scatter;
+use smectite_discover::noise::{Scatter, simulator_scatter};
 use smectite_discover::seeds::derive;
 use smectite_discover::testbed::{AnalyticBed, TRUTH, base_parameters, stresses};
 use smectite_discover::{
@@ -62,19 +62,25 @@ fn data(h: f64, seed: u64) -> Target {
     }
 }
 
-/// The verdicts and named effects under the independent and the common-mode model, the
-/// scatter measured by 12 runs at [`TRUTH`] as a discovery measures it.
-fn both(target: Target) -> [(Verdict, Option<String>); 2] {
+const BASE: Variant<'static> = Variant {
+    kind: "analytic",
+    effect: None,
+};
+
+/// The scatter at [`TRUTH`] against `target` as a discovery measures it, over `seeds`.
+fn scatter_at_truth(target: &Target, seeds: std::ops::Range<u64>) -> Scatter {
     let names: Vec<String> = ["lambda", "p_c"].map(String::from).to_vec();
     let point = Point {
         names: &names,
         values: &TRUTH,
     };
-    let base = Variant {
-        kind: "analytic",
-        effect: None,
-    };
-    let scatter = simulator_scatter(&Amplitude, base, point, &target, 1000..1012).unwrap();
+    simulator_scatter(&Amplitude, BASE, point, target, seeds).unwrap()
+}
+
+/// The verdicts and named effects under the independent and the common-mode model, the
+/// scatter measured by 12 runs at [`TRUTH`].
+fn both(target: Target) -> [(Verdict, Option<String>); 2] {
+    let scatter = scatter_at_truth(&target, 1000..1012);
     let problem = Problem {
         kind: "analytic".into(),
         base: base_parameters(),
@@ -101,16 +107,7 @@ fn both(target: Target) -> [(Verdict, Option<String>); 2] {
 /// own 0.17 % is independent, 3 % is common; 12 runs estimate a std to about 20 %).
 #[test]
 fn the_measured_common_mode_is_the_amplitude() {
-    let names: Vec<String> = ["lambda", "p_c"].map(String::from).to_vec();
-    let point = Point {
-        names: &names,
-        values: &TRUTH,
-    };
-    let base = Variant {
-        kind: "analytic",
-        effect: None,
-    };
-    let s = simulator_scatter(&Amplitude, base, point, &data(0.0, 0), 1000..1200).unwrap();
+    let s = scatter_at_truth(&data(0.0, 0), 1000..1200);
     // 200 runs: a std to about 5 %; 20 % is four of them.
     assert!((s.common / AMPLITUDE - 1.0).abs() < 0.2, "{s:?}");
     assert!(s.common / s.total > 0.95, "{s:?}");
