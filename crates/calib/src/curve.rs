@@ -128,7 +128,7 @@ pub fn relative_residuals(target: &Target, sim: &SimCurve) -> Option<Vec<f64>> {
 
 /// [`relative_residuals`] with the number of observed points inside the simulated range
 /// (endpoints included).
-pub(crate) fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f64>, usize)> {
+pub fn scored_residuals(target: &Target, sim: &SimCurve) -> Option<(Vec<f64>, usize)> {
     let points = point_residuals(target, sim)?;
     let covered = points.iter().filter(|p| p.covered).count();
     Some((held_residuals(&points, worst_covered(&points)), covered))

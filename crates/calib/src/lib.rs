@@ -23,7 +23,7 @@ mod settings;
 pub mod synthetic;
 mod weights;
 
-pub use curve::{SimCurve, Target, misfit, relative_residuals};
+pub use curve::{SimCurve, Target, misfit, relative_residuals, scored_residuals};
 pub use driver::{Calibration, calibrate, calibrate_batches, run_seed};
 pub use error::CalibError;
 pub use filter::{

@@ -10,7 +10,7 @@
 //! (Sherman–Morrison); with `c = 0` it is the independent model.
 
 use serde::{Deserialize, Serialize};
-use smectite_calib::{SimCurve, Target, relative_residuals};
+use smectite_calib::{SimCurve, Target, relative_residuals, scored_residuals};
 
 use crate::simulator::Run;
 use crate::{DiscoverError, Point, Simulator, Variant};
@@ -231,13 +231,8 @@ impl<'a> Whitened<'a> {
     /// it reach none and scores it as it scores such runs (never better than the worst
     /// that reaches some).
     pub fn curve(&self, sim: &SimCurve) -> Option<SimCurve> {
-        let r = relative_residuals(self.original, sim)?;
-        let positive = || sim.x.iter().copied().filter(|x| *x > 0.0);
-        let (lo, hi) = (
-            positive().fold(f64::INFINITY, f64::min),
-            positive().fold(0.0, f64::max),
-        );
-        if !self.original.x.iter().any(|x| (lo..=hi).contains(x)) {
+        let (r, covered) = scored_residuals(self.original, sim)?;
+        if covered == 0 {
             return Some(sim.clone());
         }
         let w = self.noise.whiten(&r);
