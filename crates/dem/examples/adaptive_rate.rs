@@ -2,10 +2,13 @@
 //! rate (`spec::AdaptiveRate`), stage by stage: steps, wall time, the
 //! largest K/U and inertia number while loaded, and the uniaxial curve.
 //!
-//! `cargo run --release -p smectite-dem --example adaptive_rate -- PRESET CLUSTERS PARTICLES RATE_SCALE THREADS SEED MODE [I_MAX KU_MAX MIN MAX]`
+//! `cargo run --release -p smectite-dem --example adaptive_rate -- PRESET CLUSTERS PARTICLES RATE_SCALE THREADS SEED MODE [I_MAX KU_MAX MIN MAX LOADED_PA UNJAMMED_I OUT]`
 //! MODE is `fixed`, `adaptive` or `both`; the adaptive settings default to
-//! the thesis's limits as targets (1e-3, 1e-5) and strains per step from
-//! 1e-8 to 1e-4, all multiplied by RATE_SCALE like the preset's rates.
+//! the thesis's limits as targets (1e-3, 1e-5), strains per step from
+//! 1e-8 to 1e-4, all multiplied by RATE_SCALE like the preset's rates, and
+//! the presets' jamming stress (1 kPa) as the loaded threshold, and no
+//! inertia number counted as unjammed (`inf`). With OUT,
+//! each run's curve and diagnostics go to OUT/fixed and OUT/adaptive.
 
 use smectite_dem::protocol::curve::UNIAXIAL_STAGE;
 use smectite_dem::protocol::presets::preset;
@@ -29,8 +32,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         kinetic_over_elastic_max: arg(8, "1e-5").parse()?,
         min_strain_per_step: arg(9, "1e-8").parse()?,
         max_strain_per_step: arg(10, "1e-4").parse()?,
-        loaded_above_pa: 1e3,
+        loaded_above_pa: arg(11, "1e3").parse()?,
+        unjammed_inertia_number: arg(12, "inf").parse()?,
     };
+    let out_dir = args.get(13).map(std::path::PathBuf::from);
     let fixed = p.protocol.clone();
     let runs = match mode.as_str() {
         "fixed" => vec![("fixed", fixed)],
@@ -51,7 +56,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             threads,
             output_dir: None,
         };
-        let out = run(&job, &options, &mut |_| Flow::Continue)?;
+        let mut records = 0u64;
+        let out = run(&job, &options, &mut |p| {
+            records += 1;
+            if records.is_multiple_of(20) {
+                let r = p.record;
+                eprintln!(
+                    "{label} {} step {} e {:.4} σzz {:.3e} σm {:.3e} K/U {:.1e} I {:.1e} [{:.0} s]",
+                    r.stage,
+                    r.step,
+                    r.e,
+                    r.sigma_zz_pa,
+                    r.sigma_mean_pa,
+                    r.ke_over_ue,
+                    r.inertia_number,
+                    p.stage_wall_s
+                );
+            }
+            Flow::Continue
+        })?;
         println!(
             "{label}: {} particles, seed {seed}, rates ×{scale}",
             out.diagnostics.particles
@@ -75,6 +98,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| total | {total} | {:.1} | | | |",
             out.diagnostics.wall_time_s
         );
+        println!(
+            "particle-steps: {:.3e}",
+            out.diagnostics.particle_steps as f64
+        );
         let curve: Vec<String> = out
             .curve
             .stage(UNIAXIAL_STAGE)
@@ -82,6 +109,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|r| format!("{:.4}:{:.4e}", r.e, r.sigma_zz_pa))
             .collect();
         println!("uniaxial e:σ_zz every 10 records: {}", curve.join(" "));
+        if let Some(dir) = &out_dir {
+            let dir = dir.join(label);
+            std::fs::create_dir_all(&dir)?;
+            out.curve.write_files(&dir)?;
+            std::fs::write(
+                dir.join("diagnostics.json"),
+                serde_json::to_string_pretty(&out.diagnostics)?,
+            )?;
+        }
     }
     Ok(())
 }

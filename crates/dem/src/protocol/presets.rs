@@ -2,7 +2,7 @@
 
 use super::chemical::{CHEMICAL_NAME_GRAMMAR, ChemicalNameError, ChemicalTest};
 use super::curve::UNIAXIAL_STAGE;
-use super::spec::{AxisDrive, Protocol, Stage, StopCondition, StressMeasure};
+use super::spec::{AdaptiveRate, AxisDrive, Protocol, Stage, StopCondition, StressMeasure};
 use crate::sample::SampleSpec;
 use crate::sample::parameters::{
     DualPorosityParameters, ModelParameters, SinglePorosityParameters,
@@ -15,6 +15,21 @@ pub const THESIS_STRAIN_PER_STEP: f64 = 1e-6;
 pub const DEPOSITION_STRAIN_PER_STEP: f64 = 1e-5;
 /// Mean stress taken as jamming, the end of deposition [Pa].
 pub const JAMMING_STRESS_PA: f64 = 1e3;
+/// An adaptive rate for the cluster samples' quasi-static stages
+/// (`Protocol::with_adaptive_rate`; the presets keep the thesis's fixed
+/// rates). The inertia number is held near half of 1e-2, about what the
+/// thesis's rate gives in a loaded uniaxial stage; K/U is not a target (1):
+/// its U is mostly the bonds' rest energy ½ k1 δ², which does not carry the
+/// load. Up to the deposition's rate where the packing is unjammed (I ≥ 0.1,
+/// collisional flow, or below the jamming stress), down to 1e-8 per step.
+pub const CLUSTER_ADAPTIVE_RATE: AdaptiveRate = AdaptiveRate {
+    inertia_number_max: 1e-2,
+    kinetic_over_elastic_max: 1.0,
+    min_strain_per_step: 1e-8,
+    max_strain_per_step: DEPOSITION_STRAIN_PER_STEP,
+    loaded_above_pa: JAMMING_STRESS_PA,
+    unjammed_inertia_number: 0.1,
+};
 /// Step limit of every stage; far above what the thesis's path needs.
 const MAX_STAGE_STEPS: u64 = 5_000_000;
 

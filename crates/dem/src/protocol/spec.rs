@@ -80,9 +80,13 @@ impl ChemicalRamp {
 /// record is bounded to ×[1/4, 2], the rate to [`min_strain_per_step`,
 /// `max_strain_per_step`]; below `loaded_above_pa` of mean stress, or
 /// without compressive contact stress on the straining axis (cohesive
-/// clusters can pull), the sample carries nothing worth keeping
-/// quasi-static and the rate doubles per record up to the maximum. The stage's `StrainPerStep` axes keep
-/// their ratios; the fastest of them runs at the adaptive rate.
+/// clusters can pull), or with an inertia number at or above
+/// `unjammed_inertia_number` (an unjammed packing in collisional flow: its
+/// stress is dynamic, growing with the square of the rate, so I does not
+/// fall when the rate does), the sample carries nothing worth keeping
+/// quasi-static and the rate doubles per record up to the maximum. The
+/// stage's `StrainPerStep` axes keep their ratios; the fastest of them runs
+/// at the adaptive rate.
 ///
 /// [`min_strain_per_step`]: AdaptiveRate::min_strain_per_step
 /// [`max_strain_per_step`]: AdaptiveRate::max_strain_per_step
@@ -100,11 +104,20 @@ pub struct AdaptiveRate {
     /// Mean stress below which the sample counts as unloaded [Pa].
     #[serde(default = "default_loaded_above_pa")]
     pub loaded_above_pa: f64,
+    /// Inertia number at or above which the packing counts as unjammed
+    /// (+∞ if absent: never).
+    #[serde(default = "default_unjammed_inertia_number")]
+    pub unjammed_inertia_number: f64,
 }
 
 /// The presets' jamming stress (the end of deposition), 1 kPa.
 fn default_loaded_above_pa() -> f64 {
     1e3
+}
+
+/// No inertia number counts as unjammed.
+fn default_unjammed_inertia_number() -> f64 {
+    f64::INFINITY
 }
 
 /// Largest factor on the rate from one record to the next.
@@ -117,10 +130,11 @@ impl AdaptiveRate {
     /// inertia number `inertia` and K/U `ke_over_ue`, from the current `rate`.
     pub fn next(&self, rate: f64, sigma_mean_pa: f64, inertia: f64, ke_over_ue: f64) -> f64 {
         // Unloaded: too little mean stress, no compressive contact stress on
-        // the straining axis (an infinite inertia number) or no elastic
-        // energy (K/U not finite).
-        let loaded =
-            sigma_mean_pa >= self.loaded_above_pa && inertia.is_finite() && ke_over_ue.is_finite();
+        // the straining axis (an infinite inertia number), a collisional
+        // flow, or no elastic energy (K/U not finite).
+        let loaded = sigma_mean_pa >= self.loaded_above_pa
+            && inertia < self.unjammed_inertia_number
+            && ke_over_ue.is_finite();
         let factor = if loaded {
             let by_inertia = self.inertia_number_max / inertia;
             let by_energy = (self.kinetic_over_elastic_max / ke_over_ue).sqrt();
@@ -159,6 +173,13 @@ impl AdaptiveRate {
                 format!("{at}.max_strain_per_step"),
                 "a strain per step from min_strain_per_step to below 0.01",
                 self.max_strain_per_step,
+            ));
+        }
+        if !(self.unjammed_inertia_number > self.inertia_number_max) {
+            return Err(invalid(
+                format!("{at}.unjammed_inertia_number"),
+                "an inertia number above inertia_number_max (+∞ for none)",
+                self.unjammed_inertia_number,
             ));
         }
         if !(self.loaded_above_pa.is_finite() && self.loaded_above_pa >= 0.0) {
@@ -663,6 +684,7 @@ mod tests {
         min_strain_per_step: 1e-8,
         max_strain_per_step: 1e-4,
         loaded_above_pa: 1e3,
+        unjammed_inertia_number: f64::INFINITY,
     };
 
     #[test]
@@ -683,6 +705,15 @@ mod tests {
         assert_eq!(a.next(1e-6, 1e5, f64::INFINITY, 1e-6), 2e-6);
         assert_eq!(a.next(1e-6, 1e5, 1e-4, f64::NAN), 2e-6);
         assert_eq!(a.next(8e-5, 10.0, 1.0, 1.0), 1e-4);
+        // Without an unjammed threshold every finite I is controlled; with
+        // one, a collisional flow (I at the threshold) counts as unloaded.
+        assert_eq!(a.next(1e-6, 1e5, 0.1, 1e-9), 2.5e-7);
+        let unjammed = AdaptiveRate {
+            unjammed_inertia_number: 0.1,
+            ..a
+        };
+        assert_eq!(unjammed.next(1e-6, 1e5, 0.1, 1e-9), 2e-6);
+        assert_eq!(unjammed.next(1e-6, 1e5, 0.099, 1e-9), 2.5e-7);
     }
 
     fn strain_stage() -> Stage {
@@ -740,6 +771,10 @@ mod tests {
         assert_eq!(
             with(|a| a.max_strain_per_step = 0.02),
             format!("{at}.max_strain_per_step")
+        );
+        assert_eq!(
+            with(|a| a.unjammed_inertia_number = 1e-4),
+            format!("{at}.unjammed_inertia_number")
         );
         assert_eq!(
             with(|a| a.loaded_above_pa = -1.0),

@@ -2,9 +2,12 @@
 //! single-porosity sample (300 spheres, linear contacts, every rate ×10):
 //! its uniaxial stage keeps the inertia number and K/U under their targets
 //! once started, ends at the fixed-rate stage's stop condition, and the run
-//! repeats bit for bit.
+//! repeats bit for bit. On a small cluster sample at the thesis's rates
+//! (`presets::CLUSTER_ADAPTIVE_RATE`), the isotropic stage runs fast while
+//! the packing is unjammed.
 
 use smectite_dem::protocol::curve::{CurveRecord, UNIAXIAL_STAGE};
+use smectite_dem::protocol::presets::{CLUSTER_ADAPTIVE_RATE, THESIS_STRAIN_PER_STEP, preset};
 use smectite_dem::protocol::spec::AdaptiveRate;
 use smectite_dem::protocol::{ProtocolJob, RunOutput};
 use std::sync::OnceLock;
@@ -20,6 +23,7 @@ const ADAPTIVE: AdaptiveRate = AdaptiveRate {
     min_strain_per_step: 1e-8,
     max_strain_per_step: 1e-5,
     loaded_above_pa: 1e3,
+    unjammed_inertia_number: f64::INFINITY,
 };
 
 fn fixed_job() -> ProtocolJob {
@@ -29,7 +33,7 @@ fn fixed_job() -> ProtocolJob {
 fn adaptive_job() -> ProtocolJob {
     let mut job = small_job("single-porosity", 300, 1, 5);
     // The bounds scale with the rates like the preset's strains (×10).
-    job.protocol = smectite_dem::protocol::presets::preset("single-porosity")
+    job.protocol = preset("single-porosity")
         .unwrap()
         .protocol
         .with_adaptive_rate(ADAPTIVE)
@@ -122,4 +126,39 @@ fn adaptive_stages_end_at_the_fixed_stages_stop_conditions() {
 fn an_adaptive_run_repeats_bit_for_bit() {
     let again = run_job(&adaptive_job());
     assert_eq!(&again.curve, &adaptive().curve);
+}
+
+/// febex-water-nc on 20 clusters of 10 at the thesis's rates, adaptive.
+fn cluster_adaptive() -> &'static RunOutput {
+    static OUT: OnceLock<RunOutput> = OnceLock::new();
+    OUT.get_or_init(|| {
+        let mut job = small_job("febex-water-nc", 20, 10, 5);
+        job.protocol = preset("febex-water-nc")
+            .unwrap()
+            .protocol
+            .with_adaptive_rate(CLUSTER_ADAPTIVE_RATE);
+        run_job(&job)
+    })
+}
+
+#[test]
+fn an_adaptive_isotropic_stage_on_clusters_runs_fast_while_unjammed() {
+    let out = cluster_adaptive();
+    let stages = &out.diagnostics.stages;
+    assert_eq!(stages[1].name, "isotropic");
+    // At the fixed rate the stage's steps follow from its void ratios:
+    // 1 + e shrinks by (1 − ε)³ per step.
+    let e0 = out.curve.stage("deposition").last().unwrap().e;
+    let e1 = out.curve.stage("isotropic").last().unwrap().e;
+    let fixed = ((1.0 + e0) / (1.0 + e1)).ln() / (-3.0 * (1.0 - THESIS_STRAIN_PER_STEP).ln());
+    println!(
+        "isotropic e {e0:.3} → {e1:.3}: {} adaptive steps, {fixed:.0} at the fixed rate",
+        stages[1].steps
+    );
+    // Measured: 39000 adaptive against 144375 fixed (e 2.11 → 1.02). Down
+    // to e ≈ 1.35 the packing is collisional (I ≥ 0.1 under up to 3 kPa of
+    // dynamic stress) or below the jamming stress, and the rate runs at its
+    // maximum, ten times the fixed one: at most half the fixed steps.
+    assert!(2.0 * (stages[1].steps as f64) <= fixed);
+    assert!(e1 <= 1.02 && out.curve.records.last().unwrap().e <= 0.85);
 }
