@@ -175,7 +175,9 @@ impl AdaptiveRate {
                 self.max_strain_per_step,
             ));
         }
-        if !(self.unjammed_inertia_number > self.inertia_number_max) {
+        if self.unjammed_inertia_number.is_nan()
+            || self.unjammed_inertia_number <= self.inertia_number_max
+        {
             return Err(invalid(
                 format!("{at}.unjammed_inertia_number"),
                 "an inertia number above inertia_number_max (+∞ for none)",
