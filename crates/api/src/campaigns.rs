@@ -119,6 +119,14 @@ pub struct FilterSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0, maximum = 1)]
     pub emulator_weight: Option<f64>,
+    /// How the emulator's posterior becomes proposal components: 0, a
+    /// mixture of at most three Gaussians; k > 0, a Gaussian kernel on each
+    /// of k of its 2048 draws (a kernel density estimate, which follows a
+    /// curved ridge that a few Gaussians cut across). Between 0 and 2048
+    /// (filter default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0, maximum = 2048)]
+    pub emulator_kernels: Option<usize>,
     /// Fraction of the first design that repeats earlier points of it, each
     /// run with its own seed, to measure the simulator's seed noise (0: no
     /// repeats, the noise taken as none). Between 0 and 0.5 (filter default

@@ -34,5 +34,5 @@ pub use joint::{joint_curve, joint_target};
 pub use mixture::GaussianMixture;
 pub use params::{Parameter, Scale};
 pub use posterior::{Mode, ParameterModes, PosteriorSummary, weighted_quantile};
-pub use proposal::{Proposal, ProposalInfo, ProposalKind};
+pub use proposal::{EMULATOR_PARTICLES, Proposal, ProposalInfo, ProposalKind};
 pub use settings::{FilterSettings, MixtureSpace, SigmaRule, StopRule, Weighting};

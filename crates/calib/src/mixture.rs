@@ -21,44 +21,134 @@ const RESTARTS: usize = 4;
 /// the estimate ≈ 1/sqrt(n) ≈ 0.4 %).
 const MASS_DRAWS: usize = 65_536;
 
-/// A Gaussian mixture with full covariances, serialisable as plain vectors.
+/// A Gaussian mixture with full covariances, serialisable as plain vectors. Components may
+/// share a covariance (the kernels of a kernel density estimate share their fitted
+/// component's), which is then stored and factorised once.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "Stored")]
 pub struct GaussianMixture {
     /// Component weights (sum 1).
     pub weights: Vec<f64>,
     /// Component means.
     pub means: Vec<Vec<f64>>,
-    /// Component covariances, row-major.
+    /// The distinct covariances, row-major.
     pub covariances: Vec<Vec<Vec<f64>>>,
+    /// Per component, the index of its covariance in `covariances`.
+    pub covariance_of: Vec<usize>,
 }
 
-/// A mixture ready for density evaluation and sampling (Cholesky factors computed once).
+/// A mixture as stored: one stored before covariances were shared has no `covariance_of`
+/// and one covariance per component.
+#[derive(Deserialize)]
+struct Stored {
+    weights: Vec<f64>,
+    means: Vec<Vec<f64>>,
+    covariances: Vec<Vec<Vec<f64>>>,
+    #[serde(default)]
+    covariance_of: Vec<usize>,
+}
+
+impl From<Stored> for GaussianMixture {
+    fn from(s: Stored) -> Self {
+        let covariance_of = if s.covariance_of.is_empty() {
+            (0..s.weights.len()).collect()
+        } else {
+            s.covariance_of
+        };
+        Self {
+            weights: s.weights,
+            means: s.means,
+            covariances: s.covariances,
+            covariance_of,
+        }
+    }
+}
+
+/// A mixture ready for density evaluation and sampling (Cholesky factors computed once per
+/// distinct covariance). A density whitens the point once per distinct covariance `L Lᵀ`
+/// (`L⁻¹x`) and compares it with each component's whitened mean `L⁻¹μ`: kernels that share a
+/// covariance then cost a difference of vectors each, not a triangular solve.
 pub struct Prepared {
-    log_weights: Vec<f64>,
+    /// Per component, ln(weight) plus the Gaussian's normaliser.
+    log_scales: Vec<f64>,
     means: Vec<DVector<f64>>,
+    white_means: Vec<Vec<f64>>,
     chol: Vec<DMatrix<f64>>,
-    log_norm: Vec<f64>,
+    /// `L⁻¹` of each distinct covariance, lower triangle, row by row.
+    inv_chol: Vec<Vec<Vec<f64>>>,
+    chol_of: Vec<usize>,
     cum_weights: Vec<f64>,
 }
 
 impl GaussianMixture {
+    /// A mixture whose every component has its own covariance.
+    pub fn new(weights: Vec<f64>, means: Vec<Vec<f64>>, covariances: Vec<Vec<Vec<f64>>>) -> Self {
+        let covariance_of = (0..covariances.len()).collect();
+        Self {
+            weights,
+            means,
+            covariances,
+            covariance_of,
+        }
+    }
+
     /// Number of dimensions.
     pub fn dim(&self) -> usize {
         self.means[0].len()
     }
 
+    /// Component `k`'s covariance.
+    pub fn covariance(&self, k: usize) -> &[Vec<f64>] {
+        &self.covariances[self.covariance_of[k]]
+    }
+
+    /// Adds a component with its own covariance (weights are the caller's to renormalise).
+    pub fn push(&mut self, weight: f64, mean: Vec<f64>, covariance: Vec<Vec<f64>>) {
+        self.weights.push(weight);
+        self.means.push(mean);
+        self.covariance_of.push(self.covariances.len());
+        self.covariances.push(covariance);
+    }
+
+    /// Appends `other`'s components, their weights scaled by `scale`.
+    pub fn extend(&mut self, other: Self, scale: f64) {
+        let offset = self.covariances.len();
+        self.weights.extend(other.weights.iter().map(|w| w * scale));
+        self.means.extend(other.means);
+        self.covariances.extend(other.covariances);
+        self.covariance_of
+            .extend(other.covariance_of.iter().map(|c| c + offset));
+    }
+
     /// Factorises the covariances. `None` if one is not positive definite.
     pub fn prepare(&self) -> Option<Prepared> {
         let d = self.dim();
-        let mut chol = Vec::new();
-        let mut log_norm = Vec::new();
+        let (mut chol, mut log_norm) = (vec![], vec![]);
+        let mut inv_chol: Vec<Vec<Vec<f64>>> = vec![];
         for c in &self.covariances {
             let m = DMatrix::from_fn(d, d, |i, j| c[i][j]);
             let l = m.cholesky()?.unpack();
             let log_det: f64 = (0..d).map(|i| 2.0 * l[(i, i)].ln()).sum();
             log_norm.push(-0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + log_det));
+            let inv = l.solve_lower_triangular(&DMatrix::identity(d, d))?;
+            inv_chol.push(
+                (0..d)
+                    .map(|i| (0..=i).map(|j| inv[(i, j)]).collect())
+                    .collect(),
+            );
             chol.push(l);
         }
+        if self.covariance_of.len() != self.weights.len()
+            || self.covariance_of.iter().any(|&c| c >= chol.len())
+        {
+            return None;
+        }
+        let white_means = self
+            .means
+            .iter()
+            .zip(&self.covariance_of)
+            .map(|(m, &c)| whiten(&inv_chol[c], m))
+            .collect();
         let mut acc = 0.0;
         let cum_weights = self
             .weights
@@ -69,14 +159,21 @@ impl GaussianMixture {
             })
             .collect();
         Some(Prepared {
-            log_weights: self.weights.iter().map(|w| w.ln()).collect(),
+            log_scales: self
+                .weights
+                .iter()
+                .zip(&self.covariance_of)
+                .map(|(w, &c)| w.ln() + log_norm[c])
+                .collect(),
             means: self
                 .means
                 .iter()
                 .map(|m| DVector::from_column_slice(m))
                 .collect(),
+            white_means,
             chol,
-            log_norm,
+            inv_chol,
+            chol_of: self.covariance_of.clone(),
             cum_weights,
         })
     }
@@ -93,13 +190,14 @@ impl GaussianMixture {
 impl Prepared {
     /// Log-density of each component (weight included) at `x`.
     fn component_log_densities(&self, x: &[f64]) -> Vec<f64> {
-        let x = DVector::from_column_slice(x);
-        (0..self.means.len())
-            .map(|k| {
-                let z = self.chol[k]
-                    .solve_lower_triangular(&(&x - &self.means[k]))
-                    .expect("non-singular factor");
-                self.log_weights[k] + self.log_norm[k] - 0.5 * z.norm_squared()
+        let white: Vec<Vec<f64>> = self.inv_chol.iter().map(|l| whiten(l, x)).collect();
+        self.white_means
+            .iter()
+            .zip(&self.chol_of)
+            .zip(&self.log_scales)
+            .map(|((m, &c), s)| {
+                let q: f64 = white[c].iter().zip(m).map(|(a, b)| (a - b) * (a - b)).sum();
+                s - 0.5 * q
             })
             .collect()
     }
@@ -128,7 +226,9 @@ impl Prepared {
         let z = DVector::from_fn(self.means[k].len(), |_, _| {
             rng.sample::<f64, _>(StandardNormal)
         });
-        (&self.means[k] + &self.chol[k] * z).as_slice().to_vec()
+        (&self.means[k] + &self.chol[self.chol_of[k]] * z)
+            .as_slice()
+            .to_vec()
     }
 
     /// Monte Carlo estimate of the mass inside the box, in the coordinates of `space` (at
@@ -163,6 +263,14 @@ impl Prepared {
         }
         (out.len() == n).then_some(out)
     }
+}
+
+/// `L⁻¹x` for the lower triangle of `L⁻¹` given row by row.
+fn whiten(inv_chol: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
+    inv_chol
+        .iter()
+        .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+        .collect()
 }
 
 /// Whether a point lies in `[0, 1]^d`.
@@ -293,11 +401,7 @@ fn em_from(
 fn m_step(points: &[Vec<f64>], weights: &[f64], resp: &[Vec<f64>]) -> Option<GaussianMixture> {
     let d = points[0].len();
     let k = resp[0].len();
-    let mut gm = GaussianMixture {
-        weights: vec![],
-        means: vec![],
-        covariances: vec![],
-    };
+    let mut gm = GaussianMixture::new(vec![], vec![], vec![]);
     for c in 0..k {
         let r: Vec<f64> = weights.iter().zip(resp).map(|(w, rc)| w * rc[c]).collect();
         let mass: f64 = r.iter().sum();
@@ -307,9 +411,7 @@ fn m_step(points: &[Vec<f64>], weights: &[f64], resp: &[Vec<f64>]) -> Option<Gau
         let r: Vec<f64> = r.iter().map(|v| v / mass).collect();
         let (mean, mut cov) = mean_cov(points, &r);
         (0..d).for_each(|a| cov[a][a] += REG_COVAR);
-        gm.weights.push(mass);
-        gm.means.push(mean);
-        gm.covariances.push(cov);
+        gm.push(mass, mean, cov);
     }
     let total: f64 = gm.weights.iter().sum();
     if gm.weights.is_empty() {
@@ -390,11 +492,7 @@ mod tests {
     #[test]
     fn one_component_density_is_the_normal_pdf() {
         // N(0.5, 0.01) in 1-D at x = 0.6: exp(-0.5) / sqrt(2π · 0.01).
-        let gm = GaussianMixture {
-            weights: vec![1.0],
-            means: vec![vec![0.5]],
-            covariances: vec![vec![vec![0.01]]],
-        };
+        let gm = GaussianMixture::new(vec![1.0], vec![vec![0.5]], vec![vec![vec![0.01]]]);
         let want = (-0.5f64).exp() / (2.0 * std::f64::consts::PI * 0.01).sqrt();
         assert!((gm.prepare().unwrap().log_density(&[0.6]).exp() - want).abs() < 1e-12);
     }
@@ -433,11 +531,11 @@ mod tests {
     #[test]
     fn truncated_sampling_stays_in_the_cube_and_mass_is_right() {
         // N(0, 1) per axis in 2-D: the cube [0,1]² holds (Φ(1) − 1/2)² = 0.11651.
-        let gm = GaussianMixture {
-            weights: vec![1.0],
-            means: vec![vec![0.0, 0.0]],
-            covariances: vec![vec![vec![1.0, 0.0], vec![0.0, 1.0]]],
-        };
+        let gm = GaussianMixture::new(
+            vec![1.0],
+            vec![vec![0.0, 0.0]],
+            vec![vec![vec![1.0, 0.0], vec![0.0, 1.0]]],
+        );
         let p = gm.prepare().unwrap();
         let mut rng = Pcg64::seed_from_u64(5);
         // MC sd = sqrt(0.1165 · 0.8835 / 65536) = 0.00125; 4 sd tolerance.
@@ -446,6 +544,21 @@ mod tests {
             .sample_in_box(200, MixtureSpace::Scaled, &mut rng)
             .unwrap();
         assert!(s.len() == 200 && s.iter().all(|x| in_cube(x)));
+    }
+
+    #[test]
+    fn a_mixture_stored_without_shared_covariances_reads_as_one_covariance_each() {
+        // The format before covariances were shared: two components, two covariances.
+        let old = r#"{"weights":[0.5,0.5],"means":[[0.0],[1.0]],"covariances":[[[1.0]],[[4.0]]]}"#;
+        let gm: GaussianMixture = serde_json::from_str(old).unwrap();
+        assert_eq!(gm.covariance_of, vec![0, 1]);
+        assert_eq!((gm.covariance(0)[0][0], gm.covariance(1)[0][0]), (1.0, 4.0));
+        // And a shared one round-trips with its index.
+        let mut shared = gm.clone();
+        shared.covariance_of = vec![1, 1];
+        let back: GaussianMixture =
+            serde_json::from_str(&serde_json::to_string(&shared).unwrap()).unwrap();
+        assert_eq!(back, shared);
     }
 
     #[test]

@@ -175,7 +175,7 @@ fn component_densities_1d(gm: &GaussianMixture, x: f64) -> Vec<f64> {
     gm.weights
         .iter()
         .zip(&gm.means)
-        .zip(&gm.covariances)
+        .zip((0..gm.weights.len()).map(|k| gm.covariance(k)))
         .map(|((w, m), c)| {
             let v = c[0][0].max(1e-300);
             w * (-(x - m[0]).powi(2) / (2.0 * v)).exp() / (2.0 * std::f64::consts::PI * v).sqrt()

@@ -16,7 +16,7 @@ use crate::settings::{FilterSettings, MixtureSpace};
 use crate::weights::{Weighed, effective_sample_size, sigma_for_ess, weights};
 
 /// Particles of the emulated posterior (its mixture is fitted to them).
-pub(crate) const EMULATOR_PARTICLES: usize = 2048;
+pub const EMULATOR_PARTICLES: usize = 2048;
 
 /// A distribution new samples were drawn from, with the number drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -241,9 +241,7 @@ fn with_linearised(
         // posterior width the data can support) keeps the component non-singular.
         (0..cov.len()).for_each(|a| cov[a][a] += 1e-14);
         m.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
-        m.weights.push(lambda);
-        m.means.push(mean);
-        m.covariances.push(cov);
+        m.push(lambda, mean, cov);
     }
     m
 }
@@ -291,7 +289,8 @@ fn emulated_posterior(
 /// of `k` draws taken at an even stride (the draws of a resampled SMC come in no particular
 /// order), each with the covariance of the component of `fit` (the mixture fitted to the
 /// draws) it belongs to times Silverman's `h² = (4 / ((d + 2) k))^(2/(d+4))`: separated modes
-/// keep their own widths, and no kernel spans the valley between them.
+/// keep their own widths, and no kernel spans the valley between them. The kernels share
+/// their component's covariance, so the mixture stores `fit`'s few covariances, not `k`.
 fn kernel_mixture(draws: &[Vec<f64>], k: usize, fit: GaussianMixture) -> Option<GaussianMixture> {
     let n = draws.len();
     let k = k.min(n);
@@ -299,20 +298,19 @@ fn kernel_mixture(draws: &[Vec<f64>], k: usize, fit: GaussianMixture) -> Option<
     let h2 = (4.0 / ((d + 2.0) * k as f64)).powf(2.0 / (d + 4.0));
     let prepared = fit.prepare()?;
     let means: Vec<Vec<f64>> = (0..k).map(|i| draws[i * n / k].clone()).collect();
-    let covariances = means
+    let covariance_of = means
         .iter()
-        .map(|m| {
-            fit.covariances[prepared.nearest_component(m)]
-                .iter()
-                .map(|row| row.iter().map(|v| h2 * v).collect())
-                .collect()
-        })
+        .map(|m| fit.covariance_of[prepared.nearest_component(m)])
         .collect();
-    Some(GaussianMixture {
-        weights: vec![1.0 / k as f64; k],
-        means,
-        covariances,
-    })
+    Some(
+        GaussianMixture {
+            weights: vec![1.0 / k as f64; k],
+            means,
+            covariances: fit.covariances,
+            covariance_of,
+        }
+        .inflated(h2),
+    )
 }
 
 /// `(1 − λ)·a + λ·b` as one mixture (whichever exists when only one does).
@@ -324,9 +322,7 @@ fn blend(
     match (a, b) {
         (Some(mut a), Some(b)) => {
             a.weights.iter_mut().for_each(|v| *v *= 1.0 - lambda);
-            a.weights.extend(b.weights.iter().map(|v| v * lambda));
-            a.means.extend(b.means);
-            a.covariances.extend(b.covariances);
+            a.extend(b, lambda);
             Some(a)
         }
         (a, b) => a.or(b),
@@ -385,6 +381,29 @@ mod tests {
         let w = vec![1.0 / n as f64; n];
         let fit = fit_selected(draws, &w, 3, true, n as f64, rng).unwrap();
         (kernel_mixture(draws, 512, fit.clone()).unwrap(), fit)
+    }
+
+    #[test]
+    fn kernels_store_their_components_covariances_once() {
+        // 512 kernels on two separated clusters: the mixture stores the fit's covariances (one
+        // per component), each scaled by h², and every kernel points at its cluster's.
+        let mut rng = Pcg64::seed_from_u64(13);
+        let draws: Vec<Vec<f64>> = (0..2048)
+            .map(|i| {
+                let c = if i % 2 == 0 { -1.0 } else { 1.0 };
+                let e: f64 = rng.sample(StandardNormal);
+                vec![c + 0.1 * e]
+            })
+            .collect();
+        let (kernels, fit) = kernels_on(&draws, &mut rng);
+        assert_eq!((kernels.weights.len(), fit.covariances.len()), (512, 2));
+        assert_eq!(kernels.covariances.len(), fit.covariances.len());
+        let h2 = (4.0 / (3.0 * 512.0_f64)).powf(2.0 / 5.0);
+        let prepared = fit.prepare().unwrap();
+        for (k, mean) in kernels.means.iter().enumerate() {
+            let own = fit.covariance(prepared.nearest_component(mean))[0][0];
+            assert_eq!(kernels.covariance(k)[0][0], h2 * own);
+        }
     }
 
     #[test]

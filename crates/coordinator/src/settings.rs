@@ -26,6 +26,9 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
     if let Some(v) = f.emulator_weight {
         s.emulator_weight = v;
     }
+    if let Some(v) = f.emulator_kernels {
+        s.emulator_kernels = v;
+    }
     if let Some(v) = f.replicate_fraction {
         s.replicate_fraction = v;
     }

@@ -17,6 +17,7 @@ use smectite_api::{
     ObservableX, RESERVED_PLACEHOLDERS, RegisterWorker, Scale, SimulatorNoiseSpec,
     StiffnessScaling, TemplatePart, UnbalancedBrace, parse_template, scoped,
 };
+use smectite_calib::EMULATOR_PARTICLES;
 use smectite_dem::protocol::spec::{AxisDrive, Protocol};
 use smectite_dem::sample::parameters::{ModelParameters, domain};
 use std::collections::BTreeSet;
@@ -179,6 +180,13 @@ pub(crate) fn campaign(spec: &CreateCampaign) -> Result<(), ApiError> {
                 range.end()
             ));
         }
+    }
+    if let Some(k) = spec.filter.emulator_kernels
+        && k > EMULATOR_PARTICLES
+    {
+        return bad(format!(
+            "filter.emulator_kernels: {k}; expected 0 (a mixture) to {EMULATOR_PARTICLES} (the emulated posterior's draws)"
+        ));
     }
     let s = filter_settings(spec);
     if !(2..=MAX_SAMPLES_PER_ITERATION).contains(&s.samples_per_iteration) {

@@ -562,6 +562,9 @@ fn filter_calibrator(spec: &FilterSpec) -> Result<FilterCalibrator, String> {
     if let Some(v) = spec.emulator_weight {
         s.emulator_weight = v;
     }
+    if let Some(v) = spec.emulator_kernels {
+        s.emulator_kernels = v;
+    }
     if let Some(v) = spec.replicate_fraction {
         s.replicate_fraction = v;
     }

@@ -1,6 +1,7 @@
 //! The emulator's share of the proposal and the first design's repeated
-//! fraction are fractions; a value outside their range is refused naming the
-//! field, and the filter's own range is the one the API states.
+//! fraction are fractions, and its kernels at most the emulated posterior's
+//! draws; a value outside its range is refused naming the field, and the
+//! filter's own range is the one the API states.
 
 use crate::common;
 
@@ -32,6 +33,28 @@ async fn bad_emulator_weight_or_replicate_fraction_is_refused_naming_the_field()
         let mut spec = campaign(4, 1, 1);
         spec["filter"]["emulator_weight"] = json!(e);
         spec["filter"]["replicate_fraction"] = json!(r);
+        submit_ok(&c, spec).await;
+    }
+}
+
+#[tokio::test]
+async fn emulator_kernels_beyond_the_emulated_draws_or_negative_are_refused_naming_the_field() {
+    let (_dir, c) = open_temp(&ManualClock::new(0.0)).await;
+    let draws = smectite_calib::EMULATOR_PARTICLES;
+    for bad in [json!(draws + 1), json!(-1), json!(0.5)] {
+        let mut spec = campaign(4, 1, 1);
+        spec["filter"]["emulator_kernels"] = bad;
+        let refused = submit(&c, spec).await;
+        assert_refused(
+            refused,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            &["filter.emulator_kernels"],
+        );
+    }
+    // The mixture (0) and a kernel on every draw are accepted.
+    for k in [0, draws] {
+        let mut spec = campaign(4, 1, 1);
+        spec["filter"]["emulator_kernels"] = json!(k);
         submit_ok(&c, spec).await;
     }
 }
