@@ -10,6 +10,14 @@
 //! of the whole curve weighs less than one in its shape). A replicate is scored against the mean and std of the *other*
 //! replicates (leave one out), as the data is scored against all of them, so the data and
 //! the replicates are judged alike. The p-value is `(1 + #{T_rep ≥ T_obs}) / (K + 1)`.
+//!
+//! The replicates come in batches of [`MIN_REPLICATES`] up to the check's most, `N`: the
+//! workflow stops early once the exceedances `g` alone keep the p-value at `N` at or above
+//! the threshold α whatever the rest would give, `(g + 1)/(N + 1) ≥ α` ([`settled`]). So
+//! an early stop only ever passes, a model fails only on all `N` replicates, and the check
+//! fails on a subset of the data the fixed-`N` check fails on: its false-alarm rate is at
+//! most that one's, while a p-value near the threshold is resolved in steps of `1/(N + 1)`
+//! rather than of the first batch's `1/21`.
 
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -26,6 +34,8 @@ pub struct PredictiveCheck {
     pub t_obs: f64,
     /// Number of replicates the reference distribution has.
     pub replicates: usize,
+    /// Replicates whose discrepancy reaches the data's.
+    pub exceedances: usize,
     /// Posterior-predictive mean at each observed point (the simulated curves' mean).
     pub mean: Vec<f64>,
     /// Posterior-predictive std at each point (replicates, observation noise included).
@@ -106,11 +116,30 @@ pub fn predictive_check(
         p_value: (1 + exceed) as f64 / (k + 1) as f64,
         t_obs,
         replicates: k,
+        exceedances: exceed,
         gap: rmse(y_obs, &mean),
         mean,
         std,
         z,
     })
+}
+
+/// The least replicates a check runs, and the batch it adds while its outcome is open.
+pub const MIN_REPLICATES: usize = 20;
+
+/// Whether a check with `exceedances` replicates at or beyond the data's discrepancy has
+/// passed at threshold `alpha` whatever its remaining replicates, up to `most`, give: the
+/// p-value at `most` replicates is then at least `(exceedances + 1)/(most + 1) ≥ alpha`.
+pub fn settled(exceedances: usize, most: usize, alpha: f64) -> bool {
+    (exceedances + 1) as f64 >= alpha * (most + 1) as f64
+}
+
+/// The posterior draw (of `draws`) of replicate `j`: the van der Corput sequence in base 2
+/// (0, 1/2, 1/4, 3/4, …), so that the replicates of any batch prefix spread evenly over
+/// the draws, which systematic resampling leaves ordered by sample.
+pub fn draw_index(j: usize, draws: usize) -> usize {
+    let u = (j as u64).reverse_bits() as f64 / 2f64.powi(64);
+    ((u * draws as f64) as usize).min(draws - 1)
 }
 
 /// Root-mean-square difference of two equally long vectors.
@@ -230,6 +259,30 @@ mod tests {
         assert!(c.z.iter().all(|z| *z > 3.0), "{:?}", c.z);
         assert!((c.gap - 5.0 * 0.01 * 2f64.sqrt()).abs() < 0.01);
         assert!(predictive_check(&y, &curves[..2], &[0.01; 6], &identity(m), &mut rng).is_none());
+    }
+
+    /// At the cut budget (20 replicates) the rule is the fixed check's (p ≥ 0.1 with two
+    /// exceedances: 3/21); at 100 it takes ten, the least that keeps 11/101 ≥ 0.1.
+    #[test]
+    fn a_check_settles_once_its_exceedances_keep_the_p_value_above_the_threshold() {
+        assert!(!settled(1, 20, 0.1) && settled(2, 20, 0.1));
+        assert!(!settled(9, 100, 0.1) && settled(10, 100, 0.1));
+        for (g, n) in [(2, 20), (10, 100), (5, 60)] {
+            assert_eq!(settled(g, n, 0.1), (g + 1) as f64 / (n + 1) as f64 >= 0.1);
+        }
+    }
+
+    /// The first 2^k replicates take one draw in each 2^k-th of the posterior's draws (here
+    /// the first 16 of 400: one in each run of 25), so a batch that stops early has still
+    /// seen the whole posterior.
+    #[test]
+    fn replicate_draws_spread_evenly_over_the_posterior() {
+        let first: Vec<usize> = (0..16).map(|j| draw_index(j, 400)).collect();
+        assert_eq!(&first[..4], &[0, 200, 100, 300]);
+        let mut sixteenths: Vec<usize> = first.iter().map(|i| i / 25).collect();
+        sixteenths.sort_unstable();
+        assert_eq!(sixteenths, (0..16).collect::<Vec<_>>());
+        assert!((0..1000).all(|j| draw_index(j, 3) < 3));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use smectite_calib::{Parameter, Target};
 
 use crate::absorb::{AbsorbSettings, EstimatedAt, Reference, absorbability, prior_centre};
-use crate::check::{predictive_check, systematic_stretches};
+use crate::check::{MIN_REPLICATES, draw_index, predictive_check, settled, systematic_stretches};
 use crate::decide::{CandidateEvidence, Thresholds, decide};
 use crate::evidence::{bayes_factor, excludes_null, marginal};
 use crate::noise::at_target;
@@ -39,7 +39,8 @@ pub struct DiscoverySettings {
     pub noise: NoiseModel,
     /// The criterion's thresholds.
     pub thresholds: Thresholds,
-    /// Replicate runs of each predictive check.
+    /// The most replicate runs of each predictive check; it stops at a batch once it has
+    /// passed whatever the rest would give (`check.rs`).
     pub replicates: usize,
     /// The absorbability estimate.
     pub absorb: AbsorbSettings,
@@ -308,11 +309,11 @@ pub fn validate(problem: &Problem, settings: &DiscoverySettings) -> Result<(), D
             ),
         ));
     }
-    if settings.replicates < 20 {
+    if settings.replicates < MIN_REPLICATES {
         return Err(DiscoverError::field(
             "discover.replicates",
             format!(
-                "{}; expected at least 20 replicate runs for the predictive check",
+                "{}; expected at least {MIN_REPLICATES} replicate runs for the predictive check",
                 settings.replicates
             ),
         ));
@@ -384,28 +385,41 @@ fn model_report(
     if cal.draws.is_empty() {
         return Err(fail("the calibration returned no posterior draws"));
     }
-    // Replicates at draws spread evenly over the (equally weighted) posterior draws.
-    let k = settings.replicates;
-    let batch: Vec<Run> = (0..k)
-        .map(|j| Run {
-            values: cal.draws[j * cal.draws.len() / k].clone(),
-            seed: derive(settings.seed, 20 + stage, j as u64),
-        })
-        .collect();
-    let curves: Vec<Vec<f64>> = sim
-        .simulate_batch(variant, &names, &batch)
-        .into_iter()
-        .filter_map(|c| at_target(target, &c?))
-        .collect();
     let obs_std: Vec<f64> = target
         .y
         .iter()
         .map(|y| settings.noise.observation * y.abs())
         .collect();
-    let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
     let correlation = settings.noise.correlation(target.y.len());
-    let check = predictive_check(&target.y, &curves, &obs_std, &correlation, &mut rng)
-        .ok_or_else(|| fail("fewer than 3 replicate runs of the predictive check succeeded"))?;
+    // Replicates in batches, each at a draw spread over the (equally weighted) posterior
+    // draws, until the check has passed for good or has run all of them (`check.rs`). The
+    // noise of replicate j is the j-th draw of one generator, the same in every batch.
+    let most = settings.replicates;
+    let mut curves: Vec<Vec<f64>> = Vec::with_capacity(most);
+    let mut run = 0;
+    let check = loop {
+        let batch: Vec<Run> = (run..(run + MIN_REPLICATES).min(most))
+            .map(|j| Run {
+                values: cal.draws[draw_index(j, cal.draws.len())].clone(),
+                seed: derive(settings.seed, 20 + stage, j as u64),
+            })
+            .collect();
+        run += batch.len();
+        curves.extend(
+            sim.simulate_batch(variant, &names, &batch)
+                .into_iter()
+                .filter_map(|c| at_target(target, &c?)),
+        );
+        let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
+        let check = predictive_check(&target.y, &curves, &obs_std, &correlation, &mut rng);
+        let passed = check
+            .as_ref()
+            .is_some_and(|c| settled(c.exceedances, most, t.p_value));
+        if passed || run >= most {
+            break check;
+        }
+    }
+    .ok_or_else(|| fail("fewer than 3 replicate runs of the predictive check succeeded"))?;
     let first_extra = params.len() - nulls.len();
     let parameters = params
         .iter()
@@ -432,7 +446,7 @@ fn model_report(
         ess: cal.ess,
         runs: Runs {
             calibration: cal.runs,
-            check: k,
+            check: run,
         },
         parameters,
         p_value: check.p_value,

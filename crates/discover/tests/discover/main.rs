@@ -5,3 +5,4 @@
 mod common_mode;
 mod criterion;
 mod hidden_effects;
+mod sequential_check;
