@@ -3,13 +3,18 @@
 //! the residuals run systematically beyond the noise.
 //!
 //! Each replicate is one run at one posterior draw with its own simulator seed (so it
-//! carries the simulator's seed-to-seed noise) plus fresh observation noise. The
-//! discrepancy is `T(y) = zᵀ C⁻¹ z`, `z_i = (y_i − μ_i) / s_i`, μ and s the replicates'
-//! mean and std at each point and C the noise model's correlation between points (the
-//! identity for independent noise, where `T = Σ_i z_i²`; under a common mode a deviation
-//! of the whole curve weighs less than one in its shape). A replicate is scored against the mean and std of the *other*
-//! replicates (leave one out), as the data is scored against all of them, so the data and
-//! the replicates are judged alike. The p-value is `(1 + #{T_rep ≥ T_obs}) / (K + 1)`.
+//! carries the simulator's seed-to-seed noise) plus fresh observation noise. For
+//! independent noise the discrepancy is `T(y) = Σ_i z_i²`, `z_i = (y_i − μ_i) / s_i`, μ and
+//! s the replicates' mean and std at each point. Under a common mode it is the noise
+//! model's form with its variances taken from the replicates: `T(y) = rᵀ Σ⁻¹ r` on the
+//! relative residuals `r_i = (y_i − μ_i)/|μ_i|`, `Σ = diag(rest_i²) + c² 1 1ᵀ`, one
+//! amplitude common to the curve plus a rest of each point's own, both measured on the
+//! replicates. A deviation of the whole curve then weighs as the replicates' amplitude
+//! says, one in its shape as each point's own rest says: where the rest is small (on the
+//! plain spheres' unloading branch, 0.7 % mid-branch against 3 % at its first point), a
+//! shape difference counts in full. A replicate is scored against the *other* replicates
+//! (leave one out), as the data is scored against all of them, so the data and the
+//! replicates are judged alike. The p-value is `(1 + #{T_rep ≥ T_obs}) / (K + 1)`.
 //!
 //! The replicates come in batches of [`MIN_REPLICATES`] up to the check's most, `N`: the
 //! workflow stops early once the exceedances `g` alone keep the p-value at `N` at or above
@@ -48,13 +53,13 @@ pub struct PredictiveCheck {
 
 /// The check from the replicate curves read at the target's points (`curves[k][i]`, one per
 /// posterior draw and seed, failed runs left out), the observation noise's std at each point
-/// `obs_std`, the noise model's `correlation` between the points and `rng` for the noise
-/// added to each replicate. Needs at least 3 curves.
+/// `obs_std`, whether the noise model has a `common_mode`, and `rng` for the noise added to
+/// each replicate. Needs at least 3 curves.
 pub fn predictive_check(
     y_obs: &[f64],
     curves: &[Vec<f64>],
     obs_std: &[f64],
-    correlation: &LowRank,
+    common_mode: bool,
     rng: &mut impl RngExt,
 ) -> Option<PredictiveCheck> {
     let k = curves.len();
@@ -71,46 +76,25 @@ pub fn predictive_check(
                 .collect()
         })
         .collect();
-    // Sums over replicates, from which every leave-one-out mean and variance follows.
-    let mut sum_c = vec![0.0; m];
-    let mut sum = vec![0.0; m];
-    let mut sum2 = vec![0.0; m];
-    for (c, r) in curves.iter().zip(&replicates) {
-        for i in 0..m {
-            sum_c[i] += c[i];
-            sum[i] += r[i];
-            sum2[i] += r[i] * r[i];
-        }
-    }
-    let moments = |n: f64, s: f64, s2: f64| {
-        let mean = s / n;
-        let var = ((s2 - n * mean * mean) / (n - 1.0)).max(0.0);
-        (mean, var.sqrt())
-    };
-    let discrepancy = |y: &[f64], mean: &dyn Fn(usize) -> (f64, f64)| -> f64 {
-        let mut z = Vec::with_capacity(m);
-        for (i, yi) in y.iter().enumerate() {
-            let (mu, s) = mean(i);
-            if s <= 0.0 {
-                return f64::INFINITY;
-            }
-            z.push((yi - mu) / s);
-        }
-        correlation.quadratic(&z)
-    };
-    let all = |i: usize| moments(k as f64, sum[i], sum2[i]);
-    let t_obs = discrepancy(y_obs, &all);
-    let exceed = replicates
+    let all: Vec<&[f64]> = replicates.iter().map(Vec::as_slice).collect();
+    let floor: Vec<f64> = obs_std
         .iter()
-        .filter(|r| {
-            let loo = |i: usize| moments((k - 1) as f64, sum[i] - r[i], sum2[i] - r[i] * r[i]);
-            discrepancy(r, &loo) >= t_obs
+        .zip(y_obs)
+        .map(|(s, y)| (s / y.abs()).powi(2).max(f64::MIN_POSITIVE))
+        .collect();
+    let reference = Reference::of(&all, common_mode, &floor);
+    let t_obs = reference.discrepancy(y_obs);
+    let exceed = (0..k)
+        .filter(|&j| {
+            let others: Vec<&[f64]> = (0..k).filter(|&l| l != j).map(|l| all[l]).collect();
+            Reference::of(&others, common_mode, &floor).discrepancy(all[j]) >= t_obs
         })
         .count();
-    let mean: Vec<f64> = sum_c.iter().map(|s| s / k as f64).collect();
-    let std: Vec<f64> = (0..m).map(|i| all(i).1).collect();
+    let mean: Vec<f64> = (0..m)
+        .map(|i| curves.iter().map(|c| c[i]).sum::<f64>() / k as f64)
+        .collect();
     let z = (0..m)
-        .map(|i| (y_obs[i] - all(i).0) / std[i].max(f64::MIN_POSITIVE))
+        .map(|i| (y_obs[i] - reference.mean[i]) / reference.std[i].max(f64::MIN_POSITIVE))
         .collect();
     Some(PredictiveCheck {
         p_value: (1 + exceed) as f64 / (k + 1) as f64,
@@ -119,9 +103,100 @@ pub fn predictive_check(
         exceedances: exceed,
         gap: rmse(y_obs, &mean),
         mean,
-        std,
+        std: reference.std,
         z,
     })
+}
+
+/// What a curve is scored against: a set of replicates' mean and std at each point and,
+/// under a common mode, their scatter as one relative amplitude plus a rest of its own
+/// at each point.
+struct Reference {
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    /// The relative residuals' covariance `diag(rest_i²) + c² 1 1ᵀ`, under a common mode.
+    covariance: Option<LowRank>,
+}
+
+impl Reference {
+    /// The reference of `runs` (at least 2); `floor` is each point's least relative rest
+    /// variance, the observation noise every replicate carries. Under a common mode (and
+    /// at least 3 points) the runs' relative deviations from their mean, `d_ki = a_k + e_ki`,
+    /// are split as in [`crate::noise::scatter_of`] but with a rest of each point's own:
+    /// each run's amplitude `a_k` (its mean over the m points) is taken off first, so the
+    /// rest is never the small difference of two large variances; with `v_i` the variance
+    /// of `d_ki − a_k`, `E v_i = D_i (1 − 2/m) + Σ_j D_j / m²` gives `Σ D = Σ v m/(m − 1)`
+    /// and `rest_i² = D_i = (v_i − Σ D / m²)/(1 − 2/m)` (at least `floor_i`), and `c² =
+    /// var_k a_k − Σ D / m²`.
+    fn of(runs: &[&[f64]], common_mode: bool, floor: &[f64]) -> Self {
+        let n = runs.len() as f64;
+        let m = runs[0].len();
+        let mean: Vec<f64> = (0..m)
+            .map(|i| runs.iter().map(|r| r[i]).sum::<f64>() / n)
+            .collect();
+        let std = (0..m)
+            .map(|i| {
+                let ss: f64 = runs.iter().map(|r| (r[i] - mean[i]).powi(2)).sum();
+                (ss / (n - 1.0)).sqrt()
+            })
+            .collect();
+        let covariance = (common_mode && m > 2).then(|| {
+            let (mf, mut v, mut amp2) = (m as f64, vec![0.0; m], 0.0);
+            for r in runs {
+                let d: Vec<f64> = (0..m).map(|i| (r[i] - mean[i]) / mean[i].abs()).collect();
+                let a = d.iter().sum::<f64>() / mf;
+                amp2 += a * a;
+                for i in 0..m {
+                    v[i] += (d[i] - a).powi(2) / (n - 1.0);
+                }
+            }
+            let in_mean = v.iter().sum::<f64>() / (mf * (mf - 1.0));
+            LowRank {
+                diag: v
+                    .iter()
+                    .zip(floor)
+                    .map(|(v, f)| ((v - in_mean) / (1.0 - 2.0 / mf)).max(*f))
+                    .collect(),
+                u: vec![1.0; m],
+                lambda: (amp2 / (n - 1.0) - in_mean).max(0.0),
+            }
+        });
+        Self {
+            mean,
+            std,
+            covariance,
+        }
+    }
+
+    /// `T(y)`: `Σ z_i²` without a common mode (infinite where the reference has no
+    /// spread), `rᵀ Σ⁻¹ r` on the relative residuals `r_i = (y_i − μ_i)/|μ_i|` with it.
+    fn discrepancy(&self, y: &[f64]) -> f64 {
+        match &self.covariance {
+            None => {
+                if self.std.iter().any(|s| *s <= 0.0) {
+                    return f64::INFINITY;
+                }
+                y.iter()
+                    .zip(&self.mean)
+                    .zip(&self.std)
+                    .map(|((y, mu), s)| ((y - mu) / s).powi(2))
+                    .sum()
+            }
+            Some(sigma) => {
+                let r: Vec<f64> = y
+                    .iter()
+                    .zip(&self.mean)
+                    .map(|(y, mu)| (y - mu) / mu.abs())
+                    .collect();
+                sigma.quadratic(&r)
+            }
+        }
+    }
+}
+
+/// Root-mean-square difference of two equally long vectors.
+pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
 }
 
 /// The least replicates a check runs, and the batch it adds while its outcome is open.
@@ -140,11 +215,6 @@ pub fn settled(exceedances: usize, most: usize, alpha: f64) -> bool {
 pub fn draw_index(j: usize, draws: usize) -> usize {
     let u = (j as u64).reverse_bits() as f64 / 2f64.powi(64);
     ((u * draws as f64) as usize).min(draws - 1)
-}
-
-/// Root-mean-square difference of two equally long vectors.
-pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
-    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
 }
 
 /// A contiguous stretch of the curve whose standardised residuals share a sign and all lie
@@ -207,10 +277,6 @@ mod tests {
     use rand::SeedableRng;
     use rand_pcg::Pcg64;
 
-    fn identity(m: usize) -> LowRank {
-        crate::NoiseModel::independent(0.01, 0.0).correlation(m)
-    }
-
     /// Replicates drawn from the same Gaussian as the data: the p-value must be uniform.
     /// Over 400 trials the fraction below 0.05 is 0.05 ± 0.011 (binomial std), so 0.02–0.09
     /// is a 3.5-std band.
@@ -232,13 +298,66 @@ mod tests {
             // Simulator noise 0.01 in every curve, observation noise 0.01 on top.
             let y: Vec<f64> = noisy(&mut rng, 0.01 * 2f64.sqrt());
             let curves: Vec<Vec<f64>> = (0..60).map(|_| noisy(&mut rng, 0.01)).collect();
-            let c = predictive_check(&y, &curves, &obs_std, &identity(m), &mut rng).unwrap();
+            let c = predictive_check(&y, &curves, &obs_std, false, &mut rng).unwrap();
             if c.p_value < 0.05 {
                 below += 1;
             }
         }
         let frac = below as f64 / trials as f64;
         assert!((0.02..=0.09).contains(&frac), "{frac}");
+    }
+
+    /// A curve of m = 8 points under a common mode: a relative amplitude of 3 % per run and
+    /// a rest of each point's own, 0.5 % in the middle and 3 % at the ends; `bend` adds a
+    /// relative shape (±bend alternately, orthogonal to the amplitude).
+    fn common_mode_curve(rng: &mut Pcg64, bend: f64) -> Vec<f64> {
+        let rest = [0.03, 0.015, 0.005, 0.005, 0.005, 0.005, 0.015, 0.03];
+        let a: f64 = 0.03 * rng.sample::<f64, _>(StandardNormal);
+        (0..8)
+            .map(|i| {
+                let e: f64 = rng.sample(StandardNormal);
+                let shape = if i % 2 == 0 { bend } else { -bend };
+                (1.0 - 0.05 * i as f64) * (1.0 + a + shape + rest[i] * e)
+            })
+            .collect()
+    }
+
+    /// Data and replicates from that model: the common-mode p-value is uniform (the band
+    /// of the independent test above, 400 trials).
+    #[test]
+    fn common_mode_p_value_is_uniform_when_the_data_come_from_the_model() {
+        let mut rng = Pcg64::seed_from_u64(11);
+        let obs_std = vec![0.001; 8];
+        let trials = 400;
+        let below = (0..trials)
+            .filter(|_| {
+                let y: Vec<f64> = common_mode_curve(&mut rng, 0.0)
+                    .iter()
+                    .map(|v| v + 0.001 * rng.sample::<f64, _>(StandardNormal))
+                    .collect();
+                let curves: Vec<Vec<f64>> =
+                    (0..40).map(|_| common_mode_curve(&mut rng, 0.0)).collect();
+                let c = predictive_check(&y, &curves, &obs_std, true, &mut rng).unwrap();
+                c.p_value < 0.05
+            })
+            .count();
+        let frac = below as f64 / trials as f64;
+        assert!((0.02..=0.09).contains(&frac), "{frac}");
+    }
+
+    /// A bend of ±2 % under the 3 % amplitude, four times the middle points' own rest:
+    /// beyond every one of 40 replicates for the common-mode discrepancy, on each of 5
+    /// data sets.
+    #[test]
+    fn the_common_mode_discrepancy_finds_a_bend_under_a_larger_amplitude() {
+        let mut rng = Pcg64::seed_from_u64(5);
+        let obs_std = vec![0.001; 8];
+        for _ in 0..5 {
+            let y = common_mode_curve(&mut rng, 0.02);
+            let curves: Vec<Vec<f64>> = (0..40).map(|_| common_mode_curve(&mut rng, 0.0)).collect();
+            let c = predictive_check(&y, &curves, &obs_std, true, &mut rng).unwrap();
+            assert_eq!(c.p_value, 1.0 / 41.0, "{c:?}");
+        }
     }
 
     /// A shift of 5 predictive stds at every point is far outside any replicate.
@@ -254,11 +373,11 @@ mod tests {
             })
             .collect();
         let y = vec![1.0 + 5.0 * 0.01 * 2f64.sqrt(); m];
-        let c = predictive_check(&y, &curves, &[0.01; 6], &identity(m), &mut rng).unwrap();
+        let c = predictive_check(&y, &curves, &[0.01; 6], false, &mut rng).unwrap();
         assert_eq!(c.p_value, 1.0 / 51.0);
         assert!(c.z.iter().all(|z| *z > 3.0), "{:?}", c.z);
         assert!((c.gap - 5.0 * 0.01 * 2f64.sqrt()).abs() < 0.01);
-        assert!(predictive_check(&y, &curves[..2], &[0.01; 6], &identity(m), &mut rng).is_none());
+        assert!(predictive_check(&y, &curves[..2], &[0.01; 6], false, &mut rng).is_none());
     }
 
     /// At the cut budget (20 replicates) the rule is the fixed check's (p ≥ 0.1 with two

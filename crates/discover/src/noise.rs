@@ -100,16 +100,6 @@ impl NoiseModel {
         }
     }
 
-    /// The correlation matrix of `Σ` at `m` points (its diagonal is the same everywhere):
-    /// the identity for independent noise.
-    pub fn correlation(&self, m: usize) -> LowRank {
-        let mut c = self.covariance(m);
-        let total2 = self.observation.powi(2) + self.simulator.powi(2);
-        c.diag.iter_mut().for_each(|d| *d /= total2);
-        c.lambda /= total2;
-        c
-    }
-
     /// Relative residuals whitened by `Σ^{-1/2}` ([`LowRank::whiten`]): independent
     /// standard normals under the model.
     pub fn whiten(&self, r: &[f64]) -> Vec<f64> {

@@ -390,7 +390,6 @@ fn model_report(
         .iter()
         .map(|y| settings.noise.observation * y.abs())
         .collect();
-    let correlation = settings.noise.correlation(target.y.len());
     // Replicates in batches, each at a draw spread over the (equally weighted) posterior
     // draws, until the check has passed for good or has run all of them (`check.rs`). The
     // noise of replicate j is the j-th draw of one generator, the same in every batch.
@@ -411,7 +410,13 @@ fn model_report(
                 .filter_map(|c| at_target(target, &c?)),
         );
         let mut rng = Pcg64::seed_from_u64(derive(settings.seed, 30 + stage, 0));
-        let check = predictive_check(&target.y, &curves, &obs_std, &correlation, &mut rng);
+        let check = predictive_check(
+            &target.y,
+            &curves,
+            &obs_std,
+            settings.noise.common > 0.0,
+            &mut rng,
+        );
         let passed = check
             .as_ref()
             .is_some_and(|c| settled(c.exceedances, most, t.p_value));
