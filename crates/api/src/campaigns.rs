@@ -123,7 +123,7 @@ pub struct FilterSpec {
     /// mixture of at most three Gaussians; k > 0, a Gaussian kernel on each
     /// of k of its 2048 draws (a kernel density estimate, which follows a
     /// curved ridge that a few Gaussians cut across). Between 0 and 2048
-    /// (filter default 0).
+    /// (filter default 512).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0, maximum = 2048)]
     pub emulator_kernels: Option<usize>,

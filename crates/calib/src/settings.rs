@@ -116,7 +116,7 @@ pub struct FilterSettings {
     /// Weight of the emulated-posterior components in the proposal mixture (0 = none): a
     /// mixture fitted to draws from the posterior of a quadratic emulator of the residuals.
     pub emulator_weight: f64,
-    /// How the emulated posterior's draws become proposal components (default 0): 0 fits a
+    /// How the emulated posterior's draws become proposal components (default 512): 0 fits a
     /// mixture of at most `max_components` Gaussians (BIC); `k > 0` puts one Gaussian kernel on
     /// each of `k` draws (a kernel density estimate, Silverman's bandwidth on the covariance of the
     /// fitted component each draw belongs to), which follows a curved ridge or an arm towards
@@ -150,7 +150,7 @@ impl Default for FilterSettings {
             proposal_inflation: 1.5,
             linearised_weight: 0.5,
             emulator_weight: 0.5,
-            emulator_kernels: 0,
+            emulator_kernels: 512,
             replicate_fraction: 0.1,
             defensive_fraction: 0.0,
             stop_rule: StopRule::NormalisedCovariance,

@@ -65,10 +65,14 @@ fn the_base_models_own_plain_sphere_curve_gives_none_and_reports_the_hertz_absor
         "{}",
         r["base"]
     );
-    // The data's noise (0.3 % of e ≈ 0.002) and the seed's scatter: the re-tuned base
-    // reaches the data to well under the simulator's 2.3 % (0.017 in e).
+    // The target is one realisation of the base model (another sample seed, 0.3 % noise),
+    // so the re-tuned base's predictive mean misses it by about that realisation's own
+    // deviation from the mean curve: the simulator's scatter, 2.3 % of e (0.017). Over
+    // campaign seeds 1–5 the gap was 0.0065–0.026 (4 of 5 under the bound; this is seed 1,
+    // 0.0072; `crates/calib/README.md`, "Why 512 kernels are the default"): a gap above the
+    // scatter would mean the base does not reach its own curve.
     let gap = r["gap_before"].as_f64().unwrap();
-    assert!(gap < 0.01, "gap {gap}");
+    assert!(gap < 0.017, "gap {gap}");
     let hertz = &r["candidates"][0];
     assert_eq!(hertz["name"], "hertz");
     assert!(
