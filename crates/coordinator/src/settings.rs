@@ -1,6 +1,6 @@
 //! From a submitted campaign to the filter's inputs.
 
-use smectite_api::{CreateCampaign, Scale};
+use smectite_api::{CreateCampaign, FilterSpec, Scale};
 use smectite_calib::{FilterSettings, Parameter, SigmaRule, Target};
 
 /// The filter settings a campaign runs with: the filter's defaults, the
@@ -11,6 +11,20 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
         ..FilterSettings::default()
     };
     let f = &spec.filter;
+    apply_overrides(f, &mut s);
+    if let Some(noise) = f.relative_noise {
+        // The filter's σ is a relative variance; with y_err the noise is in
+        // the residuals' scales already (`TargetSpec::residual_scales`).
+        let with_err = spec.target_list().iter().any(|t| t.y_err.is_some());
+        let sigma = if with_err { 1.0 } else { noise * noise };
+        s.sigma_rule = SigmaRule::Fixed { sigma };
+    }
+    s
+}
+
+/// The `[filter]` overrides a campaign and a discovery share, onto `s`
+/// (the noise, which each reads in its own way, is left to the caller).
+pub(crate) fn apply_overrides(f: &FilterSpec, s: &mut FilterSettings) {
     if let Some(v) = f.samples_per_iteration {
         s.samples_per_iteration = v;
     }
@@ -32,14 +46,6 @@ pub(crate) fn filter_settings(spec: &CreateCampaign) -> FilterSettings {
     if let Some(v) = f.replicate_fraction {
         s.replicate_fraction = v;
     }
-    if let Some(noise) = f.relative_noise {
-        // The filter's σ is a relative variance; with y_err the noise is in
-        // the residuals' scales already (`TargetSpec::residual_scales`).
-        let with_err = spec.target_list().iter().any(|t| t.y_err.is_some());
-        let sigma = if with_err { 1.0 } else { noise * noise };
-        s.sigma_rule = SigmaRule::Fixed { sigma };
-    }
-    s
 }
 
 /// The free parameters in the filter's terms, in submission order.

@@ -11,7 +11,7 @@ use smectite_api::{
     CalibratorKind, CreateDiscovery, DiscoverSpec, FilterSpec, MAX_DISCOVERY_RUNS, ModelSpec,
     ParameterSpec, Scale, ScatterKind, SimulatorNoiseSpec, TargetSpec, for_target, scoped,
 };
-use smectite_calib::{FilterSettings, Parameter, Target, joint_target};
+use smectite_calib::{Parameter, Target, joint_target};
 use smectite_discover::Candidate;
 use smectite_discover::candidate::{catalogue, select};
 use smectite_discover::noise::{Scatter, simulator_scatter};
@@ -546,28 +546,7 @@ fn filter_calibrator(spec: &FilterSpec) -> Result<FilterCalibrator, String> {
         );
     }
     let mut c = FilterCalibrator::default();
-    let s: &mut FilterSettings = &mut c.settings;
-    if let Some(v) = spec.samples_per_iteration {
-        s.samples_per_iteration = v;
-    }
-    if let Some(v) = spec.max_iterations {
-        s.max_iterations = v;
-    }
-    if let Some(v) = spec.ess_target {
-        s.ess_target = v;
-    }
-    if let Some(v) = spec.tolerance {
-        s.tolerance = v;
-    }
-    if let Some(v) = spec.emulator_weight {
-        s.emulator_weight = v;
-    }
-    if let Some(v) = spec.emulator_kernels {
-        s.emulator_kernels = v;
-    }
-    if let Some(v) = spec.replicate_fraction {
-        s.replicate_fraction = v;
-    }
-    s.validate().map_err(|e| format!("filter: {e}"))?;
+    crate::settings::apply_overrides(spec, &mut c.settings);
+    c.settings.validate().map_err(|e| format!("filter: {e}"))?;
     Ok(c)
 }
