@@ -37,17 +37,16 @@ fn split(p: &Particles, box_lengths: Vec3) -> Split {
     }
     let mut s = Split::default();
     for (&c, idx) in &members {
-        let total: f64 = idx
-            .iter()
-            .map(|&k| {
-                0.5 * p.mass[k] * p.velocity[k].norm_squared()
-                    + 0.5 * p.inertia[k] * p.angular_velocity[k].norm_squared()
-            })
-            .sum();
-        s.spin += idx
+        let spin: f64 = idx
             .iter()
             .map(|&k| 0.5 * p.inertia[k] * p.angular_velocity[k].norm_squared())
-            .sum::<f64>();
+            .sum();
+        let total = spin
+            + idx
+                .iter()
+                .map(|&k| 0.5 * p.mass[k] * p.velocity[k].norm_squared())
+                .sum::<f64>();
+        s.spin += spin;
         if c == NO_CLUSTER {
             s.internal += total;
             continue;
