@@ -128,22 +128,15 @@ fn an_adaptive_run_repeats_bit_for_bit() {
     assert_eq!(&again.curve, &adaptive().curve);
 }
 
-/// febex-water-nc on 20 clusters of 10 at the thesis's rates, adaptive.
-fn cluster_adaptive() -> &'static RunOutput {
-    static OUT: OnceLock<RunOutput> = OnceLock::new();
-    OUT.get_or_init(|| {
-        let mut job = small_job("febex-water-nc", 20, 10, 5);
-        job.protocol = preset("febex-water-nc")
-            .unwrap()
-            .protocol
-            .with_adaptive_rate(CLUSTER_ADAPTIVE_RATE);
-        run_job(&job)
-    })
-}
-
 #[test]
 fn an_adaptive_isotropic_stage_on_clusters_runs_fast_while_unjammed() {
-    let out = cluster_adaptive();
+    // febex-water-nc on 20 clusters of 10 at the thesis's rates, adaptive.
+    let mut job = small_job("febex-water-nc", 20, 10, 5);
+    job.protocol = preset("febex-water-nc")
+        .unwrap()
+        .protocol
+        .with_adaptive_rate(CLUSTER_ADAPTIVE_RATE);
+    let out = run_job(&job);
     let stages = &out.diagnostics.stages;
     assert_eq!(stages[1].name, "isotropic");
     // At the fixed rate the stage's steps follow from its void ratios:
