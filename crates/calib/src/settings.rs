@@ -278,35 +278,32 @@ mod tests {
 
     #[test]
     fn invalid_fields_are_named() {
-        let s = FilterSettings {
-            ess_target: 1.5,
-            ..Default::default()
-        };
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("settings.ess_target")
-        );
-        let s = FilterSettings {
-            samples_per_iteration: 1,
-            ..Default::default()
-        };
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("samples_per_iteration")
-        );
-        let s = FilterSettings {
-            emulator_kernels: EMULATOR_PARTICLES + 1,
-            ..Default::default()
-        };
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("emulator_kernels")
-        );
+        let cases = [
+            (
+                FilterSettings {
+                    ess_target: 1.5,
+                    ..Default::default()
+                },
+                "settings.ess_target",
+            ),
+            (
+                FilterSettings {
+                    samples_per_iteration: 1,
+                    ..Default::default()
+                },
+                "samples_per_iteration",
+            ),
+            (
+                FilterSettings {
+                    emulator_kernels: EMULATOR_PARTICLES + 1,
+                    ..Default::default()
+                },
+                "emulator_kernels",
+            ),
+        ];
+        for (s, field) in cases {
+            let e = s.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
     }
 }
